@@ -1,0 +1,107 @@
+//! The situation value and row index of SPEC section 5 (paper eq. 2 and 3).
+
+use crate::{LUT_ROWS, MAX_MESSAGES, Sensors};
+use serde::{Deserialize, Serialize};
+
+/// Which phototaxis the fitness rewards.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Task {
+    /// posP: towards the light (Exp 1a, 2a, 2b).
+    Positive,
+    /// negP: away from the light (Exp 1b).
+    Negative,
+}
+
+/// How the light deficit enters the situation value (the O / N / B letter of a setting).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LightTerm {
+    /// O: the deficit `1 - r` as the sensor gives it, in `[0, 1]`.
+    Original,
+    /// N: `100 (1 - r)`, in the same range as one distance.
+    Normalised,
+    /// B (beyond the paper): no light term at all, a blind control.
+    Blind,
+}
+
+/// How neighbour distances are combined (the D letter of a setting).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DistanceAggregate {
+    Sum,
+    Mean,
+}
+
+/// Everything needed to turn [`Sensors`] into a LUT row index.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SituationIndex {
+    pub task: Task,
+    pub light: LightTerm,
+    pub distance: DistanceAggregate,
+    /// The communication range in mm: the largest distance one message can carry,
+    /// and the distance term used when no neighbour is heard (being alone is
+    /// the worst case).
+    pub range_mm: f64,
+}
+
+/// The inverse light term of negP is capped: `1 / max(light_term, FLOOR)`.
+const NEG_LIGHT_FLOOR: f64 = 0.01;
+
+impl SituationIndex {
+    fn light_term(&self, light_reading: f64) -> f64 {
+        let deficit = 1.0 - light_reading;
+        match self.light {
+            LightTerm::Original => deficit,
+            LightTerm::Normalised => 100.0 * deficit,
+            LightTerm::Blind => 0.0,
+        }
+    }
+
+    fn distance_term(&self, sensors: &Sensors) -> f64 {
+        let d = sensors.distances();
+        if d.is_empty() {
+            return self.range_mm;
+        }
+        let sum: f64 = d.iter().sum();
+        match self.distance {
+            DistanceAggregate::Sum => sum,
+            DistanceAggregate::Mean => sum / d.len() as f64,
+        }
+    }
+
+    /// The situation value p: posP or negP of SPEC 5.
+    pub fn value(&self, sensors: &Sensors) -> f64 {
+        let dist = self.distance_term(sensors);
+        let light = match (self.task, self.light) {
+            (Task::Positive, _) => self.light_term(sensors.light),
+            (Task::Negative, LightTerm::Blind) => 0.0,
+            (Task::Negative, _) => 1.0 / self.light_term(sensors.light).max(NEG_LIGHT_FLOOR),
+        };
+        dist + light
+    }
+
+    /// The largest value p can take under this setting (the top of bin 10).
+    pub fn max_value(&self) -> f64 {
+        let dist_max = match self.distance {
+            DistanceAggregate::Sum => self.range_mm * MAX_MESSAGES as f64,
+            DistanceAggregate::Mean => self.range_mm,
+        };
+        let light_max = match (self.task, self.light) {
+            (_, LightTerm::Blind) => 0.0,
+            (Task::Positive, LightTerm::Original) => 1.0,
+            (Task::Positive, LightTerm::Normalised) => 100.0,
+            (Task::Negative, _) => 1.0 / NEG_LIGHT_FLOOR,
+        };
+        dist_max + light_max
+    }
+
+    /// getIndex: the 1-based LUT row, `clamp(floor(10 p / p_max) + 1, 1, 10)`.
+    /// A NaN value maps to row 10 (the worst situation).
+    pub fn row(&self, sensors: &Sensors) -> usize {
+        let p = self.value(sensors);
+        let bins = LUT_ROWS as f64;
+        let k = (bins * p / self.max_value()).floor() + 1.0;
+        if k.is_nan() { LUT_ROWS } else { k.clamp(1.0, bins) as usize }
+    }
+}

@@ -1,0 +1,99 @@
+//! Kilobot controllers: what a robot computes from its own sensors.
+//!
+//! A controller sees only [`Sensors`] (one light reading and up to
+//! [`MAX_MESSAGES`] neighbour distances) and answers a [`MotorCommand`]. It
+//! never sees the physics, the other robots or the transport: the same
+//! [`LutController`] runs inside the in-process evaluator and, later, inside a
+//! ROS 2 node.
+//!
+//! The situation index of SPEC section 5 lives here ([`SituationIndex`])
+//! because both sides need it: the LUT controller picks its row with it, and
+//! the simulator recomputes it from the readings it delivered to score the
+//! fitness (SPEC 6), so a swapped-in controller cannot misreport its fitness.
+
+mod index;
+mod lut;
+
+pub use index::{DistanceAggregate, LightTerm, SituationIndex, Task};
+pub use lut::{GENOME_LEN, Lut, LutController, LutError, LUT_ROWS};
+
+/// The most neighbour messages a Kilobot hears in one tick (ARGoS `KILOBOT_MAX_RX`).
+pub const MAX_MESSAGES: usize = 4;
+
+/// What one robot perceives in one tick.
+///
+/// `light` is the normalised, possibly noisy, light reading in `[0, 1]`
+/// (SPEC 4). `distances` are perceived centre-to-centre distances to
+/// neighbours in millimetres, at most [`MAX_MESSAGES`] of them, in no
+/// particular order.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sensors {
+    pub light: f64,
+    distances: [f64; MAX_MESSAGES],
+    count: u8,
+}
+
+impl Sensors {
+    /// A reading with no neighbour heard.
+    pub const fn alone(light: f64) -> Self {
+        Sensors { light, distances: [0.0; MAX_MESSAGES], count: 0 }
+    }
+
+    /// A reading with the given neighbour distances (mm).
+    ///
+    /// # Panics
+    /// If more than [`MAX_MESSAGES`] distances are given: the radio model never
+    /// delivers more, so this is a bug in the caller.
+    pub fn new(light: f64, distances: &[f64]) -> Self {
+        assert!(distances.len() <= MAX_MESSAGES, "a Kilobot hears at most {MAX_MESSAGES} messages a tick");
+        let mut s = Sensors::alone(light);
+        s.distances[..distances.len()].copy_from_slice(distances);
+        s.count = distances.len() as u8;
+        s
+    }
+
+    /// Adds one neighbour distance; returns false (and changes nothing) when full.
+    pub fn push_distance(&mut self, mm: f64) -> bool {
+        if (self.count as usize) < MAX_MESSAGES {
+            self.distances[self.count as usize] = mm;
+            self.count += 1;
+            true
+        } else {
+            false
+        }
+    }
+
+    /// The perceived neighbour distances in millimetres.
+    pub fn distances(&self) -> &[f64] {
+        &self.distances[..self.count as usize]
+    }
+}
+
+/// Left and right motor speeds, each in `[0, 1]` of the maximum wheel speed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct MotorCommand {
+    pub left: f64,
+    pub right: f64,
+}
+
+impl MotorCommand {
+    pub const STOP: MotorCommand = MotorCommand { left: 0.0, right: 0.0 };
+
+    /// Clamps both speeds into `[0, 1]`; NaN becomes 0 (a robot with a broken
+    /// command stands still rather than poisoning the physics).
+    pub fn sanitized(self) -> Self {
+        let fix = |v: f64| if v.is_nan() { 0.0 } else { v.clamp(0.0, 1.0) };
+        MotorCommand { left: fix(self.left), right: fix(self.right) }
+    }
+}
+
+/// A robot's brain: sensor readings in, motor command out, once per tick.
+pub trait Controller {
+    fn step(&mut self, sensors: &Sensors) -> MotorCommand;
+}
+
+impl<C: Controller + ?Sized> Controller for Box<C> {
+    fn step(&mut self, sensors: &Sensors) -> MotorCommand {
+        (**self).step(sensors)
+    }
+}

@@ -1,0 +1,317 @@
+//! The stepper: one evaluation of a swarm, tick by tick.
+
+use crate::config::{ConfigError, FitnessConfig, SimConfig};
+use crate::grid::Grid;
+use crate::light::{Light, light_reading};
+use crate::metrics::{EvaluationMetrics, MetricsConfig};
+use crate::physics::{self, Physics, Pose};
+use crate::rng::{EvaluationSeed, Stream};
+use kilobot_controller_node::{Controller, LUT_ROWS, MAX_MESSAGES, MotorCommand, Sensors, SituationIndex};
+use rand::{Rng, SeedableRng};
+use rand_distr::StandardNormal;
+use rand_pcg::Pcg64Mcg;
+use std::f64::consts::PI;
+
+/// The robots could not be placed without overlaps.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("could not place robot {placed} of {count} without overlap after {attempts} tries; use fewer robots or a larger arena")]
+pub struct PlacementError {
+    pub placed: usize,
+    pub count: usize,
+    pub attempts: usize,
+}
+
+/// The local performance P(k) = max_k * k^-alpha of row k (paper eq. 1b).
+pub fn local_performance(row: usize, cfg: &FitnessConfig) -> f64 {
+    cfg.max_k * (row as f64).powf(-cfg.alpha)
+}
+
+/// What one evaluation produced.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EvaluationOutcome {
+    /// Individual fitness Fe of each robot (paper eq. 1a).
+    pub fitness: Vec<f64>,
+    /// Where the swarm ended up.
+    pub metrics: EvaluationMetrics,
+}
+
+impl EvaluationOutcome {
+    /// Group performance: the sum of the individual fitnesses.
+    pub fn group_performance(&self) -> f64 {
+        self.fitness.iter().sum()
+    }
+}
+
+/// One simulated swarm, built once and reset for each evaluation.
+///
+/// Per tick the caller first calls [`Simulation::sense`] (the readings of
+/// this tick; the fitness of this tick is scored from them), then
+/// [`Simulation::step`] with one motor command per robot.
+pub struct Simulation {
+    cfg: SimConfig,
+    metrics_cfg: MetricsConfig,
+    index: SituationIndex,
+    /// P(k) for k = 1..=10, at `performance[k]`.
+    performance: [f64; LUT_ROWS + 1],
+    physics: Box<dyn Physics>,
+    grid: Grid,
+    poses: Vec<Pose>,
+    sensors: Vec<Sensors>,
+    rows: Vec<u8>,
+    fitness: Vec<f64>,
+    commands: Vec<MotorCommand>,
+    transmitters: Vec<u32>,
+    lights: Vec<Light>,
+    tick: u64,
+    sensed: bool,
+    light_rng: Pcg64Mcg,
+    distance_rng: Pcg64Mcg,
+    comm_rng: Pcg64Mcg,
+}
+
+impl Simulation {
+    /// Builds the world for `cfg`. The fitness is scored with `index`, the
+    /// situation index of the experiment's setting, from the delivered readings.
+    pub fn new(
+        cfg: SimConfig,
+        metrics_cfg: MetricsConfig,
+        index: SituationIndex,
+        fitness: FitnessConfig,
+    ) -> Result<Simulation, ConfigError> {
+        cfg.validate()?;
+        metrics_cfg.validate().map_err(|e| e.within("metrics"))?;
+        fitness.validate().map_err(|e| e.within("fitness"))?;
+        let mut performance = [0.0; LUT_ROWS + 1];
+        for (k, p) in performance.iter_mut().enumerate().skip(1) {
+            *p = local_performance(k, &fitness);
+        }
+        let n = cfg.robots.count;
+        let cell = (cfg.comm.range_mm / 1000.0).max(2.0 * cfg.robots.radius_m);
+        Ok(Simulation {
+            physics: physics::backend(&cfg),
+            grid: Grid::new(cfg.arena.size_m, cell),
+            poses: vec![Pose::default(); n],
+            sensors: vec![Sensors::alone(0.0); n],
+            rows: vec![LUT_ROWS as u8; n],
+            fitness: vec![0.0; n],
+            commands: vec![MotorCommand::STOP; n],
+            transmitters: vec![0; n],
+            lights: Vec::with_capacity(cfg.scenario.light_count()),
+            tick: 0,
+            sensed: false,
+            light_rng: Pcg64Mcg::seed_from_u64(0),
+            distance_rng: Pcg64Mcg::seed_from_u64(0),
+            comm_rng: Pcg64Mcg::seed_from_u64(0),
+            cfg,
+            metrics_cfg,
+            index,
+            performance,
+        })
+    }
+
+    pub fn config(&self) -> &SimConfig {
+        &self.cfg
+    }
+
+    pub fn robot_count(&self) -> usize {
+        self.poses.len()
+    }
+
+    /// Starts a new evaluation: random non-overlapping placement and headings,
+    /// fitness zeroed, tick 0, noise streams reseeded from `seed`.
+    pub fn reset(&mut self, seed: EvaluationSeed) -> Result<(), PlacementError> {
+        let mut rng = Pcg64Mcg::seed_from_u64(seed.stream(Stream::Placement));
+        place(&mut self.poses, self.cfg.arena.size_m, self.cfg.robots.radius_m, &mut rng)?;
+        self.physics.reset(&self.poses);
+        self.light_rng = Pcg64Mcg::seed_from_u64(seed.stream(Stream::LightNoise));
+        self.distance_rng = Pcg64Mcg::seed_from_u64(seed.stream(Stream::DistanceNoise));
+        self.comm_rng = Pcg64Mcg::seed_from_u64(seed.stream(Stream::Comm));
+        self.fitness.iter_mut().for_each(|f| *f = 0.0);
+        self.tick = 0;
+        self.sensed = false;
+        self.update_lights();
+        Ok(())
+    }
+
+    fn update_lights(&mut self) {
+        self.cfg.scenario.lights_at(self.tick, self.cfg.ticks, &mut self.lights);
+    }
+
+    /// The readings of the current tick, computed once per tick; computing
+    /// them scores this tick's fitness.
+    pub fn sense(&mut self) -> &[Sensors] {
+        if !self.sensed {
+            self.compute_sensors();
+            self.sensed = true;
+        }
+        &self.sensors
+    }
+
+    /// Applies one command per robot (clamped to `[0, 1]`, NaN as 0) and advances one tick.
+    ///
+    /// # Panics
+    /// If `commands` does not hold exactly one command per robot.
+    pub fn step(&mut self, commands: &[MotorCommand]) {
+        assert_eq!(commands.len(), self.poses.len(), "one motor command per robot");
+        self.sense();
+        for (dst, src) in self.commands.iter_mut().zip(commands) {
+            *dst = src.sanitized();
+        }
+        self.physics.step(&self.commands, &mut self.poses);
+        self.tick += 1;
+        self.sensed = false;
+        self.update_lights();
+    }
+
+    /// Runs a whole evaluation (from the current state to `ticks`) with one
+    /// controller per robot and returns the fitness and the end metrics.
+    pub fn run<C: Controller>(&mut self, controllers: &mut [C]) -> EvaluationOutcome {
+        assert_eq!(controllers.len(), self.poses.len(), "one controller per robot");
+        let mut commands = vec![MotorCommand::STOP; controllers.len()];
+        while self.tick < self.cfg.ticks {
+            let sensors = self.sense();
+            for ((c, s), cmd) in controllers.iter_mut().zip(sensors).zip(commands.iter_mut()) {
+                *cmd = c.step(s);
+            }
+            self.step(&commands);
+        }
+        self.outcome()
+    }
+
+    /// Fitness so far and the metrics of the current state.
+    pub fn outcome(&self) -> EvaluationOutcome {
+        EvaluationOutcome { fitness: self.fitness.clone(), metrics: self.metrics() }
+    }
+
+    pub fn metrics(&self) -> EvaluationMetrics {
+        EvaluationMetrics::compute(&self.poses, &self.lights, self.index.task, &self.metrics_cfg, self.cfg.arena.size_m)
+    }
+
+    pub fn tick(&self) -> u64 {
+        self.tick
+    }
+
+    pub fn poses(&self) -> &[Pose] {
+        &self.poses
+    }
+
+    /// The lights of the current tick.
+    pub fn lights(&self) -> &[Light] {
+        &self.lights
+    }
+
+    /// Accumulated individual fitness of each robot.
+    pub fn fitness(&self) -> &[f64] {
+        &self.fitness
+    }
+
+    /// The situation row (1..=10) of each robot at the last sensed tick.
+    pub fn rows(&self) -> &[u8] {
+        &self.rows
+    }
+
+    fn compute_sensors(&mut self) {
+        let Simulation { cfg, grid, poses, sensors, rows, fitness, transmitters, lights, index, performance, .. } = self;
+        let range_m = cfg.comm.range_mm / 1000.0;
+        let range2 = range_m * range_m;
+        grid.rebuild(poses.iter().map(|p| (p.x, p.y)));
+        if cfg.comm.conflicts {
+            for (i, p) in poses.iter().enumerate() {
+                let mut k = 0;
+                grid.for_each_near(p.x, p.y, |j| {
+                    k += u32::from(j != i && dist2(p, &poses[j]) <= range2);
+                });
+                transmitters[i] = k;
+            }
+        }
+        let noise = &cfg.noise;
+        let (drop_p, conflicts, cap) = (cfg.comm.drop_probability, cfg.comm.conflicts, cfg.comm.max_messages);
+        for i in 0..poses.len() {
+            let p = poses[i];
+            let mut light = light_reading(&p, lights, &cfg.light);
+            if self.light_rng.random_bool(noise.light_probability) {
+                let a = noise.light_amplitude;
+                light = (light + self.light_rng.random_range(-a..=a)).clamp(0.0, 1.0);
+            }
+            // The nearest `cap` messages that get through, kept sorted by distance.
+            let mut heard = [f64::INFINITY; MAX_MESSAGES];
+            let comm_rng = &mut self.comm_rng;
+            grid.for_each_near(p.x, p.y, |j| {
+                if j == i {
+                    return;
+                }
+                let d2 = dist2(&p, &poses[j]);
+                if d2 > range2 || d2 >= heard[cap - 1] {
+                    // Out of range, or farther than all `cap` already heard: it
+                    // would not be among the nearest whether or not it got through.
+                    return;
+                }
+                if drop_p > 0.0 && comm_rng.random_bool(drop_p) {
+                    return;
+                }
+                if conflicts && !comm_rng.random_bool(1.0 / (transmitters[j] as f64 + 1.0)) {
+                    return;
+                }
+                let mut slot = cap - 1;
+                while slot > 0 && heard[slot - 1] > d2 {
+                    heard[slot] = heard[slot - 1];
+                    slot -= 1;
+                }
+                heard[slot] = d2;
+            });
+            let mut s = Sensors::alone(light);
+            for &d2 in heard[..cap].iter().take_while(|d| d.is_finite()) {
+                let noise_mm: f64 = self.distance_rng.sample(StandardNormal);
+                s.push_distance((d2.sqrt() * 1000.0 + noise.distance_sigma_mm * noise_mm).clamp(0.0, cfg.comm.range_mm));
+            }
+            sensors[i] = s;
+            let row = index.row(&s);
+            rows[i] = row as u8;
+            fitness[i] += performance[row];
+        }
+    }
+}
+
+fn dist2(a: &Pose, b: &Pose) -> f64 {
+    let (dx, dy) = (a.x - b.x, a.y - b.y);
+    dx * dx + dy * dy
+}
+
+/// Random sequential placement: uniform positions inside the walls, uniform
+/// headings, a position redrawn while it overlaps an earlier robot.
+fn place(poses: &mut [Pose], arena_m: f64, radius: f64, rng: &mut Pcg64Mcg) -> Result<(), PlacementError> {
+    const ATTEMPTS_PER_ROBOT: usize = 100_000;
+    let count = poses.len();
+    let lim = arena_m / 2.0 - radius;
+    let min2 = (2.0 * radius) * (2.0 * radius);
+    let cell = 2.0 * radius;
+    let dim = ((arena_m / cell).floor() as usize).max(1);
+    let cell_of = |v: f64| (((v + arena_m / 2.0) / arena_m * dim as f64).floor().max(0.0) as usize).min(dim - 1);
+    let mut cells: Vec<Vec<usize>> = vec![Vec::new(); dim * dim];
+    for placed in 0..count {
+        let mut attempts = 0;
+        loop {
+            if attempts == ATTEMPTS_PER_ROBOT {
+                return Err(PlacementError { placed, count, attempts });
+            }
+            attempts += 1;
+            let x = rng.random_range(-lim..=lim);
+            let y = rng.random_range(-lim..=lim);
+            let (cx, cy) = (cell_of(x), cell_of(y));
+            let overlaps = (cy.saturating_sub(1)..=(cy + 1).min(dim - 1)).any(|gy| {
+                (cx.saturating_sub(1)..=(cx + 1).min(dim - 1)).any(|gx| {
+                    cells[gy * dim + gx].iter().any(|&j| {
+                        let (dx, dy) = (poses[j].x - x, poses[j].y - y);
+                        dx * dx + dy * dy < min2
+                    })
+                })
+            });
+            if !overlaps {
+                poses[placed] = Pose { x, y, theta: rng.random_range(-PI..PI) };
+                cells[cy * dim + cx].push(placed);
+                break;
+            }
+        }
+    }
+    Ok(())
+}

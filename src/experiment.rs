@@ -1,0 +1,215 @@
+//! Experiment configuration: a preset or a user's YAML file, with CLI
+//! overrides, validated into a typed [`ExperimentConfig`].
+
+use crate::setting::Setting;
+use ga_node::GaParams;
+use kilobot_controller_node::{DistanceAggregate, GENOME_LEN, SituationIndex, Task};
+use kilobot_sim_node::{ConfigError, FitnessConfig, MetricsConfig, SimConfig};
+use serde::{Deserialize, Serialize};
+
+/// The shipped presets, one per experiment of the paper: (name, YAML text).
+pub const PRESETS: [(&str, &str); 4] = [
+    ("exp1a", include_str!("../presets/exp1a.yaml")),
+    ("exp1b", include_str!("../presets/exp1b.yaml")),
+    ("exp2a", include_str!("../presets/exp2a.yaml")),
+    ("exp2b", include_str!("../presets/exp2b.yaml")),
+];
+
+/// Whether the D letter of a setting decides the distance aggregate, or the
+/// config forces one (SPEC 9: the paper says Exp 2a/2b used the mean).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DistanceChoice {
+    /// Mean with D, sum without.
+    Auto,
+    Sum,
+    Mean,
+}
+
+/// The GA's operators (SPEC 7); the population is the robot count.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GaConfig {
+    /// Best individuals copied unchanged (1).
+    pub elites: usize,
+    /// Individuals per tournament (2: binary tournament).
+    pub tournament_size: usize,
+    /// Probability that a child is a single-point crossover (0.3).
+    pub crossover_rate: f64,
+    /// Per-gene mutation probability in settings with M (0.02).
+    pub mutation_rate: f64,
+}
+
+/// One experiment: everything needed to re-run it exactly.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExperimentConfig {
+    /// Short name, used for the default output folder.
+    pub name: String,
+    /// One line on what the experiment is.
+    #[serde(default)]
+    pub description: String,
+    /// positive (posP) or negative (negP) phototaxis.
+    pub task: Task,
+    /// Settings to run by default, by name (O, OM, ODM, N, NM, NDM, B...).
+    pub settings: Vec<String>,
+    /// Independent evolutionary runs per setting.
+    pub trials: usize,
+    /// Generations per run.
+    pub generations: usize,
+    /// Master seed; trial t of every setting uses the same trial seed.
+    pub seed: u64,
+    pub distance_aggregate: DistanceChoice,
+    pub sim: SimConfig,
+    pub metrics: MetricsConfig,
+    pub fitness: FitnessConfig,
+    pub ga: GaConfig,
+}
+
+/// Values given on the command line that replace the file's.
+#[derive(Clone, Debug, Default)]
+pub struct Overrides {
+    pub settings: Vec<String>,
+    pub trials: Option<usize>,
+    pub generations: Option<usize>,
+    pub ticks: Option<u64>,
+    pub robots: Option<usize>,
+    pub seed: Option<u64>,
+}
+
+/// Why a config could not be loaded.
+#[derive(Debug, thiserror::Error)]
+pub enum LoadError {
+    #[error("unknown preset '{0}' and no such file; the presets are {presets}", presets = preset_names().join(", "))]
+    UnknownPreset(String),
+    #[error("cannot read {path}: {source}")]
+    Read { path: String, source: std::io::Error },
+    #[error("{origin}: malformed config: {message}")]
+    Yaml { origin: String, message: String },
+    #[error("{0}")]
+    Invalid(#[from] ConfigError),
+}
+
+pub fn preset_names() -> Vec<&'static str> {
+    PRESETS.iter().map(|(n, _)| *n).collect()
+}
+
+fn check(ok: bool, field: &str, message: impl FnOnce() -> String) -> Result<(), ConfigError> {
+    if ok { Ok(()) } else { Err(ConfigError::new(field, message())) }
+}
+
+impl ExperimentConfig {
+    /// Loads a preset by name, or else a YAML file at that path.
+    pub fn load(preset_or_path: &str) -> Result<ExperimentConfig, LoadError> {
+        if let Some((_, text)) = PRESETS.iter().find(|(n, _)| *n == preset_or_path) {
+            return ExperimentConfig::from_yaml(text, &format!("preset {preset_or_path}"));
+        }
+        let path = std::path::Path::new(preset_or_path);
+        if !path.exists() {
+            return Err(LoadError::UnknownPreset(preset_or_path.to_string()));
+        }
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| LoadError::Read { path: preset_or_path.to_string(), source })?;
+        ExperimentConfig::from_yaml(&text, preset_or_path)
+    }
+
+    /// Parses and validates YAML text; `origin` names it in errors.
+    pub fn from_yaml(text: &str, origin: &str) -> Result<ExperimentConfig, LoadError> {
+        let cfg: ExperimentConfig = serde_yaml::from_str(text)
+            .map_err(|e| LoadError::Yaml { origin: origin.to_string(), message: e.to_string() })?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// The config as YAML, enough to re-run exactly.
+    pub fn to_yaml(&self) -> String {
+        serde_yaml::to_string(self).expect("an ExperimentConfig always serialises")
+    }
+
+    /// Applies command-line overrides, then validates again.
+    pub fn with_overrides(mut self, o: &Overrides) -> Result<ExperimentConfig, ConfigError> {
+        if !o.settings.is_empty() {
+            self.settings = o.settings.clone();
+        }
+        if let Some(v) = o.trials {
+            self.trials = v;
+        }
+        if let Some(v) = o.generations {
+            self.generations = v;
+        }
+        if let Some(v) = o.ticks {
+            self.sim.ticks = v;
+        }
+        if let Some(v) = o.robots {
+            self.sim.robots.count = v;
+        }
+        if let Some(v) = o.seed {
+            self.seed = v;
+        }
+        self.validate()?;
+        Ok(self)
+    }
+
+    /// Checks every field; the error names the first bad one and what is allowed.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        check(!self.settings.is_empty(), "settings", || "needs at least one setting, e.g. [N]".into())?;
+        for (i, s) in self.settings.iter().enumerate() {
+            s.parse::<Setting>().map_err(|m| ConfigError::new(format!("settings[{i}]"), m))?;
+        }
+        check(self.trials >= 1, "trials", || "must be at least 1".into())?;
+        check(self.generations >= 1, "generations", || "must be at least 1".into())?;
+        self.sim.validate().map_err(|e| e.within("sim"))?;
+        check(self.sim.robots.count >= 2, "sim.robots.count", || {
+            "must be at least 2: the GA population is one individual per robot".into()
+        })?;
+        self.metrics.validate().map_err(|e| e.within("metrics"))?;
+        self.fitness.validate().map_err(|e| e.within("fitness"))?;
+        self.ga_params(false).validate().map_err(|e| {
+            let msg = e.to_string();
+            let (field, rest) = msg.split_once(' ').unwrap_or(("ga", &msg));
+            ConfigError::new(field, rest.to_string())
+        })
+    }
+
+    /// The settings to run, parsed (validated before).
+    pub fn parsed_settings(&self) -> Vec<Setting> {
+        self.settings.iter().map(|s| s.parse().expect("settings are validated")).collect()
+    }
+
+    /// The situation index of `setting` under this experiment's task.
+    pub fn index(&self, setting: &Setting) -> SituationIndex {
+        let distance = match self.distance_aggregate {
+            DistanceChoice::Auto => setting.distance(),
+            DistanceChoice::Sum => DistanceAggregate::Sum,
+            DistanceChoice::Mean => DistanceAggregate::Mean,
+        };
+        SituationIndex { task: self.task, light: setting.light, distance, range_mm: self.sim.comm.range_mm }
+    }
+
+    /// The GA's parameters; mutation only where the setting has M.
+    pub fn ga_params(&self, mutation: bool) -> GaParams {
+        GaParams {
+            population: self.sim.robots.count,
+            genome_len: GENOME_LEN,
+            elites: self.ga.elites,
+            tournament_size: self.ga.tournament_size,
+            crossover_rate: self.ga.crossover_rate,
+            mutation_rate: if mutation { self.ga.mutation_rate } else { 0.0 },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_preset_loads_and_validates() {
+        for (name, _) in PRESETS {
+            let cfg = ExperimentConfig::load(name).unwrap();
+            assert_eq!(cfg.name, name);
+            let again = ExperimentConfig::from_yaml(&cfg.to_yaml(), "round trip").unwrap();
+            assert_eq!(again, cfg, "{name} survives a YAML round trip");
+        }
+    }
+}
