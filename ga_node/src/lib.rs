@@ -201,3 +201,82 @@ pub fn mutate<R: Rng>(genes: &mut [f64], rate: f64, rng: &mut R) {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn params() -> GaParams {
+        GaParams { population: 10, genome_len: 20, elites: 1, tournament_size: 2, crossover_rate: 0.3, mutation_rate: 0.02 }
+    }
+
+    #[test]
+    fn crossover_takes_a_before_the_cut_and_b_after() {
+        let a: Vec<f64> = (0..20).map(|i| i as f64 / 100.0).collect();
+        let b = vec![1.0; 20];
+        let mut child = Vec::new();
+        single_point_crossover(&a, &b, 5, &mut child);
+        assert_eq!(&child[..5], &[0.0, 0.01, 0.02, 0.03, 0.04]);
+        assert!(child[5..].iter().all(|&g| g == 1.0));
+        assert_eq!(child.len(), 20);
+    }
+
+    #[test]
+    fn mutation_rate_zero_changes_nothing_and_one_changes_every_gene() {
+        let mut rng = Pcg64::seed_from_u64(3);
+        let mut g = vec![2.0; 20]; // out of [0, 1] so that any redraw shows
+        mutate(&mut g, 0.0, &mut rng);
+        assert!(g.iter().all(|&x| x == 2.0));
+        mutate(&mut g, 1.0, &mut rng);
+        assert!(g.iter().all(|&x| (0.0..1.0).contains(&x)));
+    }
+
+    #[test]
+    fn tournament_of_everyone_picks_the_best_and_exclusion_is_honoured() {
+        let mut rng = Pcg64::seed_from_u64(1);
+        let f = [1.0, 5.0, 3.0, f64::NEG_INFINITY];
+        for _ in 0..20 {
+            assert_eq!(tournament(&f, 4, None, &mut rng), 1);
+            assert_eq!(tournament(&f, 3, Some(1), &mut rng), 2);
+            assert_ne!(tournament(&f, 1, Some(0), &mut rng), 0);
+        }
+    }
+
+    #[test]
+    fn nan_fitness_is_worst_and_the_elite_survives() {
+        let mut ga = Ga::new(params(), 9).unwrap();
+        let mut fitness = vec![f64::NAN; 10];
+        fitness[6] = 0.5;
+        fitness[2] = 0.1;
+        let best = ga.ask()[6].clone();
+        ga.tell(&fitness).unwrap();
+        assert_eq!(ga.ask()[0], best);
+        assert_eq!(ga.ask().len(), 10);
+        assert_eq!(ga.generation(), 1);
+    }
+
+    #[test]
+    fn wrong_fitness_count_and_bad_params_are_errors() {
+        let mut ga = Ga::new(params(), 1).unwrap();
+        assert_eq!(ga.tell(&[1.0; 3]), Err(GaError::FitnessCount { expected: 10, got: 3 }));
+        let bad = GaParams { tournament_size: 10, ..params() };
+        assert!(matches!(Ga::new(bad, 1), Err(GaError::Tournament { got: 10, max: 9 })));
+        let bad = GaParams { crossover_rate: 1.5, ..params() };
+        assert!(matches!(Ga::new(bad, 1), Err(GaError::Probability { name: "crossover_rate", .. })));
+        let bad = GaParams { elites: 10, ..params() };
+        assert!(Ga::new(bad, 1).is_err());
+    }
+
+    #[test]
+    fn same_seed_same_fitness_same_populations() {
+        let run = || {
+            let mut ga = Ga::new(params(), 42).unwrap();
+            for g in 0..5 {
+                let f: Vec<f64> = ga.ask().iter().map(|x| x.iter().sum::<f64>() + g as f64).collect();
+                ga.tell(&f).unwrap();
+            }
+            ga.ask().to_vec()
+        };
+        assert_eq!(run(), run());
+    }
+}

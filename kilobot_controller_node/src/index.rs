@@ -105,3 +105,70 @@ impl SituationIndex {
         if k.is_nan() { LUT_ROWS } else { k.clamp(1.0, bins) as usize }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    //! Index values worked out by hand from SPEC 5.
+    use super::*;
+
+    fn idx(task: Task, light: LightTerm, distance: DistanceAggregate) -> SituationIndex {
+        SituationIndex { task, light, distance, range_mm: 100.0 }
+    }
+
+    #[test]
+    fn normalised_positive_sum() {
+        // p = (30 + 40) + 100 (1 - 0.8) = 90; p_max = 4 * 100 + 100 = 500; floor(10 * 90 / 500) + 1 = 2
+        let i = idx(Task::Positive, LightTerm::Normalised, DistanceAggregate::Sum);
+        let s = Sensors::new(0.8, &[30.0, 40.0]);
+        assert!((i.value(&s) - 90.0).abs() < 1e-9);
+        assert_eq!(i.max_value(), 500.0);
+        assert_eq!(i.row(&s), 2);
+    }
+
+    #[test]
+    fn original_positive_alone_counts_the_range() {
+        // alone: distance term 100; p = 100 + (1 - 0.5) = 100.5; p_max = 401; 10 * 100.5 / 401 = 2.51 -> row 3
+        let i = idx(Task::Positive, LightTerm::Original, DistanceAggregate::Sum);
+        let s = Sensors::alone(0.5);
+        assert_eq!(i.value(&s), 100.5);
+        assert_eq!(i.max_value(), 401.0);
+        assert_eq!(i.row(&s), 3);
+    }
+
+    #[test]
+    fn normalised_negative_mean() {
+        // mean 60; light term 100 * 0.1 = 10, inverse 0.1; p = 60.1; p_max = 100 + 100; 3.005 -> row 4
+        let i = idx(Task::Negative, LightTerm::Normalised, DistanceAggregate::Mean);
+        let s = Sensors::new(0.9, &[50.0, 70.0]);
+        assert!((i.value(&s) - 60.1).abs() < 1e-9);
+        assert_eq!(i.max_value(), 200.0);
+        assert_eq!(i.row(&s), 4);
+    }
+
+    #[test]
+    fn negative_inverse_is_capped_at_100() {
+        // deficit 0.005 is floored to 0.01, inverse 100; p = 33 + 100 = 133; p_max = 500; 2.66 -> row 3
+        let i = idx(Task::Negative, LightTerm::Original, DistanceAggregate::Sum);
+        let s = Sensors::new(0.995, &[33.0]);
+        assert!((i.value(&s) - 133.0).abs() < 1e-9);
+        assert_eq!(i.row(&s), 3);
+    }
+
+    #[test]
+    fn worst_case_clamps_to_row_10_and_best_to_row_1() {
+        let i = idx(Task::Positive, LightTerm::Normalised, DistanceAggregate::Sum);
+        assert_eq!(i.row(&Sensors::new(0.0, &[100.0; 4])), 10); // p = p_max
+        assert_eq!(i.row(&Sensors::new(1.0, &[0.0])), 1); // p = 0
+        assert_eq!(i.row(&Sensors::new(f64::NAN, &[10.0])), 10);
+    }
+
+    #[test]
+    fn blind_ignores_the_light() {
+        // B, mean: p = 20 whatever the light; p_max = 100; floor(2) + 1 = 3
+        for task in [Task::Positive, Task::Negative] {
+            let i = idx(task, LightTerm::Blind, DistanceAggregate::Mean);
+            assert_eq!(i.row(&Sensors::new(0.1, &[20.0])), 3);
+            assert_eq!(i.row(&Sensors::new(0.9, &[20.0])), 3);
+        }
+    }
+}

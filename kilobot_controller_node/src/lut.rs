@@ -66,3 +66,41 @@ impl Controller for LutController {
         self.lut.row(self.index.row(sensors))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{DistanceAggregate, LightTerm, Task};
+
+    #[test]
+    fn genes_are_row_major_left_then_right() {
+        let genes: Vec<f64> = (0..GENOME_LEN).map(|g| g as f64 / 100.0).collect();
+        let lut = Lut::from_genes(&genes).unwrap();
+        assert_eq!(lut.row(1), MotorCommand { left: 0.0, right: 0.01 });
+        assert_eq!(lut.row(10), MotorCommand { left: 0.18, right: 0.19 });
+    }
+
+    #[test]
+    fn bad_gene_vectors_are_errors_not_panics() {
+        assert_eq!(Lut::from_genes(&[0.5; 19]), Err(LutError::WrongLength(19)));
+        let mut g = vec![0.5; GENOME_LEN];
+        g[7] = f64::NAN;
+        assert!(matches!(Lut::from_genes(&g), Err(LutError::OutOfRange { index: 7, .. })));
+        g[7] = 1.5;
+        assert!(matches!(Lut::from_genes(&g), Err(LutError::OutOfRange { index: 7, .. })));
+    }
+
+    #[test]
+    fn controller_drives_with_the_row_of_its_situation() {
+        let genes: Vec<f64> = (0..GENOME_LEN).map(|g| g as f64 / 100.0).collect();
+        let index = SituationIndex {
+            task: Task::Positive,
+            light: LightTerm::Normalised,
+            distance: DistanceAggregate::Sum,
+            range_mm: 100.0,
+        };
+        let mut c = LutController::new(Lut::from_genes(&genes).unwrap(), index);
+        // row 2 (see index tests): genes 2 and 3
+        assert_eq!(c.step(&Sensors::new(0.8, &[30.0, 40.0])), MotorCommand { left: 0.02, right: 0.03 });
+    }
+}

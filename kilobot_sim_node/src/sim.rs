@@ -315,3 +315,18 @@ fn place(poses: &mut [Pose], arena_m: f64, radius: f64, rng: &mut Pcg64Mcg) -> R
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn local_performance_is_the_power_law() {
+        let cfg = FitnessConfig { max_k: 20.0, alpha: 3.0 };
+        assert_eq!(local_performance(1, &cfg), 20.0);
+        assert_eq!(local_performance(2, &cfg), 2.5);
+        assert!((local_performance(10, &cfg) - 0.02).abs() < 1e-12);
+        let flat = FitnessConfig { max_k: 20.0, alpha: 0.0 };
+        assert_eq!(local_performance(7, &flat), 20.0);
+    }
+}
