@@ -41,7 +41,7 @@ sim:
   physics:
     backend: rapier2d     # physics engine
     substeps: 1           # physics steps per control tick
-    solver_iterations: 1  # rapier2d solver iterations per step (its default is 4)
+    solver_iterations: 2  # rapier2d solver iterations per step (its default is 4; BENCHMARKS.md)
 
 metrics:
   near_light_m: 0.2       # positive phototaxis: robot within this of the nearest light that is on

@@ -127,7 +127,7 @@ pub struct PhysicsConfig {
     pub backend: PhysicsBackend,
     /// Physics steps per control tick (1).
     pub substeps: usize,
-    /// rapier2d solver iterations per step (1; rapier's default is 4).
+    /// rapier2d solver iterations per step (2; rapier's default is 4).
     pub solver_iterations: usize,
 }
 
