@@ -1,0 +1,126 @@
+//! The `kilobots` binary as a user runs it: a small evolve run leaves its
+//! outputs, the same run with other `--jobs` writes the same bytes, and bad
+//! input gets one clear line, exit code 2, and nothing written.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn kilobots(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_kilobots")).args(args).output().expect("the kilobots binary runs")
+}
+
+fn small_run(out: &Path, jobs: &str) -> Output {
+    kilobots(&[
+        "evolve", "exp1a", "--setting", "N,O", "--trials", "2", "--generations", "3", "--ticks", "200", "--robots", "12",
+        "--seed", "3", "--jobs", jobs, "--out", out.to_str().unwrap(),
+    ])
+}
+
+#[test]
+fn evolve_writes_config_csv_populations_and_figures() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let o = small_run(&out, "2");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(out.join("generations.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "setting,trial,generation,group_performance,best_fitness,mean_fitness,mean_left,mean_right,mean_light_distance_m,phototaxis_fraction,clusters,largest_cluster_fraction"
+    );
+    assert_eq!(lines.count(), 2 * 2 * 3);
+    for f in ["N_trial00.json", "N_trial01.json", "O_trial00.json", "O_trial01.json"] {
+        let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("populations").join(f)).unwrap()).unwrap();
+        let pop = json["final_population"].as_array().unwrap();
+        assert_eq!(pop.len(), 12, "{f}: one individual per robot");
+        assert_eq!(pop[0]["genes"].as_array().unwrap().len(), 20);
+    }
+    assert!(out.join("figures/group_performance.svg").exists());
+
+    // The written config re-runs to the same results.
+    let again = dir.path().join("again");
+    let o = kilobots(&["evolve", out.join("config.yaml").to_str().unwrap(), "--jobs", "1", "--out", again.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(csv, std::fs::read_to_string(again.join("generations.csv")).unwrap());
+}
+
+#[test]
+fn jobs_do_not_change_the_bytes() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    assert!(small_run(&a, "1").status.success());
+    assert!(small_run(&b, "2").status.success());
+    let read = |p: &Path| std::fs::read(p.join("generations.csv")).unwrap();
+    assert_eq!(read(&a), read(&b));
+}
+
+#[test]
+fn presets_lists_every_preset_and_setting() {
+    let o = kilobots(&["presets"]);
+    assert!(o.status.success());
+    let text = String::from_utf8_lossy(&o.stdout);
+    for name in ["exp1a", "exp1b", "exp2a", "exp2b", "O, OM, ODM, N, NM, NDM"] {
+        assert!(text.contains(name), "{name} missing from:\n{text}");
+    }
+}
+
+/// Runs `args` (with an --out inside a fresh folder), expects exit code 2,
+/// one error line naming `needle`, and no output folder.
+fn refused(args: &[&str], needle: &str) {
+    refused_with(args, needle, true)
+}
+
+/// As [`refused`], for argument errors that clap reports: its first line
+/// names the argument, then it adds a usage hint.
+fn refused_by_clap(args: &[&str], needle: &str) {
+    refused_with(args, needle, false)
+}
+
+fn refused_with(args: &[&str], needle: &str, one_line: bool) {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let mut all: Vec<&str> = args.to_vec();
+    all.extend(["--out", out.to_str().unwrap()]);
+    let o = kilobots(&all);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+    assert!(err.lines().next().unwrap_or("").contains(needle), "{args:?}: expected '{needle}' in the first line of: {err}");
+    if one_line {
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: one line expected, got: {err}");
+    }
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(!out.exists(), "{args:?}: something was written");
+}
+
+fn config_with(replace: &str, with: &str) -> tempfile::NamedTempFile {
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/presets/exp1a.yaml")).unwrap();
+    assert!(text.contains(replace), "preset has no '{replace}'");
+    let f = tempfile::Builder::new().suffix(".yaml").tempfile().unwrap();
+    std::fs::write(f.path(), text.replacen(replace, with, 1)).unwrap();
+    f
+}
+
+#[test]
+fn bad_input_is_one_clear_line_and_exit_code_2() {
+    refused(&["evolve", "exp9"], "unknown preset 'exp9'");
+    refused(&["evolve", "exp1a", "--setting", "X"], "unknown setting 'X'");
+    refused(&["evolve", "exp1a", "--robots", "5000"], "sim.robots.count: must be between 1 and");
+    refused(&["evolve", "exp1a", "--ticks", "0"], "sim.ticks: must be at least 1");
+    refused(&["evolve", "exp1a", "--generations", "0"], "generations: must be at least 1");
+    refused(&["evolve", "exp1a", "--jobs", "0"], "--jobs");
+    refused_by_clap(&["evolve", "exp1a", "--trials=-1"], "--trials");
+    refused_by_clap(&["evolve", "exp1a", "--robots", "many"], "--robots");
+
+    let f = config_with("crossover_rate: 0.3", "crossover_rate: 1.5");
+    refused(&["evolve", f.path().to_str().unwrap()], "ga.crossover_rate");
+    let f = config_with("light_probability: 0.2", "light_probability: 1.2");
+    refused(&["evolve", f.path().to_str().unwrap()], "sim.noise.light_probability: must be a probability in [0, 1]");
+    let f = config_with("distance_sigma_mm: 1.0", "distance_sigma_mm: -1.0");
+    refused(&["evolve", f.path().to_str().unwrap()], "sim.noise.distance_sigma_mm");
+    let f = config_with("kind: centre", "kind: disco");
+    refused(&["evolve", f.path().to_str().unwrap()], "unknown variant `disco`");
+    let f = config_with("seed: 1 ", "seed: [1 ");
+    refused(&["evolve", f.path().to_str().unwrap()], "malformed config");
+    let f = config_with("trials: 10 ", "trails: 10 ");
+    refused(&["evolve", f.path().to_str().unwrap()], "unknown field `trails`");
+}
