@@ -1,3 +1,8 @@
+//! How deep do robots overlap in a crowd? 3000 ticks of exp1a with every
+//! robot driving at nearly full speed (rows (1.0, 0.97)), reporting the worst
+//! robot-robot overlap and wall penetration seen.
+//!
+//!     cargo run --release --example overlap_probe -- ROBOTS SOLVER_ITERATIONS
 use kilobot_controller_node::{Lut, LutController};
 use kilobot_sim_node::{EvaluationSeed, Simulation};
 use kilobots::{ExperimentConfig, Setting};
