@@ -99,10 +99,12 @@ impl SituationIndex {
     /// getIndex: the 1-based LUT row, `clamp(floor(10 p / p_max) + 1, 1, 10)`.
     /// A NaN value maps to row 10 (the worst situation).
     pub fn row(&self, sensors: &Sensors) -> usize {
-        let p = self.value(sensors);
-        let bins = LUT_ROWS as f64;
-        let k = (bins * p / self.max_value()).floor() + 1.0;
-        if k.is_nan() { LUT_ROWS } else { k.clamp(1.0, bins) as usize }
+        let bin = LUT_ROWS as f64 * self.value(sensors) / self.max_value();
+        if bin.is_nan() {
+            return LUT_ROWS;
+        }
+        // p >= 0, so truncation is floor (and saturates below 0 to 0).
+        ((bin as usize) + 1).min(LUT_ROWS)
     }
 }
 

@@ -118,6 +118,8 @@ pub struct CommConfig {
 pub enum PhysicsBackend {
     /// rapier2d rigid bodies with contacts.
     Rapier2d,
+    /// Exact differential drive plus push-apart passes over a grid (Kilombo-style).
+    Kinematic,
 }
 
 /// Physics engine settings.
@@ -127,7 +129,8 @@ pub struct PhysicsConfig {
     pub backend: PhysicsBackend,
     /// Physics steps per control tick (1).
     pub substeps: usize,
-    /// rapier2d solver iterations per step (2; rapier's default is 4).
+    /// rapier2d: solver iterations per step (2; rapier's default is 4).
+    /// kinematic: push-apart passes per step.
     pub solver_iterations: usize,
 }
 

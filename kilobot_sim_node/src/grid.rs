@@ -5,7 +5,7 @@
 /// reuses its buffers (no allocation once warm).
 #[derive(Clone, Debug)]
 pub(crate) struct Grid {
-    cell_m: f64,
+    inv_cell: f64,
     half: f64,
     dim: usize,
     cell_start: Vec<u32>,
@@ -16,9 +16,14 @@ pub(crate) struct Grid {
 impl Grid {
     /// A grid over a square arena of side `arena_m` whose cells are at least `min_cell_m` wide.
     pub(crate) fn new(arena_m: f64, min_cell_m: f64) -> Grid {
-        let dim = ((arena_m / min_cell_m).floor() as usize).clamp(1, 4096);
+        Grid::with_dim(arena_m, (arena_m / min_cell_m).floor() as usize)
+    }
+
+    /// A grid of `dim` x `dim` cells (clamped to 1..=4096) over a square arena of side `arena_m`.
+    pub(crate) fn with_dim(arena_m: f64, dim: usize) -> Grid {
+        let dim = dim.clamp(1, 4096);
         Grid {
-            cell_m: arena_m / dim as f64,
+            inv_cell: dim as f64 / arena_m,
             half: arena_m / 2.0,
             dim,
             cell_start: vec![0; dim * dim + 1],
@@ -27,8 +32,11 @@ impl Grid {
         }
     }
 
+    /// The cell column (or row) of coordinate `v`, clamped into the grid.
+    /// `as usize` truncates, which is floor for the non-negative values it
+    /// keeps (negative and NaN become 0), and avoids a libm call per robot.
     fn coord(&self, v: f64) -> usize {
-        (((v + self.half) / self.cell_m).floor().max(0.0) as usize).min(self.dim - 1)
+        (((v + self.half) * self.inv_cell) as usize).min(self.dim - 1)
     }
 
     /// Re-buckets all robots at `positions`.

@@ -25,7 +25,7 @@ pub use config::{
 };
 pub use light::{Light, light_reading};
 pub use metrics::{EvaluationMetrics, MetricsConfig, cluster_sizes};
-pub use physics::{Physics, Pose, RapierPhysics};
+pub use physics::{KinematicPhysics, Physics, Pose, RapierPhysics};
 pub use rng::{EvaluationSeed, Stream, stream_seed};
 pub use scenario::Scenario;
 pub use sim::{EvaluationOutcome, PlacementError, Simulation, local_performance};

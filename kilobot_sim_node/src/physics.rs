@@ -5,6 +5,7 @@
 //! backend.
 
 use crate::config::{PhysicsBackend, SimConfig};
+use crate::grid::Grid;
 use kilobot_controller_node::MotorCommand;
 use rapier2d::prelude::*;
 
@@ -29,6 +30,7 @@ pub trait Physics: Send {
 pub fn backend(cfg: &SimConfig) -> Box<dyn Physics> {
     match cfg.physics.backend {
         PhysicsBackend::Rapier2d => Box::new(RapierPhysics::new(cfg)),
+        PhysicsBackend::Kinematic => Box::new(KinematicPhysics::new(cfg)),
     }
 }
 
@@ -125,6 +127,152 @@ impl Physics for RapierPhysics {
             let body = &self.world.bodies[handle];
             let t = body.translation();
             *pose = Pose { x: t.x as f64, y: t.y as f64, theta: body.rotation().angle() as f64 };
+        }
+    }
+}
+
+/// A kinematic backend in the manner of Kilombo and ARGoS's point-mass
+/// engine: the differential drive moves each robot exactly, then a few
+/// Gauss-Seidel passes push overlapping pairs apart along their centre line
+/// (each by half the overlap) and clamp robots inside the walls. Pairs come
+/// from a uniform grid with cells one diameter wide, so the cost is linear in
+/// the number of robots. Deterministic: robots and pairs are visited in index order.
+pub struct KinematicPhysics {
+    poses: Vec<Pose>,
+    /// (cos, sin) of each heading, kept beside theta so that a step needs no
+    /// trigonometric call (they were 13% of a tick).
+    headings: Vec<(f64, f64)>,
+    grid: Grid,
+    half: f64,
+    radius: f64,
+    wheelbase: f64,
+    max_speed: f64,
+    dt: f64,
+    substeps: usize,
+    passes: usize,
+}
+
+/// About 4 cells per robot (measured best of 0.5 to 100 at 50 robots), but
+/// none narrower than a diameter, so that the 3x3 cells around a robot hold
+/// every robot touching it.
+fn kinematic_grid(cfg: &SimConfig) -> Grid {
+    let cells_per_robot = 4.0;
+    let by_count = (cells_per_robot * cfg.robots.count as f64).sqrt().ceil() as usize;
+    let by_size = (cfg.arena.size_m / (2.0 * cfg.robots.radius_m)).floor() as usize;
+    Grid::with_dim(cfg.arena.size_m, by_count.min(by_size))
+}
+
+impl KinematicPhysics {
+    pub fn new(cfg: &SimConfig) -> KinematicPhysics {
+        let r = cfg.robots.radius_m;
+        KinematicPhysics {
+            poses: Vec::new(),
+            headings: Vec::new(),
+            grid: kinematic_grid(cfg),
+            half: cfg.arena.size_m / 2.0,
+            radius: r,
+            wheelbase: cfg.robots.wheelbase_m,
+            max_speed: cfg.robots.max_speed_m_s,
+            dt: cfg.tick_s / cfg.physics.substeps as f64,
+            substeps: cfg.physics.substeps,
+            passes: cfg.physics.solver_iterations,
+        }
+    }
+
+    fn separate(&mut self) {
+        let KinematicPhysics { poses, grid, radius, half, .. } = self;
+        let min = 2.0 * *radius;
+        let min2 = min * min;
+        grid.rebuild(poses.iter().map(|p| (p.x, p.y)));
+        for i in 0..poses.len() {
+            let (xi, yi) = (poses[i].x, poses[i].y);
+            grid.for_each_near(xi, yi, |j| {
+                if j <= i {
+                    return;
+                }
+                let (dx, dy) = (poses[j].x - poses[i].x, poses[j].y - poses[i].y);
+                let d2 = dx * dx + dy * dy;
+                if d2 >= min2 {
+                    return;
+                }
+                let d = d2.sqrt();
+                // Coincident centres: push apart along x, lower index to the left.
+                let (ux, uy) = if d > 1e-12 { (dx / d, dy / d) } else { (1.0, 0.0) };
+                let push = 0.5 * (min - d);
+                poses[i].x -= push * ux;
+                poses[i].y -= push * uy;
+                poses[j].x += push * ux;
+                poses[j].y += push * uy;
+            });
+        }
+        let lim = *half - *radius;
+        for p in poses.iter_mut() {
+            p.x = p.x.clamp(-lim, lim);
+            p.y = p.y.clamp(-lim, lim);
+        }
+    }
+}
+
+impl Physics for KinematicPhysics {
+    fn reset(&mut self, poses: &[Pose]) {
+        self.poses.clear();
+        self.poses.extend_from_slice(poses);
+        self.headings.clear();
+        self.headings.extend(poses.iter().map(|p| (p.theta.cos(), p.theta.sin())));
+    }
+
+    fn step(&mut self, commands: &[MotorCommand], poses: &mut [Pose]) {
+        use std::f64::consts::PI;
+        for _ in 0..self.substeps {
+            for ((p, h), cmd) in self.poses.iter_mut().zip(self.headings.iter_mut()).zip(commands) {
+                let (v, w) = drive(cmd, self.max_speed, self.wheelbase);
+                // Midpoint rule: translate along the heading turned by half
+                // this step's rotation, then turn the rest of the way.
+                let (c, s) = small_angle_cos_sin(0.5 * w * self.dt);
+                let mid = (h.0 * c - h.1 * s, h.0 * s + h.1 * c);
+                p.x += v * mid.0 * self.dt;
+                p.y += v * mid.1 * self.dt;
+                let turned = (mid.0 * c - mid.1 * s, mid.0 * s + mid.1 * c);
+                // Renormalise (one Newton step towards length 1) so rounding cannot drift.
+                let k = 1.5 - 0.5 * (turned.0 * turned.0 + turned.1 * turned.1);
+                *h = (turned.0 * k, turned.1 * k);
+                p.theta += w * self.dt;
+                if p.theta > PI {
+                    p.theta -= 2.0 * PI;
+                } else if p.theta <= -PI {
+                    p.theta += 2.0 * PI;
+                }
+            }
+            for _ in 0..self.passes {
+                self.separate();
+            }
+        }
+        poses.copy_from_slice(&self.poses);
+    }
+}
+
+/// cos and sin of an angle, by Taylor series for the small angles one step
+/// turns (|a| <= 0.1 rad: error below 1e-14), by libm otherwise.
+fn small_angle_cos_sin(a: f64) -> (f64, f64) {
+    if a.abs() > 0.1 {
+        return (a.cos(), a.sin());
+    }
+    let a2 = a * a;
+    let cos = 1.0 - a2 / 2.0 * (1.0 - a2 / 12.0 * (1.0 - a2 / 30.0 * (1.0 - a2 / 56.0)));
+    let sin = a * (1.0 - a2 / 6.0 * (1.0 - a2 / 20.0 * (1.0 - a2 / 42.0 * (1.0 - a2 / 72.0))));
+    (cos, sin)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn small_angle_series_matches_libm() {
+        for i in -200..=200 {
+            let a = i as f64 * 0.0007;
+            let (c, s) = small_angle_cos_sin(a);
+            assert!((c - a.cos()).abs() < 1e-14 && (s - a.sin()).abs() < 1e-14, "{a}");
         }
     }
 }
