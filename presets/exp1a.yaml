@@ -9,6 +9,8 @@ trials: 10                # independent evolutionary runs per setting
 generations: 150          # generations per run
 seed: 1                   # master seed; trial t uses the same seed in every setting
 distance_aggregate: auto  # auto (D letter decides: mean with D, sum without) | sum | mean
+evaluation: heterogeneous # heterogeneous (paper: robot i runs individual i) | clonal (SPEC 10)
+evaluations_per_generation: 1  # placements per generation, fitness averaged (SPEC 10)
 
 sim:
   arena:
@@ -39,9 +41,9 @@ sim:
     conflicts: false      # ARGoS conflict model; off (SPEC 4 explains)
     drop_probability: 0.0 # independent loss of each received message
   physics:
-    backend: rapier2d     # physics engine
+    backend: kinematic    # kinematic (push-apart, fast) | rapier2d (rigid bodies); they agree, see BENCHMARKS.md
     substeps: 1           # physics steps per control tick
-    solver_iterations: 2  # rapier2d solver iterations per step (its default is 4; BENCHMARKS.md)
+    solver_iterations: 2  # rapier2d: solver iterations per step (its default is 4); kinematic: push-apart passes
 
 metrics:
   near_light_m: 0.2       # positive phototaxis: robot within this of the nearest light that is on

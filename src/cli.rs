@@ -1,7 +1,8 @@
 //! The `kilobots` command line.
 
 use crate::evolve::{self, GenerationRecord, Progress, TrialResult};
-use crate::experiment::{ExperimentConfig, Overrides, PRESETS};
+use crate::experiment::{EvaluationMode, ExperimentConfig, Overrides, PRESETS};
+use kilobot_sim_node::PhysicsBackend;
 use crate::output;
 use crate::setting::PAPER_SETTINGS;
 use clap::{Parser, Subcommand};
@@ -51,6 +52,33 @@ pub struct EvolveArgs {
     /// Master seed.
     #[arg(long)]
     pub seed: Option<u64>,
+    /// Physics backend: kinematic or rapier2d.
+    #[arg(long, value_parser = parse_backend)]
+    pub physics: Option<PhysicsBackend>,
+    /// heterogeneous (the paper) or clonal (every robot runs the individual scored).
+    #[arg(long)]
+    pub evaluation: Option<EvaluationMode>,
+    /// Placements per generation, fitness averaged.
+    #[arg(long)]
+    pub evaluations_per_generation: Option<usize>,
+    /// Individuals per tournament.
+    #[arg(long)]
+    pub tournament_size: Option<usize>,
+    /// Individuals copied unchanged into the next generation.
+    #[arg(long)]
+    pub elites: Option<usize>,
+    /// Probability of single-point crossover per child.
+    #[arg(long)]
+    pub crossover_rate: Option<f64>,
+    /// Per-gene mutation probability (settings with M).
+    #[arg(long)]
+    pub mutation_rate: Option<f64>,
+    /// Exponent of the local performance P(k) = max_k k^-alpha.
+    #[arg(long)]
+    pub alpha: Option<f64>,
+    /// P(1), the local performance of the best row.
+    #[arg(long)]
+    pub max_k: Option<f64>,
     /// Parallel trials (default: all cores).
     #[arg(long, short = 'j')]
     pub jobs: Option<usize>,
@@ -60,6 +88,14 @@ pub struct EvolveArgs {
     /// No progress output.
     #[arg(long, short = 'q')]
     pub quiet: bool,
+}
+
+fn parse_backend(s: &str) -> Result<PhysicsBackend, String> {
+    match s {
+        "kinematic" => Ok(PhysicsBackend::Kinematic),
+        "rapier2d" => Ok(PhysicsBackend::Rapier2d),
+        _ => Err(format!("unknown physics backend '{s}': kinematic or rapier2d")),
+    }
 }
 
 /// Exit code of a bad config or argument (as clap uses for bad arguments).
@@ -107,6 +143,15 @@ fn evolve(args: EvolveArgs) -> ExitCode {
         ticks: args.ticks,
         robots: args.robots,
         seed: args.seed,
+        physics: args.physics,
+        evaluation: args.evaluation,
+        evaluations_per_generation: args.evaluations_per_generation,
+        tournament_size: args.tournament_size,
+        elites: args.elites,
+        crossover_rate: args.crossover_rate,
+        mutation_rate: args.mutation_rate,
+        alpha: args.alpha,
+        max_k: args.max_k,
     };
     let cfg = match cfg.with_overrides(&overrides) {
         Ok(c) => c,
@@ -124,15 +169,19 @@ fn evolve(args: EvolveArgs) -> ExitCode {
 
     let settings = cfg.settings.join(",");
     let total_trials = cfg.settings.len() * cfg.trials;
-    let robot_ticks = total_trials as f64 * cfg.generations as f64 * cfg.sim.ticks as f64 * cfg.sim.robots.count as f64;
+    let evaluations = cfg.evaluations_per_generation
+        * if cfg.evaluation == EvaluationMode::Clonal { cfg.sim.robots.count } else { 1 };
+    let robot_ticks = (total_trials * cfg.generations * evaluations) as f64 * cfg.sim.ticks as f64 * cfg.sim.robots.count as f64;
     if !args.quiet {
         eprintln!(
-            "kilobots evolve {}: settings {settings}, {} trials x {} generations x {} ticks, {} robots, seed {}, {jobs} jobs -> {}",
+            "kilobots evolve {}: settings {settings}, {} trials x {} generations x {} evaluations x {} ticks, {} robots, {:?} physics, seed {}, {jobs} jobs -> {}",
             cfg.name,
             cfg.trials,
             cfg.generations,
+            evaluations,
             cfg.sim.ticks,
             cfg.sim.robots.count,
+            cfg.sim.physics.backend,
             cfg.seed,
             out.display()
         );

@@ -5,10 +5,12 @@ use crate::experiment::ExperimentConfig;
 use crate::setting::Setting;
 use ga_node::{Ga, GaError, Genome};
 use kilobot_controller_node::{LUT_ROWS, Lut, LutController, SituationIndex};
+use crate::experiment::EvaluationMode;
 use kilobot_sim_node::{
     ConfigError, EvaluationMetrics, EvaluationOutcome, EvaluationSeed, PlacementError, Simulation, Stream,
     stream_seed,
 };
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// What can stop an evolution run.
@@ -22,6 +24,30 @@ pub enum EvolveError {
     Placement(#[from] PlacementError),
     #[error("genome {index}: {source}")]
     Genome { index: usize, source: kilobot_controller_node::LutError },
+}
+
+/// Behavioural metrics averaged over the evaluations of one generation
+/// (exactly one evaluation's metrics with the paper's setup).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct MeanMetrics {
+    pub mean_light_distance_m: f64,
+    pub phototaxis_fraction: f64,
+    pub clusters: f64,
+    pub largest_cluster_fraction: f64,
+}
+
+impl MeanMetrics {
+    pub fn mean_of(all: &[EvaluationMetrics]) -> MeanMetrics {
+        let n = all.len().max(1) as f64;
+        let mut m = MeanMetrics::default();
+        for e in all {
+            m.mean_light_distance_m += e.mean_light_distance_m / n;
+            m.phototaxis_fraction += e.phototaxis_fraction / n;
+            m.clusters += e.clusters as f64 / n;
+            m.largest_cluster_fraction += e.largest_cluster_fraction / n;
+        }
+        m
+    }
 }
 
 /// One row of `generations.csv`: one generation of one trial of one setting.
@@ -39,7 +65,7 @@ pub struct GenerationRecord {
     /// Mean right motor speed over the population and the 10 rows.
     pub mean_right: f64,
     #[serde(flatten)]
-    pub metrics: EvaluationMetrics,
+    pub metrics: MeanMetrics,
 }
 
 /// The header of `generations.csv`, in column order.
@@ -134,6 +160,72 @@ fn mean_motor(population: &[Genome]) -> (f64, f64) {
     (l / n, r / n)
 }
 
+/// What one generation's evaluations gave: each individual's fitness and
+/// the behaviour averaged over the evaluations.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GenerationScore {
+    pub fitness: Vec<f64>,
+    pub metrics: MeanMetrics,
+}
+
+/// Evaluates one generation as the config says (SPEC 7, and SPEC 10's options):
+///
+/// - heterogeneous (the paper): robot i runs individual i; each of the K
+///   evaluations is a fresh placement; fitness is the mean over the K;
+/// - clonal: individual i is scored by K evaluations in which every robot
+///   runs it, fitness = mean group performance / robots. Every individual of
+///   a generation meets the same K placements (common random numbers).
+///
+/// Evaluation k of generation g is seeded (trial seed, g * K + k). The
+/// evaluations run in parallel on the current rayon pool and are gathered in
+/// order, so the result does not depend on the number of threads.
+pub fn score_generation(
+    cfg: &ExperimentConfig,
+    setting: &Setting,
+    population: &[Genome],
+    trial_seed: u64,
+    generation: usize,
+) -> Result<GenerationScore, EvolveError> {
+    let k = cfg.evaluations_per_generation;
+    let seed = |e: usize| EvaluationSeed { trial_seed, index: (generation * k + e) as u64 };
+    let n = population.len();
+    // Fails only on an invalid config; checked once here so that the
+    // per-thread evaluators below cannot fail.
+    Evaluator::new(cfg, setting)?;
+    let new_evaluator = || Evaluator::new(cfg, setting).expect("config validated above");
+    match cfg.evaluation {
+        EvaluationMode::Heterogeneous => {
+            let outcomes: Vec<EvaluationOutcome> = (0..k)
+                .into_par_iter()
+                .map_init(new_evaluator, |ev, e| ev.evaluate(population, seed(e)))
+                .collect::<Result<_, _>>()?;
+            let mut fitness = vec![0.0; n];
+            for o in &outcomes {
+                for (f, x) in fitness.iter_mut().zip(&o.fitness) {
+                    *f += x / k as f64;
+                }
+            }
+            let metrics: Vec<EvaluationMetrics> = outcomes.iter().map(|o| o.metrics).collect();
+            Ok(GenerationScore { fitness, metrics: MeanMetrics::mean_of(&metrics) })
+        }
+        EvaluationMode::Clonal => {
+            let outcomes: Vec<EvaluationOutcome> = (0..n * k)
+                .into_par_iter()
+                .map_init(new_evaluator, |ev, job| {
+                    let clones = vec![population[job / k].clone(); n];
+                    ev.evaluate(&clones, seed(job % k))
+                })
+                .collect::<Result<_, _>>()?;
+            let fitness = outcomes
+                .chunks(k)
+                .map(|runs| runs.iter().map(|o| o.group_performance() / n as f64).sum::<f64>() / k as f64)
+                .collect();
+            let metrics: Vec<EvaluationMetrics> = outcomes.iter().map(|o| o.metrics).collect();
+            Ok(GenerationScore { fitness, metrics: MeanMetrics::mean_of(&metrics) })
+        }
+    }
+}
+
 /// Runs one evolutionary trial; `on_generation` is called after each generation.
 pub fn run_trial(
     cfg: &ExperimentConfig,
@@ -143,7 +235,6 @@ pub fn run_trial(
 ) -> Result<TrialResult, EvolveError> {
     let seed = trial_seed(cfg.seed, trial);
     let mut ga = Ga::new(cfg.ga_params(setting.mutation), stream_seed(seed, Stream::Ga, 0))?;
-    let mut evaluator = Evaluator::new(cfg, setting)?;
     let mut generations = Vec::with_capacity(cfg.generations);
     let mut last_fitness = Vec::new();
     for generation in 0..cfg.generations {
@@ -151,10 +242,10 @@ pub fn run_trial(
             ga.tell(&last_fitness)?;
         }
         let population = ga.ask();
-        let outcome = evaluator.evaluate(population, EvaluationSeed { trial_seed: seed, index: generation as u64 })?;
+        let score = score_generation(cfg, setting, population, seed, generation)?;
         let (mean_left, mean_right) = mean_motor(population);
-        let fitness = &outcome.fitness;
-        let group = outcome.group_performance();
+        let fitness = &score.fitness;
+        let group: f64 = fitness.iter().sum();
         let record = GenerationRecord {
             setting: setting.to_string(),
             trial,
@@ -164,11 +255,11 @@ pub fn run_trial(
             mean_fitness: group / fitness.len() as f64,
             mean_left,
             mean_right,
-            metrics: outcome.metrics,
+            metrics: score.metrics,
         };
         on_generation(&record);
         generations.push(record);
-        last_fitness = outcome.fitness;
+        last_fitness = score.fitness;
     }
     let final_population = ga
         .ask()
@@ -189,11 +280,11 @@ pub trait Progress: Sync {
 pub struct Quiet;
 impl Progress for Quiet {}
 
-/// Runs every (setting, trial) of `cfg` on `jobs` threads. The results come
+/// Runs every (setting, trial) of `cfg` on `jobs` threads; with several
+/// evaluations per generation those run in parallel too. The results come
 /// back in (setting, trial) order whatever the thread timing, and each trial
 /// depends only on its own seed, so the output is the same for any `jobs`.
 pub fn run_experiment(cfg: &ExperimentConfig, jobs: usize, progress: &dyn Progress) -> Result<Vec<TrialResult>, EvolveError> {
-    use rayon::prelude::*;
     let work: Vec<(Setting, usize)> =
         cfg.parsed_settings().into_iter().flat_map(|s| (0..cfg.trials).map(move |t| (s, t))).collect();
     let pool = rayon::ThreadPoolBuilder::new()

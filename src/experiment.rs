@@ -4,7 +4,7 @@
 use crate::setting::Setting;
 use ga_node::GaParams;
 use kilobot_controller_node::{DistanceAggregate, GENOME_LEN, SituationIndex, Task};
-use kilobot_sim_node::{ConfigError, FitnessConfig, MetricsConfig, SimConfig};
+use kilobot_sim_node::{ConfigError, FitnessConfig, MetricsConfig, PhysicsBackend, SimConfig};
 use serde::{Deserialize, Serialize};
 
 /// The shipped presets, one per experiment of the paper: (name, YAML text).
@@ -24,6 +24,32 @@ pub enum DistanceChoice {
     Auto,
     Sum,
     Mean,
+}
+
+/// How a generation is evaluated (SPEC 10).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum EvaluationMode {
+    /// The paper: robot i runs individual i, all in one swarm.
+    #[default]
+    Heterogeneous,
+    /// Individual i is scored in a swarm where every robot runs it.
+    Clonal,
+}
+
+impl std::str::FromStr for EvaluationMode {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "heterogeneous" => Ok(EvaluationMode::Heterogeneous),
+            "clonal" => Ok(EvaluationMode::Clonal),
+            _ => Err(format!("unknown evaluation mode '{s}': heterogeneous or clonal")),
+        }
+    }
+}
+
+fn one() -> usize {
+    1
 }
 
 /// The GA's operators (SPEC 7); the population is the robot count.
@@ -60,6 +86,12 @@ pub struct ExperimentConfig {
     /// Master seed; trial t of every setting uses the same trial seed.
     pub seed: u64,
     pub distance_aggregate: DistanceChoice,
+    /// heterogeneous (paper) or clonal (SPEC 10).
+    #[serde(default)]
+    pub evaluation: EvaluationMode,
+    /// Independent placements per generation, fitness averaged (1).
+    #[serde(default = "one")]
+    pub evaluations_per_generation: usize,
     pub sim: SimConfig,
     pub metrics: MetricsConfig,
     pub fitness: FitnessConfig,
@@ -75,6 +107,15 @@ pub struct Overrides {
     pub ticks: Option<u64>,
     pub robots: Option<usize>,
     pub seed: Option<u64>,
+    pub physics: Option<PhysicsBackend>,
+    pub evaluation: Option<EvaluationMode>,
+    pub evaluations_per_generation: Option<usize>,
+    pub tournament_size: Option<usize>,
+    pub elites: Option<usize>,
+    pub crossover_rate: Option<f64>,
+    pub mutation_rate: Option<f64>,
+    pub alpha: Option<f64>,
+    pub max_k: Option<f64>,
 }
 
 /// Why a config could not be loaded.
@@ -146,6 +187,33 @@ impl ExperimentConfig {
         if let Some(v) = o.seed {
             self.seed = v;
         }
+        if let Some(v) = o.physics {
+            self.sim.physics.backend = v;
+        }
+        if let Some(v) = o.evaluation {
+            self.evaluation = v;
+        }
+        if let Some(v) = o.evaluations_per_generation {
+            self.evaluations_per_generation = v;
+        }
+        if let Some(v) = o.tournament_size {
+            self.ga.tournament_size = v;
+        }
+        if let Some(v) = o.elites {
+            self.ga.elites = v;
+        }
+        if let Some(v) = o.crossover_rate {
+            self.ga.crossover_rate = v;
+        }
+        if let Some(v) = o.mutation_rate {
+            self.ga.mutation_rate = v;
+        }
+        if let Some(v) = o.alpha {
+            self.fitness.alpha = v;
+        }
+        if let Some(v) = o.max_k {
+            self.fitness.max_k = v;
+        }
         self.validate()?;
         Ok(self)
     }
@@ -158,6 +226,9 @@ impl ExperimentConfig {
         }
         check(self.trials >= 1, "trials", || "must be at least 1".into())?;
         check(self.generations >= 1, "generations", || "must be at least 1".into())?;
+        check((1..=1000).contains(&self.evaluations_per_generation), "evaluations_per_generation", || {
+            format!("must be between 1 and 1000, got {}", self.evaluations_per_generation)
+        })?;
         self.sim.validate().map_err(|e| e.within("sim"))?;
         check(self.sim.robots.count >= 2, "sim.robots.count", || {
             "must be at least 2: the GA population is one individual per robot".into()

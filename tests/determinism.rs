@@ -16,6 +16,7 @@ fn small(seed: u64) -> ExperimentConfig {
         ticks: Some(300),
         robots: Some(20),
         seed: Some(seed),
+        ..Overrides::default()
     };
     ExperimentConfig::load("exp2a").unwrap().with_overrides(&o).unwrap()
 }

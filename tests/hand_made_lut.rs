@@ -4,7 +4,7 @@
 //! swarm within 0.2 m of the light; random LUTs do not.
 
 use kilobot_controller_node::{GENOME_LEN, Lut, LutController};
-use kilobot_sim_node::{EvaluationSeed, Simulation};
+use kilobot_sim_node::{EvaluationSeed, PhysicsBackend, Simulation};
 use kilobots::{ExperimentConfig, Setting};
 use rand::{Rng, SeedableRng};
 
@@ -13,8 +13,9 @@ pub fn hand_made_genes() -> Vec<f64> {
     (0..GENOME_LEN / 2).flat_map(|row| if row < 5 { [0.0, 0.0] } else { [1.0, 0.9] }).collect()
 }
 
-fn phototaxis_share(genes_for: impl Fn(usize) -> Vec<f64>, seed: u64) -> f64 {
-    let cfg = ExperimentConfig::load("exp1a").unwrap();
+fn phototaxis_share(backend: PhysicsBackend, genes_for: impl Fn(usize) -> Vec<f64>, seed: u64) -> f64 {
+    let mut cfg = ExperimentConfig::load("exp1a").unwrap();
+    cfg.sim.physics.backend = backend;
     let setting: Setting = "ND".parse().unwrap();
     let index = cfg.index(&setting);
     let mut sim = Simulation::new(cfg.sim.clone(), cfg.metrics.clone(), index, cfg.fitness.clone()).unwrap();
@@ -26,19 +27,25 @@ fn phototaxis_share(genes_for: impl Fn(usize) -> Vec<f64>, seed: u64) -> f64 {
 
 #[test]
 fn hand_made_lut_gathers_the_swarm_at_the_light_and_random_luts_do_not() {
+    for backend in [PhysicsBackend::Kinematic, PhysicsBackend::Rapier2d] {
+        check(backend);
+    }
+}
+
+fn check(backend: PhysicsBackend) {
     let mut hand = vec![];
     let mut random = vec![];
     for seed in 1..=4u64 {
-        hand.push(phototaxis_share(|_| hand_made_genes(), seed));
+        hand.push(phototaxis_share(backend, |_| hand_made_genes(), seed));
         let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
         let luts: Vec<Vec<f64>> = (0..50).map(|_| (0..GENOME_LEN).map(|_| rng.random::<f64>()).collect()).collect();
-        random.push(phototaxis_share(|i| luts[i].clone(), seed));
+        random.push(phototaxis_share(backend, |i| luts[i].clone(), seed));
     }
-    eprintln!("hand-made LUT phototaxis shares: {hand:?}; random LUTs: {random:?}");
+    eprintln!("{backend:?}: hand-made LUT phototaxis shares: {hand:?}; random LUTs: {random:?}");
     for (seed, share) in hand.iter().enumerate() {
-        assert!(*share >= 0.6, "seed {}: only {share} of robots within 0.2 m of the light with the hand-made LUT", seed + 1);
+        assert!(*share >= 0.6, "{backend:?} seed {}: only {share} of robots within 0.2 m of the light with the hand-made LUT", seed + 1);
     }
     for (seed, share) in random.iter().enumerate() {
-        assert!(*share <= 0.25, "seed {}: {share} of robots near the light with random LUTs", seed + 1);
+        assert!(*share <= 0.25, "{backend:?} seed {}: {share} of robots near the light with random LUTs", seed + 1);
     }
 }

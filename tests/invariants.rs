@@ -5,13 +5,14 @@
 
 use ga_node::{Ga, GaParams};
 use kilobot_controller_node::{Controller, GENOME_LEN, Lut, LutController, MotorCommand};
-use kilobot_sim_node::{EvaluationSeed, Scenario, Simulation};
+use kilobot_sim_node::{EvaluationSeed, PhysicsBackend, Scenario, Simulation};
 use kilobots::{ExperimentConfig, Setting};
 use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
 
 /// Deepest robot-robot overlap allowed: 2.5 mm, 7.5% of a Kilobot's diameter
-/// (rapier2d with 2 solver iterations measured about 1.1 mm worst case at 50 robots).
+/// (rapier2d with 2 solver iterations measured about 1.1 mm worst case at 50
+/// robots; the kinematic backend with 2 passes less).
 const OVERLAP_TOLERANCE_M: f64 = 0.0025;
 /// Deepest allowed wall penetration.
 const WALL_TOLERANCE_M: f64 = 0.0005;
@@ -39,6 +40,7 @@ proptest! {
         conflicts in any::<bool>(),
         drop in 0.0f64..0.5,
         fast in any::<bool>(),
+        rapier in any::<bool>(),
     ) {
         let mut cfg = ExperimentConfig::load(if negative { "exp1b" } else { "exp1a" }).unwrap();
         cfg.sim.arena.size_m = arena;
@@ -47,6 +49,7 @@ proptest! {
         cfg.sim.scenario = scenario(kind);
         cfg.sim.comm.conflicts = conflicts;
         cfg.sim.comm.drop_probability = drop;
+        cfg.sim.physics.backend = if rapier { PhysicsBackend::Rapier2d } else { PhysicsBackend::Kinematic };
         cfg.sim.validate().unwrap();
         let setting: Setting = setting.parse().unwrap();
         let index = cfg.index(&setting);
