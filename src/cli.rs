@@ -2,11 +2,11 @@
 
 use crate::evolve::{self, GenerationRecord, Progress, TrialResult};
 use crate::experiment::{EvaluationMode, ExperimentConfig, Overrides, PRESETS};
-use kilobot_sim_node::PhysicsBackend;
 use crate::output;
 use crate::setting::PAPER_SETTINGS;
 use clap::{Parser, Subcommand};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
+use kilobot_sim_node::PhysicsBackend;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -94,7 +94,9 @@ fn parse_backend(s: &str) -> Result<PhysicsBackend, String> {
     match s {
         "kinematic" => Ok(PhysicsBackend::Kinematic),
         "rapier2d" => Ok(PhysicsBackend::Rapier2d),
-        _ => Err(format!("unknown physics backend '{s}': kinematic or rapier2d")),
+        _ => Err(format!(
+            "unknown physics backend '{s}': kinematic or rapier2d"
+        )),
     }
 }
 
@@ -121,8 +123,13 @@ fn presets() {
             cfg.description, cfg.sim.ticks, cfg.generations, cfg.trials
         );
     }
-    println!("settings: {} (paper), and B, BD, BM, BDM (blind control)", PAPER_SETTINGS.join(", "));
-    println!("  O: light deficit as read, N: light normalised to the distance range, B: no light term");
+    println!(
+        "settings: {} (paper), and B, BD, BM, BDM (blind control)",
+        PAPER_SETTINGS.join(", ")
+    );
+    println!(
+        "  O: light deficit as read, N: light normalised to the distance range, B: no light term"
+    );
     println!("  D: mean of the neighbour distances instead of their sum;  M: 2% mutation");
 }
 
@@ -160,18 +167,32 @@ fn evolve(args: EvolveArgs) -> ExitCode {
     let jobs = match args.jobs {
         Some(0) => return fail("--jobs: must be at least 1"),
         Some(j) => j,
-        None => std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
+        None => std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1),
     };
-    let out = args.out.clone().unwrap_or_else(|| PathBuf::from("results").join(&cfg.name));
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("results").join(&cfg.name));
     if out.exists() && !out.is_dir() {
-        return fail(format!("--out: {} exists and is not a folder", out.display()));
+        return fail(format!(
+            "--out: {} exists and is not a folder",
+            out.display()
+        ));
     }
 
     let settings = cfg.settings.join(",");
     let total_trials = cfg.settings.len() * cfg.trials;
     let evaluations = cfg.evaluations_per_generation
-        * if cfg.evaluation == EvaluationMode::Clonal { cfg.sim.robots.count } else { 1 };
-    let robot_ticks = (total_trials * cfg.generations * evaluations) as f64 * cfg.sim.ticks as f64 * cfg.sim.robots.count as f64;
+        * if cfg.evaluation == EvaluationMode::Clonal {
+            cfg.sim.robots.count
+        } else {
+            1
+        };
+    let robot_ticks = (total_trials * cfg.generations * evaluations) as f64
+        * cfg.sim.ticks as f64
+        * cfg.sim.robots.count as f64;
     if !args.quiet {
         eprintln!(
             "kilobots evolve {}: settings {settings}, {} trials x {} generations x {} evaluations x {} ticks, {} robots, {:?} physics, seed {}, {jobs} jobs -> {}",
@@ -216,9 +237,16 @@ fn summary(results: &[TrialResult]) {
     settings.dedup();
     for s in settings {
         let trials: Vec<&TrialResult> = results.iter().filter(|r| r.setting == s).collect();
-        let mean = |f: &dyn Fn(&TrialResult) -> f64| trials.iter().map(|t| f(t)).sum::<f64>() / trials.len() as f64;
+        let mean = |f: &dyn Fn(&TrialResult) -> f64| {
+            trials.iter().map(|t| f(t)).sum::<f64>() / trials.len() as f64
+        };
         let first = mean(&|t| t.generations[0].group_performance);
-        let last = |t: &TrialResult| t.generations.last().cloned().expect("at least one generation");
+        let last = |t: &TrialResult| {
+            t.generations
+                .last()
+                .cloned()
+                .expect("at least one generation")
+        };
         println!(
             "{s:7}  {first:16.1}  {:15.1}  {:15.3}  {:20.3}",
             mean(&|t| last(t).group_performance),
@@ -241,14 +269,25 @@ impl Bars {
         let tty = std::io::stderr().is_terminal();
         let bars = (!quiet && tty).then(|| {
             let mp = MultiProgress::new();
-            let style = |t: &str| ProgressStyle::with_template(t).expect("valid template").progress_chars("=> ");
+            let style = |t: &str| {
+                ProgressStyle::with_template(t)
+                    .expect("valid template")
+                    .progress_chars("=> ")
+            };
             let tb = mp.add(ProgressBar::new(trials as u64));
             tb.set_style(style("trials      [{bar:40}] {pos}/{len} {msg}"));
             let gb = mp.add(ProgressBar::new((trials * generations) as u64));
-            gb.set_style(style("generations [{bar:40}] {pos}/{len} {per_sec} eta {eta}"));
+            gb.set_style(style(
+                "generations [{bar:40}] {pos}/{len} {per_sec} eta {eta}",
+            ));
             (mp, tb, gb)
         });
-        Bars { bars, plain: !quiet && !tty, total: trials, done: Mutex::new(0) }
+        Bars {
+            bars,
+            plain: !quiet && !tty,
+            total: trials,
+            done: Mutex::new(0),
+        }
     }
 
     fn finish(&self) {
@@ -269,11 +308,20 @@ impl Progress for Bars {
     fn trial_done(&self, r: &TrialResult) {
         let mut done = self.done.lock().unwrap_or_else(|e| e.into_inner());
         *done += 1;
-        let (first, last) = (&r.generations[0], r.generations.last().expect("at least one generation"));
+        let (first, last) = (
+            &r.generations[0],
+            r.generations.last().expect("at least one generation"),
+        );
         let line = format!(
             "trial {}/{}: setting {} trial {} group performance {:.0} -> {:.0}, phototaxis {:.2}, largest cluster {:.2}",
-            *done, self.total, r.setting, r.trial, first.group_performance, last.group_performance,
-            last.metrics.phototaxis_fraction, last.metrics.largest_cluster_fraction
+            *done,
+            self.total,
+            r.setting,
+            r.trial,
+            first.group_performance,
+            last.group_performance,
+            last.metrics.phototaxis_fraction,
+            last.metrics.largest_cluster_fraction
         );
         if let Some((mp, tb, _)) = &self.bars {
             tb.inc(1);

@@ -1,14 +1,14 @@
 //! The embedded evolution: the GA of `ga_node` asking, the simulation core
 //! evaluating in-process, trials in parallel.
 
+use crate::experiment::EvaluationMode;
 use crate::experiment::ExperimentConfig;
 use crate::setting::Setting;
 use ga_node::{Ga, GaError, Genome};
 use kilobot_controller_node::{LUT_ROWS, Lut, LutController, SituationIndex};
-use crate::experiment::EvaluationMode;
 use kilobot_sim_node::{
-    ConfigError, EvaluationMetrics, EvaluationOutcome, EvaluationSeed, PlacementError, Simulation, Stream,
-    stream_seed,
+    ConfigError, EvaluationMetrics, EvaluationOutcome, EvaluationSeed, PlacementError, Simulation,
+    Stream, stream_seed,
 };
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -23,7 +23,10 @@ pub enum EvolveError {
     #[error("{0}")]
     Placement(#[from] PlacementError),
     #[error("genome {index}: {source}")]
-    Genome { index: usize, source: kilobot_controller_node::LutError },
+    Genome {
+        index: usize,
+        source: kilobot_controller_node::LutError,
+    },
 }
 
 /// Behavioural metrics averaged over the evaluations of one generation
@@ -128,15 +131,29 @@ pub struct Evaluator {
 impl Evaluator {
     pub fn new(cfg: &ExperimentConfig, setting: &Setting) -> Result<Evaluator, ConfigError> {
         let index = cfg.index(setting);
-        let sim = Simulation::new(cfg.sim.clone(), cfg.metrics.clone(), index, cfg.fitness.clone())?;
-        Ok(Evaluator { sim, index, controllers: Vec::new() })
+        let sim = Simulation::new(
+            cfg.sim.clone(),
+            cfg.metrics.clone(),
+            index,
+            cfg.fitness.clone(),
+        )?;
+        Ok(Evaluator {
+            sim,
+            index,
+            controllers: Vec::new(),
+        })
     }
 
     /// Evaluates `population` (one genome per robot) in the evaluation seeded `seed`.
-    pub fn evaluate(&mut self, population: &[Genome], seed: EvaluationSeed) -> Result<EvaluationOutcome, EvolveError> {
+    pub fn evaluate(
+        &mut self,
+        population: &[Genome],
+        seed: EvaluationSeed,
+    ) -> Result<EvaluationOutcome, EvolveError> {
         self.controllers.clear();
         for (index, genes) in population.iter().enumerate() {
-            let lut = Lut::from_genes(genes).map_err(|source| EvolveError::Genome { index, source })?;
+            let lut =
+                Lut::from_genes(genes).map_err(|source| EvolveError::Genome { index, source })?;
             self.controllers.push(LutController::new(lut, self.index));
         }
         self.sim.reset(seed)?;
@@ -187,7 +204,10 @@ pub fn score_generation(
     generation: usize,
 ) -> Result<GenerationScore, EvolveError> {
     let k = cfg.evaluations_per_generation;
-    let seed = |e: usize| EvaluationSeed { trial_seed, index: (generation * k + e) as u64 };
+    let seed = |e: usize| EvaluationSeed {
+        trial_seed,
+        index: (generation * k + e) as u64,
+    };
     let n = population.len();
     // Fails only on an invalid config; checked once here so that the
     // per-thread evaluators below cannot fail.
@@ -206,7 +226,10 @@ pub fn score_generation(
                 }
             }
             let metrics: Vec<EvaluationMetrics> = outcomes.iter().map(|o| o.metrics).collect();
-            Ok(GenerationScore { fitness, metrics: MeanMetrics::mean_of(&metrics) })
+            Ok(GenerationScore {
+                fitness,
+                metrics: MeanMetrics::mean_of(&metrics),
+            })
         }
         EvaluationMode::Clonal => {
             let outcomes: Vec<EvaluationOutcome> = (0..n * k)
@@ -218,10 +241,18 @@ pub fn score_generation(
                 .collect::<Result<_, _>>()?;
             let fitness = outcomes
                 .chunks(k)
-                .map(|runs| runs.iter().map(|o| o.group_performance() / n as f64).sum::<f64>() / k as f64)
+                .map(|runs| {
+                    runs.iter()
+                        .map(|o| o.group_performance() / n as f64)
+                        .sum::<f64>()
+                        / k as f64
+                })
                 .collect();
             let metrics: Vec<EvaluationMetrics> = outcomes.iter().map(|o| o.metrics).collect();
-            Ok(GenerationScore { fitness, metrics: MeanMetrics::mean_of(&metrics) })
+            Ok(GenerationScore {
+                fitness,
+                metrics: MeanMetrics::mean_of(&metrics),
+            })
         }
     }
 }
@@ -234,7 +265,10 @@ pub fn run_trial(
     mut on_generation: impl FnMut(&GenerationRecord),
 ) -> Result<TrialResult, EvolveError> {
     let seed = trial_seed(cfg.seed, trial);
-    let mut ga = Ga::new(cfg.ga_params(setting.mutation), stream_seed(seed, Stream::Ga, 0))?;
+    let mut ga = Ga::new(
+        cfg.ga_params(setting.mutation),
+        stream_seed(seed, Stream::Ga, 0),
+    )?;
     let mut generations = Vec::with_capacity(cfg.generations);
     let mut last_fitness = Vec::new();
     for generation in 0..cfg.generations {
@@ -265,9 +299,18 @@ pub fn run_trial(
         .ask()
         .iter()
         .zip(&last_fitness)
-        .map(|(genes, &fitness)| Individual { genes: genes.clone(), fitness })
+        .map(|(genes, &fitness)| Individual {
+            genes: genes.clone(),
+            fitness,
+        })
         .collect();
-    Ok(TrialResult { setting: setting.to_string(), trial, trial_seed: seed, generations, final_population })
+    Ok(TrialResult {
+        setting: setting.to_string(),
+        trial,
+        trial_seed: seed,
+        generations,
+        final_population,
+    })
 }
 
 /// Hears about progress while trials run on several threads.
@@ -284,9 +327,16 @@ impl Progress for Quiet {}
 /// evaluations per generation those run in parallel too. The results come
 /// back in (setting, trial) order whatever the thread timing, and each trial
 /// depends only on its own seed, so the output is the same for any `jobs`.
-pub fn run_experiment(cfg: &ExperimentConfig, jobs: usize, progress: &dyn Progress) -> Result<Vec<TrialResult>, EvolveError> {
-    let work: Vec<(Setting, usize)> =
-        cfg.parsed_settings().into_iter().flat_map(|s| (0..cfg.trials).map(move |t| (s, t))).collect();
+pub fn run_experiment(
+    cfg: &ExperimentConfig,
+    jobs: usize,
+    progress: &dyn Progress,
+) -> Result<Vec<TrialResult>, EvolveError> {
+    let work: Vec<(Setting, usize)> = cfg
+        .parsed_settings()
+        .into_iter()
+        .flat_map(|s| (0..cfg.trials).map(move |t| (s, t)))
+        .collect();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs.max(1))
         .build()

@@ -40,7 +40,9 @@ pub fn write_all(dir: &Path, cfg: &ExperimentConfig, results: &[TrialResult]) ->
     std::fs::write(dir.join("config.yaml"), yaml)?;
     std::fs::write(dir.join("generations.csv"), generations_csv(results))?;
     for r in results {
-        let path = dir.join("populations").join(format!("{}_trial{:02}.json", r.setting, r.trial));
+        let path = dir
+            .join("populations")
+            .join(format!("{}_trial{:02}.json", r.setting, r.trial));
         let json = serde_json::to_string_pretty(r).map_err(io::Error::other)?;
         std::fs::write(path, json)?;
     }

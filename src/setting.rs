@@ -23,7 +23,11 @@ pub const PAPER_SETTINGS: [&str; 6] = ["O", "OM", "ODM", "N", "NM", "NDM"];
 impl Setting {
     /// The distance aggregate of this setting (D: mean, otherwise sum).
     pub fn distance(&self) -> DistanceAggregate {
-        if self.mean_distance { DistanceAggregate::Mean } else { DistanceAggregate::Sum }
+        if self.mean_distance {
+            DistanceAggregate::Mean
+        } else {
+            DistanceAggregate::Sum
+        }
     }
 }
 
@@ -53,7 +57,11 @@ impl FromStr for Setting {
             "DM" => (true, true),
             _ => return Err(bad()),
         };
-        Ok(Setting { light, mean_distance, mutation })
+        Ok(Setting {
+            light,
+            mean_distance,
+            mutation,
+        })
     }
 }
 
@@ -64,7 +72,12 @@ impl fmt::Display for Setting {
             LightTerm::Normalised => "N",
             LightTerm::Blind => "B",
         };
-        write!(f, "{base}{}{}", if self.mean_distance { "D" } else { "" }, if self.mutation { "M" } else { "" })
+        write!(
+            f,
+            "{base}{}{}",
+            if self.mean_distance { "D" } else { "" },
+            if self.mutation { "M" } else { "" }
+        )
     }
 }
 
@@ -78,7 +91,14 @@ mod tests {
             assert_eq!(name.parse::<Setting>().unwrap().to_string(), *name);
         }
         let ndm: Setting = "NDM".parse().unwrap();
-        assert_eq!(ndm, Setting { light: LightTerm::Normalised, mean_distance: true, mutation: true });
+        assert_eq!(
+            ndm,
+            Setting {
+                light: LightTerm::Normalised,
+                mean_distance: true,
+                mutation: true
+            }
+        );
     }
 
     #[test]

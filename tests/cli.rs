@@ -6,13 +6,32 @@ use std::path::Path;
 use std::process::{Command, Output};
 
 fn kilobots(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_kilobots")).args(args).output().expect("the kilobots binary runs")
+    Command::new(env!("CARGO_BIN_EXE_kilobots"))
+        .args(args)
+        .output()
+        .expect("the kilobots binary runs")
 }
 
 fn small_run(out: &Path, jobs: &str) -> Output {
     kilobots(&[
-        "evolve", "exp1a", "--setting", "N,O", "--trials", "2", "--generations", "3", "--ticks", "200", "--robots", "12",
-        "--seed", "3", "--jobs", jobs, "--out", out.to_str().unwrap(),
+        "evolve",
+        "exp1a",
+        "--setting",
+        "N,O",
+        "--trials",
+        "2",
+        "--generations",
+        "3",
+        "--ticks",
+        "200",
+        "--robots",
+        "12",
+        "--seed",
+        "3",
+        "--jobs",
+        jobs,
+        "--out",
+        out.to_str().unwrap(),
     ])
 }
 
@@ -29,8 +48,16 @@ fn evolve_writes_config_csv_populations_and_figures() {
         "setting,trial,generation,group_performance,best_fitness,mean_fitness,mean_left,mean_right,mean_light_distance_m,phototaxis_fraction,clusters,largest_cluster_fraction"
     );
     assert_eq!(lines.count(), 2 * 2 * 3);
-    for f in ["N_trial00.json", "N_trial01.json", "O_trial00.json", "O_trial01.json"] {
-        let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("populations").join(f)).unwrap()).unwrap();
+    for f in [
+        "N_trial00.json",
+        "N_trial01.json",
+        "O_trial00.json",
+        "O_trial01.json",
+    ] {
+        let json: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(out.join("populations").join(f)).unwrap(),
+        )
+        .unwrap();
         let pop = json["final_population"].as_array().unwrap();
         assert_eq!(pop.len(), 12, "{f}: one individual per robot");
         assert_eq!(pop[0]["genes"].as_array().unwrap().len(), 20);
@@ -39,9 +66,19 @@ fn evolve_writes_config_csv_populations_and_figures() {
 
     // The written config re-runs to the same results.
     let again = dir.path().join("again");
-    let o = kilobots(&["evolve", out.join("config.yaml").to_str().unwrap(), "--jobs", "1", "--out", again.to_str().unwrap()]);
+    let o = kilobots(&[
+        "evolve",
+        out.join("config.yaml").to_str().unwrap(),
+        "--jobs",
+        "1",
+        "--out",
+        again.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert_eq!(csv, std::fs::read_to_string(again.join("generations.csv")).unwrap());
+    assert_eq!(
+        csv,
+        std::fs::read_to_string(again.join("generations.csv")).unwrap()
+    );
 }
 
 #[test]
@@ -84,16 +121,24 @@ fn refused_with(args: &[&str], needle: &str, one_line: bool) {
     let o = kilobots(&all);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
-    assert!(err.lines().next().unwrap_or("").contains(needle), "{args:?}: expected '{needle}' in the first line of: {err}");
+    assert!(
+        err.lines().next().unwrap_or("").contains(needle),
+        "{args:?}: expected '{needle}' in the first line of: {err}"
+    );
     if one_line {
-        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: one line expected, got: {err}");
+        assert_eq!(
+            err.trim_end().lines().count(),
+            1,
+            "{args:?}: one line expected, got: {err}"
+        );
     }
     assert!(!err.contains("panicked"), "{err}");
     assert!(!out.exists(), "{args:?}: something was written");
 }
 
 fn config_with(replace: &str, with: &str) -> tempfile::NamedTempFile {
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/presets/exp1a.yaml")).unwrap();
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/presets/exp1a.yaml"))
+        .unwrap();
     assert!(text.contains(replace), "preset has no '{replace}'");
     let f = tempfile::Builder::new().suffix(".yaml").tempfile().unwrap();
     std::fs::write(f.path(), text.replacen(replace, with, 1)).unwrap();
@@ -103,10 +148,22 @@ fn config_with(replace: &str, with: &str) -> tempfile::NamedTempFile {
 #[test]
 fn bad_input_is_one_clear_line_and_exit_code_2() {
     refused(&["evolve", "exp9"], "unknown preset 'exp9'");
-    refused(&["evolve", "exp1a", "--setting", "X"], "unknown setting 'X'");
-    refused(&["evolve", "exp1a", "--robots", "5000"], "sim.robots.count: must be between 1 and");
-    refused(&["evolve", "exp1a", "--ticks", "0"], "sim.ticks: must be at least 1");
-    refused(&["evolve", "exp1a", "--generations", "0"], "generations: must be at least 1");
+    refused(
+        &["evolve", "exp1a", "--setting", "X"],
+        "unknown setting 'X'",
+    );
+    refused(
+        &["evolve", "exp1a", "--robots", "5000"],
+        "sim.robots.count: must be between 1 and",
+    );
+    refused(
+        &["evolve", "exp1a", "--ticks", "0"],
+        "sim.ticks: must be at least 1",
+    );
+    refused(
+        &["evolve", "exp1a", "--generations", "0"],
+        "generations: must be at least 1",
+    );
     refused(&["evolve", "exp1a", "--jobs", "0"], "--jobs");
     refused_by_clap(&["evolve", "exp1a", "--trials=-1"], "--trials");
     refused_by_clap(&["evolve", "exp1a", "--robots", "many"], "--robots");
@@ -114,13 +171,25 @@ fn bad_input_is_one_clear_line_and_exit_code_2() {
     let f = config_with("crossover_rate: 0.3", "crossover_rate: 1.5");
     refused(&["evolve", f.path().to_str().unwrap()], "ga.crossover_rate");
     let f = config_with("light_probability: 0.2", "light_probability: 1.2");
-    refused(&["evolve", f.path().to_str().unwrap()], "sim.noise.light_probability: must be a probability in [0, 1]");
+    refused(
+        &["evolve", f.path().to_str().unwrap()],
+        "sim.noise.light_probability: must be a probability in [0, 1]",
+    );
     let f = config_with("distance_sigma_mm: 1.0", "distance_sigma_mm: -1.0");
-    refused(&["evolve", f.path().to_str().unwrap()], "sim.noise.distance_sigma_mm");
+    refused(
+        &["evolve", f.path().to_str().unwrap()],
+        "sim.noise.distance_sigma_mm",
+    );
     let f = config_with("kind: centre", "kind: disco");
-    refused(&["evolve", f.path().to_str().unwrap()], "unknown variant `disco`");
+    refused(
+        &["evolve", f.path().to_str().unwrap()],
+        "unknown variant `disco`",
+    );
     let f = config_with("seed: 1 ", "seed: [1 ");
     refused(&["evolve", f.path().to_str().unwrap()], "malformed config");
     let f = config_with("trials: 10 ", "trails: 10 ");
-    refused(&["evolve", f.path().to_str().unwrap()], "unknown field `trails`");
+    refused(
+        &["evolve", f.path().to_str().unwrap()],
+        "unknown field `trails`",
+    );
 }
