@@ -12,6 +12,7 @@ seed: 1                   # master seed; trial t uses the same seed in every set
 distance_aggregate: auto  # auto (D letter decides: mean with D, sum without) | sum | mean
 evaluation: heterogeneous # heterogeneous (paper: robot i runs individual i) | clonal (SPEC 10)
 evaluations_per_generation: 1  # placements per generation, fitness averaged (SPEC 10)
+snapshot_ticks: [0, 2500, 5000, 7500, 10000]  # arena snapshots of a final-generation evaluation (figures)
 
 sim:
   arena:

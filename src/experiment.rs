@@ -94,6 +94,11 @@ pub struct ExperimentConfig {
     /// Independent placements per generation, fitness averaged (1).
     #[serde(default = "one")]
     pub evaluations_per_generation: usize,
+    /// Ticks at which the arena snapshots of a final-generation evaluation
+    /// are drawn (paper figures 5, 8, 11, 14); ticks past the end are
+    /// dropped, and the last tick is always drawn.
+    #[serde(default)]
+    pub snapshot_ticks: Vec<u64>,
     pub sim: SimConfig,
     pub metrics: MetricsConfig,
     pub fitness: FitnessConfig,
@@ -265,6 +270,15 @@ impl ExperimentConfig {
             let (field, rest) = msg.split_once(' ').unwrap_or(("ga", &msg));
             ConfigError::new(field, rest.to_string())
         })
+    }
+
+    /// The snapshot ticks that fall inside an evaluation, with the last tick, sorted.
+    pub fn snapshots(&self) -> Vec<u64> {
+        let mut t: Vec<u64> = self.snapshot_ticks.iter().copied().filter(|&t| t < self.sim.ticks).collect();
+        t.push(self.sim.ticks);
+        t.sort_unstable();
+        t.dedup();
+        t
     }
 
     /// The settings to run, parsed (validated before).
