@@ -1,14 +1,14 @@
 //! The `kilobots` command line.
 
 use crate::evolve::{self, GenerationRecord, Progress, TrialResult};
-use crate::experiment::{EvaluationMode, ExperimentConfig, Overrides, PRESETS};
+use crate::experiment::{EvaluationMode, ExperimentConfig, Overrides, PRESETS, preset_names};
 use crate::output;
 use crate::setting::PAPER_SETTINGS;
 use clap::{Parser, Subcommand};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use kilobot_sim_node::PhysicsBackend;
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Mutex;
 use std::time::Instant;
@@ -26,8 +26,28 @@ pub enum Command {
     /// Run the GA on a preset or config file and write config.yaml,
     /// generations.csv, populations/ and figures/ into the output folder.
     Evolve(EvolveArgs),
+    /// Run all six settings of one or all experiments of the paper, then
+    /// draw the figures and write report.md (per experiment, and a summary for all).
+    Reproduce(ReproduceArgs),
+    /// Redraw every figure and report.md of existing results (a folder of
+    /// `evolve` or `reproduce`).
+    Plot {
+        /// The results folder.
+        dir: PathBuf,
+    },
     /// List the presets and the parameter settings.
     Presets,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct ReproduceArgs {
+    /// exp1a, exp1b, exp2a, exp2b, or all.
+    pub experiment: String,
+    /// Output folder; each experiment goes into DIR/<experiment>.
+    #[arg(long, short = 'o')]
+    pub out: PathBuf,
+    #[command(flatten)]
+    pub common: CommonArgs,
 }
 
 #[derive(clap::Args, Debug)]
@@ -37,6 +57,16 @@ pub struct EvolveArgs {
     /// Setting(s) to run, e.g. N or O,NDM (default: the preset's list).
     #[arg(long = "setting", short = 's', value_delimiter = ',')]
     pub settings: Vec<String>,
+    /// Output folder (default: results/<experiment name>).
+    #[arg(long, short = 'o')]
+    pub out: Option<PathBuf>,
+    #[command(flatten)]
+    pub common: CommonArgs,
+}
+
+/// Overrides and run options shared by `evolve` and `reproduce`.
+#[derive(clap::Args, Debug)]
+pub struct CommonArgs {
     /// Trials per setting.
     #[arg(long)]
     pub trials: Option<usize>,
@@ -82,9 +112,6 @@ pub struct EvolveArgs {
     /// Parallel trials (default: all cores).
     #[arg(long, short = 'j')]
     pub jobs: Option<usize>,
-    /// Output folder (default: results/<experiment name>).
-    #[arg(long, short = 'o')]
-    pub out: Option<PathBuf>,
     /// No progress output.
     #[arg(long, short = 'q')]
     pub quiet: bool,
@@ -111,6 +138,8 @@ pub fn main() -> ExitCode {
             ExitCode::SUCCESS
         }
         Command::Evolve(args) => evolve(args),
+        Command::Reproduce(args) => reproduce(args),
+        Command::Plot { dir } => plot(&dir),
     }
 }
 
@@ -138,50 +167,88 @@ fn fail(message: impl std::fmt::Display) -> ExitCode {
     ExitCode::from(EXIT_USAGE)
 }
 
-fn evolve(args: EvolveArgs) -> ExitCode {
-    let cfg = match ExperimentConfig::load(&args.experiment) {
-        Ok(c) => c,
-        Err(e) => return fail(e),
-    };
-    let overrides = Overrides {
-        settings: args.settings.clone(),
-        trials: args.trials,
-        generations: args.generations,
-        ticks: args.ticks,
-        robots: args.robots,
-        seed: args.seed,
-        physics: args.physics,
-        evaluation: args.evaluation,
-        evaluations_per_generation: args.evaluations_per_generation,
-        tournament_size: args.tournament_size,
-        elites: args.elites,
-        crossover_rate: args.crossover_rate,
-        mutation_rate: args.mutation_rate,
-        alpha: args.alpha,
-        max_k: args.max_k,
-    };
-    let cfg = match cfg.with_overrides(&overrides) {
-        Ok(c) => c,
-        Err(e) => return fail(e),
-    };
-    let jobs = match args.jobs {
-        Some(0) => return fail("--jobs: must be at least 1"),
-        Some(j) => j,
-        None => std::thread::available_parallelism()
+fn overrides(settings: Vec<String>, c: &CommonArgs) -> Overrides {
+    Overrides {
+        settings,
+        trials: c.trials,
+        generations: c.generations,
+        ticks: c.ticks,
+        robots: c.robots,
+        seed: c.seed,
+        physics: c.physics,
+        evaluation: c.evaluation,
+        evaluations_per_generation: c.evaluations_per_generation,
+        tournament_size: c.tournament_size,
+        elites: c.elites,
+        crossover_rate: c.crossover_rate,
+        mutation_rate: c.mutation_rate,
+        alpha: c.alpha,
+        max_k: c.max_k,
+    }
+}
+
+/// Loads `experiment` and applies the overrides; an error is the line to print.
+fn resolve(experiment: &str, o: &Overrides) -> Result<ExperimentConfig, String> {
+    let cfg = ExperimentConfig::load(experiment).map_err(|e| e.to_string())?;
+    cfg.with_overrides(o).map_err(|e| e.to_string())
+}
+
+fn jobs(c: &CommonArgs) -> Result<usize, String> {
+    match c.jobs {
+        Some(0) => Err("--jobs: must be at least 1".into()),
+        Some(j) => Ok(j),
+        None => Ok(std::thread::available_parallelism()
             .map(|n| n.get())
-            .unwrap_or(1),
-    };
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("results").join(&cfg.name));
+            .unwrap_or(1)),
+    }
+}
+
+fn check_out(out: &Path) -> Result<(), String> {
     if out.exists() && !out.is_dir() {
-        return fail(format!(
+        return Err(format!(
             "--out: {} exists and is not a folder",
             out.display()
         ));
     }
+    Ok(())
+}
 
+fn evolve(args: EvolveArgs) -> ExitCode {
+    let prepared = (|| {
+        let cfg = resolve(
+            &args.experiment,
+            &overrides(args.settings.clone(), &args.common),
+        )?;
+        let jobs = jobs(&args.common)?;
+        let out = args
+            .out
+            .clone()
+            .unwrap_or_else(|| PathBuf::from("results").join(&cfg.name));
+        check_out(&out)?;
+        Ok::<_, String>((cfg, jobs, out))
+    })();
+    let (cfg, jobs, out) = match prepared {
+        Ok(p) => p,
+        Err(e) => return fail(e),
+    };
+    match run_and_write(&cfg, jobs, args.common.quiet, &out) {
+        Ok(results) => {
+            if !args.common.quiet {
+                summary(&results);
+            }
+            ExitCode::SUCCESS
+        }
+        Err(code) => code,
+    }
+}
+
+/// Runs every setting and trial of `cfg` and writes the results into `out`.
+fn run_and_write(
+    cfg: &ExperimentConfig,
+    jobs: usize,
+    quiet: bool,
+    out: &Path,
+) -> Result<Vec<TrialResult>, ExitCode> {
     let settings = cfg.settings.join(",");
     let total_trials = cfg.settings.len() * cfg.trials;
     let evaluations = cfg.evaluations_per_generation
@@ -193,9 +260,9 @@ fn evolve(args: EvolveArgs) -> ExitCode {
     let robot_ticks = (total_trials * cfg.generations * evaluations) as f64
         * cfg.sim.ticks as f64
         * cfg.sim.robots.count as f64;
-    if !args.quiet {
+    if !quiet {
         eprintln!(
-            "kilobots evolve {}: settings {settings}, {} trials x {} generations x {} evaluations x {} ticks, {} robots, {:?} physics, seed {}, {jobs} jobs -> {}",
+            "kilobots {}: settings {settings}, {} trials x {} generations x {} evaluations x {} ticks, {} robots, {:?} physics, seed {}, {jobs} jobs -> {}",
             cfg.name,
             cfg.trials,
             cfg.generations,
@@ -208,24 +275,120 @@ fn evolve(args: EvolveArgs) -> ExitCode {
         );
     }
     let started = Instant::now();
-    let progress = Bars::new(total_trials, cfg.generations, args.quiet);
-    let results = match evolve::run_experiment(&cfg, jobs, &progress) {
-        Ok(r) => r,
-        Err(e) => return fail(e),
-    };
+    let progress = Bars::new(total_trials, cfg.generations, quiet);
+    let results = evolve::run_experiment(cfg, jobs, &progress).map_err(fail)?;
     progress.finish();
     let secs = started.elapsed().as_secs_f64();
-    if let Err(e) = output::write_all(&out, &cfg, &results) {
+    if let Err(e) = output::write_all(out, cfg, &results) {
         eprintln!("error: writing results into {}: {e}", out.display());
-        return ExitCode::FAILURE;
+        return Err(ExitCode::FAILURE);
     }
-    if !args.quiet {
+    if !quiet {
         eprintln!(
-            "done in {secs:.1} s ({:.2} M robot-ticks/s); wrote {}/config.yaml, generations.csv, populations/, figures/",
+            "done in {secs:.1} s ({:.2} M robot-ticks/s); wrote {}/config.yaml, generations.csv, populations/, figures/, report.md",
             robot_ticks / secs / 1e6,
             out.display()
         );
-        summary(&results);
+    }
+    Ok(results)
+}
+
+fn reproduce(args: ReproduceArgs) -> ExitCode {
+    let names: Vec<&str> = match args.experiment.as_str() {
+        "all" => preset_names(),
+        name if preset_names().contains(&name) => vec![name],
+        other => {
+            return fail(format!(
+                "unknown experiment '{other}': one of {}, or all",
+                preset_names().join(", ")
+            ));
+        }
+    };
+    let settings: Vec<String> = PAPER_SETTINGS.iter().map(|s| s.to_string()).collect();
+    let prepared = (|| {
+        let o = overrides(settings.clone(), &args.common);
+        let cfgs = names
+            .iter()
+            .map(|n| resolve(n, &o))
+            .collect::<Result<Vec<_>, _>>()?;
+        let jobs = jobs(&args.common)?;
+        check_out(&args.out)?;
+        Ok::<_, String>((cfgs, jobs))
+    })();
+    let (cfgs, jobs) = match prepared {
+        Ok(p) => p,
+        Err(e) => return fail(e),
+    };
+    let started = Instant::now();
+    let mut all = Vec::new();
+    for cfg in &cfgs {
+        match run_and_write(cfg, jobs, args.common.quiet, &args.out.join(&cfg.name)) {
+            Ok(results) => all.push((cfg.clone(), results)),
+            Err(code) => return code,
+        }
+    }
+    if cfgs.len() > 1 {
+        let text = crate::report::summary_report(&all, started.elapsed().as_secs_f64());
+        if let Err(e) = std::fs::write(args.out.join("report.md"), text) {
+            eprintln!("error: writing {}/report.md: {e}", args.out.display());
+            return ExitCode::FAILURE;
+        }
+    }
+    if !args.common.quiet {
+        eprintln!(
+            "reproduction done in {:.1} s; see {}",
+            started.elapsed().as_secs_f64(),
+            args.out.display()
+        );
+    }
+    ExitCode::SUCCESS
+}
+
+fn plot(dir: &Path) -> ExitCode {
+    let single = dir.join("config.yaml").exists();
+    let folders: Vec<PathBuf> = if single {
+        vec![dir.to_path_buf()]
+    } else {
+        let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+            .map(|rd| {
+                rd.filter_map(|e| e.ok().map(|e| e.path()))
+                    .filter(|p| p.join("config.yaml").exists())
+                    .collect()
+            })
+            .unwrap_or_default();
+        v.sort();
+        v
+    };
+    if folders.is_empty() {
+        return fail(format!(
+            "{}: no results here (no config.yaml in it or its sub-folders)",
+            dir.display()
+        ));
+    }
+    let mut all = Vec::new();
+    for f in &folders {
+        let (cfg, results) = match output::read_run(f) {
+            Ok(r) => r,
+            Err(e) => return fail(e),
+        };
+        if let Err(e) = output::draw_figures(f, &cfg, &results).and_then(|_| {
+            std::fs::write(
+                f.join("report.md"),
+                crate::report::experiment_report(&cfg, &results, "figures"),
+            )
+        }) {
+            eprintln!("error: drawing into {}: {e}", f.display());
+            return ExitCode::FAILURE;
+        }
+        eprintln!("redrew {}/figures and report.md", f.display());
+        all.push((cfg, results));
+    }
+    if !single && all.len() > 1 {
+        let _ = std::fs::write(
+            dir.join("report.md"),
+            crate::report::summary_report(&all, f64::NAN),
+        );
+        eprintln!("wrote {}/report.md", dir.display());
     }
     ExitCode::SUCCESS
 }

@@ -160,6 +160,40 @@ impl Evaluator {
         Ok(self.sim.run(&mut self.controllers))
     }
 
+    /// As [`Evaluator::evaluate`], calling `observe` with the simulation at
+    /// every tick (before it senses) and once more after the last tick.
+    pub fn evaluate_observed(
+        &mut self,
+        population: &[Genome],
+        seed: EvaluationSeed,
+        mut observe: impl FnMut(&Simulation),
+    ) -> Result<EvaluationOutcome, EvolveError> {
+        use kilobot_controller_node::{Controller, MotorCommand};
+        self.controllers.clear();
+        for (index, genes) in population.iter().enumerate() {
+            let lut =
+                Lut::from_genes(genes).map_err(|source| EvolveError::Genome { index, source })?;
+            self.controllers.push(LutController::new(lut, self.index));
+        }
+        self.sim.reset(seed)?;
+        let mut commands = vec![MotorCommand::STOP; population.len()];
+        while self.sim.tick() < self.sim.config().ticks {
+            observe(&self.sim);
+            let sensors = self.sim.sense();
+            for ((c, s), cmd) in self
+                .controllers
+                .iter_mut()
+                .zip(sensors)
+                .zip(commands.iter_mut())
+            {
+                *cmd = c.step(s);
+            }
+            self.sim.step(&commands);
+        }
+        observe(&self.sim);
+        Ok(self.sim.outcome())
+    }
+
     pub fn simulation(&self) -> &Simulation {
         &self.sim
     }

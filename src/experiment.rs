@@ -274,7 +274,12 @@ impl ExperimentConfig {
 
     /// The snapshot ticks that fall inside an evaluation, with the last tick, sorted.
     pub fn snapshots(&self) -> Vec<u64> {
-        let mut t: Vec<u64> = self.snapshot_ticks.iter().copied().filter(|&t| t < self.sim.ticks).collect();
+        let mut t: Vec<u64> = self
+            .snapshot_ticks
+            .iter()
+            .copied()
+            .filter(|&t| t < self.sim.ticks)
+            .collect();
         t.push(self.sim.ticks);
         t.sort_unstable();
         t.dedup();

@@ -9,7 +9,9 @@ pub mod evolve;
 pub mod experiment;
 pub mod output;
 pub mod plot;
+pub mod report;
 pub mod setting;
+pub mod snapshot;
 
 pub use evolve::{Evaluator, GenerationRecord, TrialResult, run_experiment, run_trial};
 pub use experiment::{ExperimentConfig, Overrides};

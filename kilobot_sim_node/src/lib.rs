@@ -24,7 +24,7 @@ pub use config::{
     PhysicsConfig, RobotConfig, SimConfig,
 };
 pub use light::{Light, light_reading};
-pub use metrics::{EvaluationMetrics, MetricsConfig, cluster_sizes};
+pub use metrics::{EvaluationMetrics, MetricsConfig, cluster_labels, cluster_sizes};
 pub use physics::{KinematicPhysics, Physics, Pose, RapierPhysics};
 pub use rng::{EvaluationSeed, Stream, stream_seed};
 pub use scenario::Scenario;

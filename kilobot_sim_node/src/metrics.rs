@@ -87,9 +87,10 @@ fn find(parent: &mut [usize], mut i: usize) -> usize {
     i
 }
 
-/// Sizes of the connected components of the graph "centres within `link_m`",
-/// largest first.
-pub fn cluster_sizes(poses: &[Pose], link_m: f64, arena_m: f64) -> Vec<usize> {
+/// The cluster of each robot: connected components of the graph "centres
+/// within `link_m`", numbered 0, 1, ... from the largest cluster down (ties:
+/// the cluster holding the lowest robot index first).
+pub fn cluster_labels(poses: &[Pose], link_m: f64, arena_m: f64) -> Vec<usize> {
     let mut grid = Grid::new(arena_m, link_m);
     grid.rebuild(poses.iter().map(|p| (p.x, p.y)));
     let mut parent: Vec<usize> = (0..poses.len()).collect();
@@ -101,13 +102,29 @@ pub fn cluster_sizes(poses: &[Pose], link_m: f64, arena_m: f64) -> Vec<usize> {
             }
         });
     }
+    let roots: Vec<usize> = (0..poses.len()).map(|i| find(&mut parent, i)).collect();
     let mut counts = vec![0usize; poses.len()];
-    for i in 0..poses.len() {
-        let root = find(&mut parent, i);
-        counts[root] += 1;
+    for &r in &roots {
+        counts[r] += 1;
     }
-    let mut sizes: Vec<usize> = counts.into_iter().filter(|&c| c > 0).collect();
-    sizes.sort_unstable_by(|a, b| b.cmp(a));
+    // Roots are the lowest index of their cluster; order by size, then root.
+    let mut order: Vec<usize> = (0..poses.len()).filter(|&r| counts[r] > 0).collect();
+    order.sort_by(|&a, &b| counts[b].cmp(&counts[a]).then(a.cmp(&b)));
+    let mut label = vec![0usize; poses.len()];
+    for (l, &r) in order.iter().enumerate() {
+        label[r] = l;
+    }
+    roots.iter().map(|&r| label[r]).collect()
+}
+
+/// Sizes of the connected components of the graph "centres within `link_m`",
+/// largest first.
+pub fn cluster_sizes(poses: &[Pose], link_m: f64, arena_m: f64) -> Vec<usize> {
+    let labels = cluster_labels(poses, link_m, arena_m);
+    let mut sizes = vec![0usize; labels.iter().map(|&l| l + 1).max().unwrap_or(0)];
+    for l in labels {
+        sizes[l] += 1;
+    }
     sizes
 }
 
@@ -131,6 +148,7 @@ mod tests {
             at(-0.3, 0.38),
         ];
         assert_eq!(cluster_sizes(&poses, 0.1, 1.0), vec![3, 2, 1]);
+        assert_eq!(cluster_labels(&poses, 0.1, 1.0), vec![0, 0, 0, 2, 1, 1]);
     }
 
     #[test]
