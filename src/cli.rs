@@ -35,8 +35,49 @@ pub enum Command {
         /// The results folder.
         dir: PathBuf,
     },
+    /// Run one evaluation (or a few) of a given LUT or population and print
+    /// the fitness and behavioural metrics.
+    Evaluate(EvaluateArgs),
     /// List the presets and the parameter settings.
     Presets,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct EvaluateArgs {
+    /// A preset name or a YAML config file.
+    pub experiment: String,
+    /// A LUT file (rows:, genes:, or a list of 20 numbers) or a population
+    /// file from `evolve` (populations/*.json).
+    #[arg(long)]
+    pub lut: String,
+    /// Setting (default: the experiment's first).
+    #[arg(long, short = 's')]
+    pub setting: Option<String>,
+    /// With a population file: put its fittest individual on every robot
+    /// instead of individual i on robot i.
+    #[arg(long)]
+    pub best: bool,
+    /// Independent placements to evaluate (seeds 0..K of the trial seed).
+    #[arg(long, default_value_t = 1)]
+    pub evaluations: u64,
+    /// Trial seed of the placements and noise.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Ticks per evaluation.
+    #[arg(long)]
+    pub ticks: Option<u64>,
+    /// Number of robots (a single LUT runs on every robot).
+    #[arg(long)]
+    pub robots: Option<usize>,
+    /// Physics backend: kinematic or rapier2d.
+    #[arg(long, value_parser = parse_backend)]
+    pub physics: Option<PhysicsBackend>,
+    /// Write an animated GIF of the first evaluation.
+    #[arg(long)]
+    pub render: Option<PathBuf>,
+    /// Ticks between two frames of the GIF.
+    #[arg(long, default_value_t = 50)]
+    pub render_every: u64,
 }
 
 #[derive(clap::Args, Debug)]
@@ -140,6 +181,7 @@ pub fn main() -> ExitCode {
         Command::Evolve(args) => evolve(args),
         Command::Reproduce(args) => reproduce(args),
         Command::Plot { dir } => plot(&dir),
+        Command::Evaluate(args) => evaluate(args),
     }
 }
 
@@ -339,6 +381,133 @@ fn reproduce(args: ReproduceArgs) -> ExitCode {
             "reproduction done in {:.1} s; see {}",
             started.elapsed().as_secs_f64(),
             args.out.display()
+        );
+    }
+    ExitCode::SUCCESS
+}
+
+fn evaluate(args: EvaluateArgs) -> ExitCode {
+    use crate::lutfile::{self, LutSource};
+    use crate::setting::Setting;
+    let prepared = (|| {
+        let o = Overrides {
+            ticks: args.ticks,
+            robots: args.robots,
+            physics: args.physics,
+            ..Overrides::default()
+        };
+        let mut cfg = resolve(&args.experiment, &o)?;
+        let source = lutfile::read(&args.lut)?;
+        let n = cfg.sim.robots.count;
+        let swarm: Vec<Vec<f64>> = match source {
+            LutSource::Single(g) => vec![g; n],
+            LutSource::Population(pop) if args.best => {
+                let best = pop
+                    .iter()
+                    .max_by(|a, b| a.1.total_cmp(&b.1))
+                    .map(|p| p.0.clone())
+                    .unwrap_or_default();
+                vec![best; n]
+            }
+            LutSource::Population(pop) => {
+                if args.robots.is_none() {
+                    cfg.sim.robots.count = pop.len();
+                    cfg.validate().map_err(|e| e.to_string())?;
+                } else if pop.len() != n {
+                    return Err(format!(
+                        "--lut: the population has {} individuals but --robots is {n}; drop --robots or use --best",
+                        pop.len()
+                    ));
+                }
+                pop.into_iter().map(|p| p.0).collect()
+            }
+        };
+        let setting: Setting = match &args.setting {
+            Some(s) => s.parse().map_err(|e: String| format!("--setting: {e}"))?,
+            None => cfg.parsed_settings()[0],
+        };
+        if args.evaluations == 0 {
+            return Err("--evaluations: must be at least 1".into());
+        }
+        if args.render_every == 0 {
+            return Err("--render-every: must be at least 1".into());
+        }
+        if let Some(r) = &args.render
+            && r.extension().is_none_or(|e| e != "gif")
+        {
+            return Err(format!("--render: {} must end in .gif", r.display()));
+        }
+        Ok::<_, String>((cfg, swarm, setting))
+    })();
+    let (cfg, swarm, setting) = match prepared {
+        Ok(p) => p,
+        Err(e) => return fail(e),
+    };
+    let mut evaluator = match crate::Evaluator::new(&cfg, &setting) {
+        Ok(e) => e,
+        Err(e) => return fail(e),
+    };
+    println!(
+        "evaluation  group_performance  mean_fitness  phototaxis  largest_cluster  clusters  light_distance_m"
+    );
+    let mut photo = Vec::new();
+    for k in 0..args.evaluations {
+        let seed = kilobot_sim_node::EvaluationSeed {
+            trial_seed: args.seed,
+            index: k,
+        };
+        let mut frames = Vec::new();
+        let every = args.render_every;
+        let link = cfg.metrics.cluster_link_m;
+        let want = args.render.is_some() && k == 0;
+        let outcome = evaluator.evaluate_observed(&swarm, seed, |sim| {
+            if want && (sim.tick() % every == 0 || sim.tick() == sim.config().ticks) {
+                frames.push(crate::snapshot::Frame {
+                    tick: sim.tick(),
+                    poses: sim.poses().to_vec(),
+                    lights: sim.lights().to_vec(),
+                    clusters: kilobot_sim_node::cluster_labels(
+                        sim.poses(),
+                        link,
+                        sim.config().arena.size_m,
+                    ),
+                });
+            }
+        });
+        let outcome = match outcome {
+            Ok(o) => o,
+            Err(e) => return fail(e),
+        };
+        let m = outcome.metrics;
+        let g = outcome.group_performance();
+        println!(
+            "{k:10}  {g:17.1}  {:12.2}  {:10.3}  {:15.3}  {:8}  {:16.3}",
+            g / swarm.len() as f64,
+            m.phototaxis_fraction,
+            m.largest_cluster_fraction,
+            m.clusters,
+            m.mean_light_distance_m
+        );
+        photo.push(m.phototaxis_fraction);
+        if let Some(path) = args.render.as_ref().filter(|_| want) {
+            if let Err(e) = crate::plot::render_gif(
+                path,
+                &frames,
+                cfg.sim.arena.size_m,
+                cfg.sim.robots.radius_m,
+                80,
+            ) {
+                eprintln!("error: writing {}: {e}", path.display());
+                return ExitCode::FAILURE;
+            }
+            eprintln!("wrote {} ({} frames)", path.display(), frames.len());
+        }
+    }
+    if photo.len() > 1 {
+        println!(
+            "mean phototaxis fraction over {} evaluations: {:.3}",
+            photo.len(),
+            photo.iter().sum::<f64>() / photo.len() as f64
         );
     }
     ExitCode::SUCCESS

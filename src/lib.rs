@@ -7,6 +7,7 @@
 pub mod cli;
 pub mod evolve;
 pub mod experiment;
+pub mod lutfile;
 pub mod output;
 pub mod plot;
 pub mod report;

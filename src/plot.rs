@@ -205,57 +205,91 @@ impl Figure for Snapshots<'_> {
             .titled(&self.title, ("sans-serif", 18))
             .map_err(err)?;
         let areas = body.split_evenly((1, self.frames.len().max(1)));
-        let h = self.arena_m / 2.0;
         for (frame, area) in self.frames.iter().zip(&areas) {
-            let mut chart = ChartBuilder::on(area)
-                .caption(format!("tick {}", frame.tick), ("sans-serif", 15))
-                .margin(8)
-                .build_cartesian_2d(-h..h, -h..h)
-                .map_err(err)?;
-            chart
-                .plotting_area()
-                .fill(&RGBColor(245, 245, 245))
-                .map_err(err)?;
-            let px_per_m = area.dim_in_pixel().0.saturating_sub(16) as f64 / self.arena_m;
-            for l in &frame.lights {
-                let style = if l.on {
-                    RGBColor(255, 200, 0).filled()
-                } else {
-                    RGBColor(120, 120, 120).stroke_width(2)
-                };
-                chart
-                    .draw_series(std::iter::once(Circle::new((l.x, l.y), 9, style)))
-                    .map_err(err)?;
-            }
-            let r_px = ((self.radius_m * px_per_m).round() as i32).max(2);
-            for (p, &c) in frame.poses.iter().zip(&frame.clusters) {
-                let single = frame.clusters.iter().filter(|&&x| x == c).count() == 1;
-                let color = if single {
-                    RGBColor(150, 150, 150)
-                } else {
-                    setting_color(c)
-                };
-                chart
-                    .draw_series(std::iter::once(Circle::new(
-                        (p.x, p.y),
-                        r_px,
-                        color.filled(),
-                    )))
-                    .map_err(err)?;
-                let tip = (
-                    p.x + self.radius_m * p.theta.cos(),
-                    p.y + self.radius_m * p.theta.sin(),
-                );
-                chart
-                    .draw_series(std::iter::once(PathElement::new(
-                        vec![(p.x, p.y), tip],
-                        BLACK.stroke_width(1),
-                    )))
-                    .map_err(err)?;
-            }
+            draw_frame(area, frame, self.arena_m, self.radius_m)?;
         }
         Ok(())
     }
+}
+
+/// Draws the arena at one frame: lights (yellow on, grey ring off), robots
+/// coloured by cluster (grey when alone) with a heading tick.
+fn draw_frame<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    frame: &Frame,
+    arena_m: f64,
+    radius_m: f64,
+) -> Result<(), PlotError> {
+    let h = arena_m / 2.0;
+    let mut chart = ChartBuilder::on(area)
+        .caption(format!("tick {}", frame.tick), ("sans-serif", 15))
+        .margin(8)
+        .build_cartesian_2d(-h..h, -h..h)
+        .map_err(err)?;
+    chart
+        .plotting_area()
+        .fill(&RGBColor(245, 245, 245))
+        .map_err(err)?;
+    let px_per_m = area.dim_in_pixel().0.saturating_sub(16) as f64 / arena_m;
+    for l in &frame.lights {
+        let style = if l.on {
+            RGBColor(255, 200, 0).filled()
+        } else {
+            RGBColor(120, 120, 120).stroke_width(2)
+        };
+        chart
+            .draw_series(std::iter::once(Circle::new((l.x, l.y), 9, style)))
+            .map_err(err)?;
+    }
+    let r_px = ((radius_m * px_per_m).round() as i32).max(2);
+    let mut sizes = vec![0usize; frame.clusters.len() + 1];
+    for &c in &frame.clusters {
+        sizes[c] += 1;
+    }
+    for (p, &c) in frame.poses.iter().zip(&frame.clusters) {
+        let color = if sizes[c] == 1 {
+            RGBColor(150, 150, 150)
+        } else {
+            setting_color(c)
+        };
+        chart
+            .draw_series(std::iter::once(Circle::new(
+                (p.x, p.y),
+                r_px,
+                color.filled(),
+            )))
+            .map_err(err)?;
+        let tip = (
+            p.x + radius_m * p.theta.cos(),
+            p.y + radius_m * p.theta.sin(),
+        );
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                vec![(p.x, p.y), tip],
+                BLACK.stroke_width(1),
+            )))
+            .map_err(err)?;
+    }
+    Ok(())
+}
+
+/// Writes an animated GIF of `frames`, `delay_ms` per frame.
+pub fn render_gif(
+    path: &Path,
+    frames: &[Frame],
+    arena_m: f64,
+    radius_m: f64,
+    delay_ms: u32,
+) -> Result<(), PlotError> {
+    let root = BitMapBackend::gif(path, (420, 440), delay_ms)
+        .map_err(err)?
+        .into_drawing_area();
+    for frame in frames {
+        root.fill(&WHITE).map_err(err)?;
+        draw_frame(&root, frame, arena_m, radius_m)?;
+        root.present().map_err(err)?;
+    }
+    Ok(())
 }
 
 /// Draws every per-generation figure of `results` into `dir`.

@@ -1,0 +1,128 @@
+//! Reading LUTs from files for `kilobots evaluate`: one LUT (`rows:` of 10
+//! `[left, right]` pairs, `genes:` of 20 numbers, or a bare list of 20
+//! numbers), or a population file written by `evolve` (`populations/*.json`).
+//! YAML or JSON.
+
+use kilobot_controller_node::{GENOME_LEN, LUT_ROWS, Lut};
+use serde::Deserialize;
+
+/// What a LUT file holds.
+#[derive(Clone, Debug, PartialEq)]
+pub enum LutSource {
+    /// One LUT, for every robot.
+    Single(Vec<f64>),
+    /// A population: genomes with the fitness they scored.
+    Population(Vec<(Vec<f64>, f64)>),
+}
+
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum Raw {
+    Rows {
+        rows: Vec<[f64; 2]>,
+    },
+    Genes {
+        genes: Vec<f64>,
+    },
+    Population {
+        final_population: Vec<RawIndividual>,
+    },
+    Bare(Vec<f64>),
+}
+
+#[derive(Deserialize)]
+struct RawIndividual {
+    genes: Vec<f64>,
+    fitness: f64,
+}
+
+fn check(genes: Vec<f64>, what: &str) -> Result<Vec<f64>, String> {
+    Lut::from_genes(&genes).map_err(|e| format!("{what}: {e}"))?;
+    Ok(genes)
+}
+
+/// Parses the text of a LUT file; `origin` names it in errors.
+pub fn parse(text: &str, origin: &str) -> Result<LutSource, String> {
+    let raw: Raw = serde_yaml::from_str(text).map_err(|_| {
+        format!(
+            "{origin}: not a LUT file: expected `rows:` with {LUT_ROWS} [left, right] pairs, `genes:` with {GENOME_LEN} numbers, a list of {GENOME_LEN} numbers, or a population file from `kilobots evolve`"
+        )
+    })?;
+    match raw {
+        Raw::Rows { rows } => {
+            if rows.len() != LUT_ROWS {
+                return Err(format!(
+                    "{origin}: rows: a LUT has {LUT_ROWS} rows, got {}",
+                    rows.len()
+                ));
+            }
+            Ok(LutSource::Single(check(
+                rows.iter().flatten().copied().collect(),
+                origin,
+            )?))
+        }
+        Raw::Genes { genes } | Raw::Bare(genes) => Ok(LutSource::Single(check(genes, origin)?)),
+        Raw::Population { final_population } => {
+            if final_population.is_empty() {
+                return Err(format!("{origin}: the population is empty"));
+            }
+            final_population
+                .into_iter()
+                .enumerate()
+                .map(|(i, ind)| {
+                    Ok((
+                        check(ind.genes, &format!("{origin}: individual {i}"))?,
+                        ind.fitness,
+                    ))
+                })
+                .collect::<Result<_, String>>()
+                .map(LutSource::Population)
+        }
+    }
+}
+
+/// Reads and parses a LUT file.
+pub fn read(path: &str) -> Result<LutSource, String> {
+    let text =
+        std::fs::read_to_string(path).map_err(|e| format!("--lut: cannot read {path}: {e}"))?;
+    parse(&text, path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_form_parses_and_bad_ones_say_why() {
+        let shipped = include_str!("../examples/luts/hand_made_phototaxis.yaml");
+        let LutSource::Single(g) = parse(shipped, "shipped").unwrap() else {
+            panic!("one LUT")
+        };
+        assert_eq!(&g[8..12], &[0.0, 0.0, 1.0, 0.9]);
+        assert_eq!(parse("genes: [0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5]", "x").unwrap(), LutSource::Single(vec![0.5; 20]));
+        assert_eq!(
+            parse(&format!("{:?}", vec![0.25; 20]), "x").unwrap(),
+            LutSource::Single(vec![0.25; 20])
+        );
+        let pop = r#"{"final_population": [{"genes": [0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1], "fitness": 3.0}]}"#;
+        assert_eq!(
+            parse(pop, "x").unwrap(),
+            LutSource::Population(vec![(vec![0.1; 20], 3.0)])
+        );
+        assert!(
+            parse("rows: [[0, 0]]", "f")
+                .unwrap_err()
+                .contains("a LUT has 10 rows, got 1")
+        );
+        assert!(
+            parse(&format!("{:?}", vec![1.5; 20]), "f")
+                .unwrap_err()
+                .contains("must be a number in [0, 1]")
+        );
+        assert!(
+            parse("hello: 1", "f")
+                .unwrap_err()
+                .contains("not a LUT file")
+        );
+    }
+}
