@@ -1,7 +1,7 @@
 //! The `kilobots` command line.
 
 use crate::evolve::{self, GenerationRecord, Progress, TrialResult};
-use crate::experiment::{EvaluationMode, ExperimentConfig, Overrides, PRESETS, preset_names};
+use crate::experiment::{EvaluationMode, ExperimentConfig, Overrides, PAPER_EXPERIMENTS, PRESETS};
 use crate::output;
 use crate::setting::PAPER_SETTINGS;
 use clap::{Parser, Subcommand};
@@ -38,6 +38,16 @@ pub enum Command {
     /// Run one evaluation (or a few) of a given LUT or population and print
     /// the fitness and behavioural metrics.
     Evaluate(EvaluateArgs),
+    /// Compare evolution runs side by side: LABEL=RUN_DIR arguments; writes
+    /// OUT/comparison.{png,svg} and OUT/compare.md.
+    Compare {
+        /// Output folder.
+        #[arg(long, short = 'o')]
+        out: PathBuf,
+        /// Runs to compare, each LABEL=RUN_DIR (a folder written by `evolve`).
+        #[arg(required = true)]
+        runs: Vec<String>,
+    },
     /// List the presets and the parameter settings.
     Presets,
 }
@@ -182,6 +192,7 @@ pub fn main() -> ExitCode {
         Command::Reproduce(args) => reproduce(args),
         Command::Plot { dir } => plot(&dir),
         Command::Evaluate(args) => evaluate(args),
+        Command::Compare { out, runs } => compare(&out, &runs),
     }
 }
 
@@ -337,12 +348,12 @@ fn run_and_write(
 
 fn reproduce(args: ReproduceArgs) -> ExitCode {
     let names: Vec<&str> = match args.experiment.as_str() {
-        "all" => preset_names(),
-        name if preset_names().contains(&name) => vec![name],
+        "all" => PAPER_EXPERIMENTS.to_vec(),
+        name if PAPER_EXPERIMENTS.contains(&name) => vec![name],
         other => {
             return fail(format!(
                 "unknown experiment '{other}': one of {}, or all",
-                preset_names().join(", ")
+                PAPER_EXPERIMENTS.join(", ")
             ));
         }
     };
@@ -510,6 +521,40 @@ fn evaluate(args: EvaluateArgs) -> ExitCode {
             photo.iter().sum::<f64>() / photo.len() as f64
         );
     }
+    ExitCode::SUCCESS
+}
+
+fn compare(out: &Path, specs: &[String]) -> ExitCode {
+    let mut runs = Vec::new();
+    for spec in specs {
+        let Some((label, dir)) = spec.split_once('=') else {
+            return fail(format!("'{spec}': a run is LABEL=RUN_DIR"));
+        };
+        match output::read_run(Path::new(dir)) {
+            Ok((cfg, results)) => runs.push(crate::compare::Run {
+                label: label.to_string(),
+                cfg,
+                results,
+            }),
+            Err(e) => return fail(e),
+        }
+    }
+    let title = runs[0].cfg.name.clone();
+    let md = match crate::compare::compare(&runs, out, &title) {
+        Ok(md) => md,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    if let Err(e) = std::fs::write(out.join("compare.md"), md) {
+        eprintln!("error: writing {}/compare.md: {e}", out.display());
+        return ExitCode::FAILURE;
+    }
+    eprintln!(
+        "wrote {}/comparison.png, comparison.svg, compare.md",
+        out.display()
+    );
     ExitCode::SUCCESS
 }
 

@@ -7,7 +7,10 @@ use kilobot_controller_node::{DistanceAggregate, GENOME_LEN, SituationIndex, Tas
 use kilobot_sim_node::{ConfigError, FitnessConfig, MetricsConfig, PhysicsBackend, SimConfig};
 use serde::{Deserialize, Serialize};
 
-/// The shipped presets, one per experiment of the paper: (name, YAML text).
+/// The four experiments of the paper, each a preset of the same name.
+pub const PAPER_EXPERIMENTS: [&str; 4] = ["exp1a", "exp1b", "exp2a", "exp2b"];
+
+/// The shipped presets: (name, YAML text). The paper's four first.
 pub const PRESETS: [(&str, &str); 4] = [
     ("exp1a", include_str!("../presets/exp1a.yaml")),
     ("exp1b", include_str!("../presets/exp1b.yaml")),

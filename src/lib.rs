@@ -5,6 +5,7 @@
 //! wired together in one process, plus the presets, the outputs and the CLI.
 
 pub mod cli;
+pub mod compare;
 pub mod evolve;
 pub mod experiment;
 pub mod lutfile;

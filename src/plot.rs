@@ -374,3 +374,36 @@ pub fn draw_snapshots(
         },
     )
 }
+
+/// Draws `dir/comparison.{png,svg}`: phototaxis fraction, largest cluster
+/// and group performance per generation, one line per variant (the
+/// `setting` field of each result holds the variant's label).
+pub fn draw_comparison(dir: &Path, title: &str, results: &[TrialResult]) -> Result<(), PlotError> {
+    std::fs::create_dir_all(dir).map_err(err)?;
+    let photo = summarise(results, |r| r.metrics.phototaxis_fraction);
+    let cluster = summarise(results, |r| r.metrics.largest_cluster_fraction);
+    let group = summarise(results, |r| r.mean_fitness);
+    save(
+        &dir.join("comparison"),
+        &Panels(vec![
+            Curves {
+                title: format!("{title}: phototaxis fraction"),
+                y_label: "share of robots",
+                data: &photo,
+                y_range: Some((0.0, 1.0)),
+            },
+            Curves {
+                title: "largest cluster".into(),
+                y_label: "share of robots",
+                data: &cluster,
+                y_range: Some((0.0, 1.0)),
+            },
+            Curves {
+                title: "mean individual fitness".into(),
+                y_label: "fitness",
+                data: &group,
+                y_range: None,
+            },
+        ]),
+    )
+}

@@ -193,3 +193,102 @@ fn bad_input_is_one_clear_line_and_exit_code_2() {
         "unknown field `trails`",
     );
 }
+
+#[test]
+fn evaluate_runs_a_lut_file_and_a_population_and_renders_a_gif() {
+    let dir = tempfile::tempdir().unwrap();
+    let gif = dir.path().join("run.gif");
+    let lut = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/luts/hand_made_phototaxis.yaml"
+    );
+    let o = kilobots(&[
+        "evaluate",
+        "exp1a",
+        "--setting",
+        "ND",
+        "--lut",
+        lut,
+        "--ticks",
+        "300",
+        "--evaluations",
+        "2",
+        "--render",
+        gif.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(
+        text.lines().count(),
+        1 + 2 + 1,
+        "header, two evaluations, the mean: {text}"
+    );
+    let bytes = std::fs::read(&gif).unwrap();
+    assert_eq!(&bytes[..6], b"GIF89a");
+
+    // A population file from evolve, as a swarm and as its best individual.
+    let run = dir.path().join("run");
+    assert!(small_run(&run, "2").status.success());
+    let pop = run.join("populations/N_trial00.json");
+    for extra in [&[][..], &["--best"][..]] {
+        let mut args = vec![
+            "evaluate",
+            "exp1a",
+            "--lut",
+            pop.to_str().unwrap(),
+            "--ticks",
+            "200",
+        ];
+        args.extend_from_slice(extra);
+        let o = kilobots(&args);
+        assert!(
+            o.status.success(),
+            "{extra:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    let o = kilobots(&[
+        "evaluate",
+        "exp1a",
+        "--lut",
+        pop.to_str().unwrap(),
+        "--robots",
+        "30",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "a population of 12 on 30 robots is refused"
+    );
+    let o = kilobots(&["evaluate", "exp1a", "--lut", "/nonexistent.yaml"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("cannot read /nonexistent.yaml"));
+}
+
+#[test]
+fn compare_draws_runs_side_by_side() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b, out) = (
+        dir.path().join("a"),
+        dir.path().join("b"),
+        dir.path().join("cmp"),
+    );
+    assert!(small_run(&a, "1").status.success());
+    assert!(small_run(&b, "1").status.success());
+    let o = kilobots(&[
+        "compare",
+        "--out",
+        out.to_str().unwrap(),
+        &format!("first={}", a.display()),
+        &format!("second={}", b.display()),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = std::fs::read_to_string(out.join("compare.md")).unwrap();
+    assert!(
+        md.contains("| first | 4 |") && md.contains("| second | 4 |"),
+        "{md}"
+    );
+    assert!(out.join("comparison.png").exists());
+    let o = kilobots(&["compare", "--out", out.to_str().unwrap(), "no-equals-sign"]);
+    assert_eq!(o.status.code(), Some(2));
+}
