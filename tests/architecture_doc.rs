@@ -23,7 +23,7 @@ fn every_workspace_member_and_folder_is_in_the_code_map() {
             "ARCHITECTURE.md does not name the crate `{member}`"
         );
     }
-    for folder in ["presets/", "msg/", "launch_scripts/", "tests/", "benches/"] {
+    for folder in ["presets/", "msg/", "launch_scripts/", "tests/", "benches/", "docs/", "examples/"] {
         assert!(
             root.join(folder).is_dir(),
             "{folder} is gone; update the code map"
