@@ -18,10 +18,8 @@ fn every_workspace_member_and_folder_is_in_the_code_map() {
         .map(|m| m.trim().trim_matches('"'))
         .filter(|m| !m.is_empty() && *m != ".")
     {
-        assert!(
-            doc.contains(&format!("`{member}`")),
-            "ARCHITECTURE.md does not name the crate `{member}`"
-        );
+        let named = doc.contains(&format!("`{member}`")) || doc.contains(&format!("`{member}/`"));
+        assert!(named, "ARCHITECTURE.md does not name the workspace member `{member}`");
     }
     for folder in ["presets/", "msg/", "launch_scripts/", "tests/", "benches/", "docs/", "examples/"] {
         assert!(
