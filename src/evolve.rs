@@ -16,6 +16,9 @@ use serde::{Deserialize, Serialize};
 /// What can stop an evolution run.
 #[derive(Debug, thiserror::Error)]
 pub enum EvolveError {
+    /// The ROS 2 transport failed (a node missing, a call unanswered).
+    #[error("{0}")]
+    Transport(String),
     #[error("{0}")]
     Config(#[from] ConfigError),
     #[error("{0}")]
@@ -237,58 +240,91 @@ pub fn score_generation(
     trial_seed: u64,
     generation: usize,
 ) -> Result<GenerationScore, EvolveError> {
-    let k = cfg.evaluations_per_generation;
-    let seed = |e: usize| EvaluationSeed {
-        trial_seed,
-        index: (generation * k + e) as u64,
-    };
-    let n = population.len();
     // Fails only on an invalid config; checked once here so that the
     // per-thread evaluators below cannot fail.
     Evaluator::new(cfg, setting)?;
     let new_evaluator = || Evaluator::new(cfg, setting).expect("config validated above");
+    let jobs = generation_jobs(cfg, population.len(), trial_seed, generation);
+    let outcomes: Vec<EvaluationOutcome> = jobs
+        .into_par_iter()
+        .map_init(new_evaluator, |ev, job| ev.evaluate(&job.swarm(population), job.seed))
+        .collect::<Result<_, _>>()?;
+    Ok(aggregate(cfg, population.len(), &outcomes))
+}
+
+/// As [`score_generation`], one evaluation after the other on `backend`
+/// (the ROS 2 graph): the same evaluations, aggregated the same way, so the
+/// same numbers.
+pub fn score_generation_with(
+    cfg: &ExperimentConfig,
+    backend: &mut dyn EvaluationBackend,
+    population: &[Genome],
+    trial_seed: u64,
+    generation: usize,
+) -> Result<GenerationScore, EvolveError> {
+    let jobs = generation_jobs(cfg, population.len(), trial_seed, generation);
+    let outcomes: Vec<EvaluationOutcome> =
+        jobs.iter().map(|job| backend.evaluate(&job.swarm(population), job.seed)).collect::<Result<_, _>>()?;
+    Ok(aggregate(cfg, population.len(), &outcomes))
+}
+
+/// Something that runs one evaluation: robot i runs `swarm[i]`.
+pub trait EvaluationBackend {
+    fn evaluate(&mut self, swarm: &[Genome], seed: EvaluationSeed) -> Result<EvaluationOutcome, EvolveError>;
+}
+
+impl EvaluationBackend for Evaluator {
+    fn evaluate(&mut self, swarm: &[Genome], seed: EvaluationSeed) -> Result<EvaluationOutcome, EvolveError> {
+        Evaluator::evaluate(self, swarm, seed)
+    }
+}
+
+/// One evaluation of a generation: which swarm, which seed.
+struct Job {
+    /// `None`: the population as it is; `Some(i)`: individual i on every robot.
+    clone_of: Option<usize>,
+    seed: EvaluationSeed,
+}
+
+impl Job {
+    fn swarm<'a>(&self, population: &'a [Genome]) -> std::borrow::Cow<'a, [Genome]> {
+        match self.clone_of {
+            None => std::borrow::Cow::Borrowed(population),
+            Some(i) => std::borrow::Cow::Owned(vec![population[i].clone(); population.len()]),
+        }
+    }
+}
+
+fn generation_jobs(cfg: &ExperimentConfig, n: usize, trial_seed: u64, generation: usize) -> Vec<Job> {
+    let k = cfg.evaluations_per_generation;
+    let seed = |e: usize| EvaluationSeed { trial_seed, index: (generation * k + e) as u64 };
     match cfg.evaluation {
+        EvaluationMode::Heterogeneous => (0..k).map(|e| Job { clone_of: None, seed: seed(e) }).collect(),
+        EvaluationMode::Clonal => (0..n * k).map(|j| Job { clone_of: Some(j / k), seed: seed(j % k) }).collect(),
+    }
+}
+
+/// Fitness per individual and mean behaviour from a generation's outcomes,
+/// in the order of [`generation_jobs`].
+fn aggregate(cfg: &ExperimentConfig, n: usize, outcomes: &[EvaluationOutcome]) -> GenerationScore {
+    let k = cfg.evaluations_per_generation;
+    let fitness = match cfg.evaluation {
         EvaluationMode::Heterogeneous => {
-            let outcomes: Vec<EvaluationOutcome> = (0..k)
-                .into_par_iter()
-                .map_init(new_evaluator, |ev, e| ev.evaluate(population, seed(e)))
-                .collect::<Result<_, _>>()?;
             let mut fitness = vec![0.0; n];
-            for o in &outcomes {
+            for o in outcomes {
                 for (f, x) in fitness.iter_mut().zip(&o.fitness) {
                     *f += x / k as f64;
                 }
             }
-            let metrics: Vec<EvaluationMetrics> = outcomes.iter().map(|o| o.metrics).collect();
-            Ok(GenerationScore {
-                fitness,
-                metrics: MeanMetrics::mean_of(&metrics),
-            })
+            fitness
         }
-        EvaluationMode::Clonal => {
-            let outcomes: Vec<EvaluationOutcome> = (0..n * k)
-                .into_par_iter()
-                .map_init(new_evaluator, |ev, job| {
-                    let clones = vec![population[job / k].clone(); n];
-                    ev.evaluate(&clones, seed(job % k))
-                })
-                .collect::<Result<_, _>>()?;
-            let fitness = outcomes
-                .chunks(k)
-                .map(|runs| {
-                    runs.iter()
-                        .map(|o| o.group_performance() / n as f64)
-                        .sum::<f64>()
-                        / k as f64
-                })
-                .collect();
-            let metrics: Vec<EvaluationMetrics> = outcomes.iter().map(|o| o.metrics).collect();
-            Ok(GenerationScore {
-                fitness,
-                metrics: MeanMetrics::mean_of(&metrics),
-            })
-        }
-    }
+        EvaluationMode::Clonal => outcomes
+            .chunks(k)
+            .map(|runs| runs.iter().map(|o| o.group_performance() / n as f64).sum::<f64>() / k as f64)
+            .collect(),
+    };
+    let metrics: Vec<EvaluationMetrics> = outcomes.iter().map(|o| o.metrics).collect();
+    GenerationScore { fitness, metrics: MeanMetrics::mean_of(&metrics) }
 }
 
 /// Runs one evolutionary trial; `on_generation` is called after each generation.
@@ -296,7 +332,28 @@ pub fn run_trial(
     cfg: &ExperimentConfig,
     setting: &Setting,
     trial: usize,
+    on_generation: impl FnMut(&GenerationRecord),
+) -> Result<TrialResult, EvolveError> {
+    run_trial_scored(cfg, setting, trial, on_generation, |pop, seed, g| score_generation(cfg, setting, pop, seed, g))
+}
+
+/// As [`run_trial`], each generation's evaluations run one after the other on `backend`.
+pub fn run_trial_with(
+    cfg: &ExperimentConfig,
+    setting: &Setting,
+    trial: usize,
+    backend: &mut dyn EvaluationBackend,
+    on_generation: impl FnMut(&GenerationRecord),
+) -> Result<TrialResult, EvolveError> {
+    run_trial_scored(cfg, setting, trial, on_generation, |pop, seed, g| score_generation_with(cfg, backend, pop, seed, g))
+}
+
+fn run_trial_scored(
+    cfg: &ExperimentConfig,
+    setting: &Setting,
+    trial: usize,
     mut on_generation: impl FnMut(&GenerationRecord),
+    mut score: impl FnMut(&[Genome], u64, usize) -> Result<GenerationScore, EvolveError>,
 ) -> Result<TrialResult, EvolveError> {
     let seed = trial_seed(cfg.seed, trial);
     let mut ga = Ga::new(
@@ -310,7 +367,7 @@ pub fn run_trial(
             ga.tell(&last_fitness)?;
         }
         let population = ga.ask();
-        let score = score_generation(cfg, setting, population, seed, generation)?;
+        let score = score(population, seed, generation)?;
         let (mean_left, mean_right) = mean_motor(population);
         let fitness = &score.fitness;
         let group: f64 = fitness.iter().sum();

@@ -28,6 +28,8 @@ macro_rules! wire {
             /// Fields in wire order, each with its ROS 2 type as written in the `.msg`.
             pub const FIELDS: &'static [(&'static str, &'static str)] = &[$((stringify!($field), $rosty)),*];
         }
+        #[cfg(feature = "ros2")]
+        impl ros2_client::Message for $name {}
     };
 }
 

@@ -1,0 +1,107 @@
+//! The GA's side of the graph: load LUTs with `set_lut`, run an evaluation
+//! with `evaluate`. Requests sent before a server has matched are lost
+//! (volatile DDS), so every call is repeated until it is answered; both
+//! services are idempotent (the simulator answers a repeated evaluate from
+//! its cache instead of running it again).
+
+use crate::qos::{LOCKSTEP_DEPTH, reliable};
+use crate::{Result, RosError, ctx};
+use kilobot_msgs as wire;
+use ros2_client::{Client, Context, Message, Name, Node, NodeName, NodeOptions, ServiceMapping, ServiceTypeName};
+use std::time::{Duration, Instant};
+
+/// Clients of every robot's `set_lut` and of the simulator's `evaluate`.
+pub struct GraphClient {
+    _node: Node,
+    set_lut: Vec<(usize, Client<wire::SetLutRequest, wire::SetLutResponse>)>,
+    evaluate: Client<wire::EvaluateRequest, wire::EvaluateResponse>,
+    /// How long to wait for any answer before giving up (evaluations are long).
+    pub call_timeout: Duration,
+}
+
+fn call<Req: Message + Clone, Resp: Message>(
+    client: &Client<Req, Resp>,
+    req: Req,
+    resend: Duration,
+    timeout: Duration,
+    what: &str,
+) -> Result<Resp> {
+    let start = Instant::now();
+    let mut ids = Vec::new();
+    let mut last_send = None::<Instant>;
+    loop {
+        if last_send.is_none_or(|t| t.elapsed() >= resend) {
+            ids.push(client.send_request(req.clone()).map_err(ctx(what))?);
+            last_send = Some(Instant::now());
+        }
+        while let Some((id, resp)) = client.receive_response().map_err(ctx(what))? {
+            if ids.contains(&id) {
+                return Ok(resp);
+            }
+        }
+        if start.elapsed() > timeout {
+            return Err(RosError(format!("{what}: no answer within {timeout:?}; is the node running?")));
+        }
+        std::thread::sleep(Duration::from_micros(200));
+    }
+}
+
+impl GraphClient {
+    /// Clients for the `set_lut` of `lut_robots` and for `/kilobots/evaluate`.
+    pub fn new(context: &Context, lut_robots: &[usize]) -> Result<GraphClient> {
+        let mut node = context
+            .new_node(
+                NodeName::new("/", "kilobot_ga").map_err(ctx("node name"))?,
+                NodeOptions::new().enable_rosout(false).start_parameter_services(false),
+            )
+            .map_err(ctx("creating the GA node"))?;
+        let qos = reliable(LOCKSTEP_DEPTH);
+        let mut set_lut = Vec::new();
+        for &i in lut_robots {
+            let c = node
+                .create_client(
+                    ServiceMapping::Enhanced,
+                    &Name::new(&format!("/kilobot_{i}"), "set_lut").map_err(ctx("service name"))?,
+                    &ServiceTypeName::new("kilobot_msgs", "SetLut"),
+                    qos.clone(),
+                    qos.clone(),
+                )
+                .map_err(ctx("set_lut client"))?;
+            set_lut.push((i, c));
+        }
+        let evaluate = node
+            .create_client(
+                ServiceMapping::Enhanced,
+                &Name::new("/kilobots", "evaluate").map_err(ctx("service name"))?,
+                &ServiceTypeName::new("kilobot_msgs", "Evaluate"),
+                qos.clone(),
+                qos,
+            )
+            .map_err(ctx("evaluate client"))?;
+        Ok(GraphClient { _node: node, set_lut, evaluate, call_timeout: Duration::from_secs(600) })
+    }
+
+    /// Loads `genes` into robot `robot`'s controller.
+    pub fn set_lut(&self, robot: usize, genes: &[f64]) -> Result<()> {
+        let (_, client) = self
+            .set_lut
+            .iter()
+            .find(|(i, _)| *i == robot)
+            .ok_or_else(|| RosError(format!("robot {robot} has no LUT controller in this graph")))?;
+        let what = format!("set_lut of robot {robot}");
+        let resp = call(client, wire::SetLutRequest { genes: genes.to_vec() }, Duration::from_millis(500), Duration::from_secs(60), &what)?;
+        if resp.success { Ok(()) } else { Err(RosError(format!("{what}: refused: {}", resp.message))) }
+    }
+
+    /// The robots whose LUT this client sets.
+    pub fn lut_robots(&self) -> Vec<usize> {
+        self.set_lut.iter().map(|(i, _)| *i).collect()
+    }
+
+    /// Runs one evaluation on the simulator.
+    pub fn evaluate(&self, trial_seed: u64, evaluation_index: u64) -> Result<wire::EvaluateResponse> {
+        let req = wire::EvaluateRequest { trial_seed, evaluation_index };
+        let resp = call(&self.evaluate, req, Duration::from_secs(3), self.call_timeout, "evaluate")?;
+        if resp.success { Ok(resp) } else { Err(RosError(format!("evaluate failed: {}", resp.message))) }
+    }
+}

@@ -1,0 +1,374 @@
+//! The simulator node: the pure `Simulation` behind topics and services,
+//! stepping in lockstep with the controllers.
+
+use crate::qos::{LOCKSTEP_DEPTH, STREAM_DEPTH, latched, reliable};
+use crate::{Result, RosError, ctx};
+use kilobot_controller_node::MotorCommand;
+use kilobot_msgs as wire;
+use kilobot_sim_node::{EvaluationSeed, Simulation, cluster_labels};
+use ros2_client::{
+    Context, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher, Server, ServiceMapping, ServiceTypeName,
+    Subscription,
+};
+use rustdds::mio1::{Events, Interest, Poll, Token};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+/// How the simulator waits for the controllers.
+#[derive(Clone, Debug)]
+pub struct SimNodeOptions {
+    /// After this long without a robot's command for the current tick, its
+    /// motors are zero for that tick and the tick counts as missed (2 s).
+    pub tick_timeout: Duration,
+    /// At the first tick of an evaluation the readings are re-sent every
+    /// `handshake_resend` until every robot has answered (100 ms) ...
+    pub handshake_resend: Duration,
+    /// ... for at most this long, then the evaluation fails (30 s).
+    pub handshake_timeout: Duration,
+    /// Markers every this many ticks (poses and /clock go out every tick).
+    pub markers_every: u64,
+}
+
+impl Default for SimNodeOptions {
+    fn default() -> Self {
+        SimNodeOptions {
+            tick_timeout: Duration::from_secs(2),
+            handshake_resend: Duration::from_millis(100),
+            handshake_timeout: Duration::from_secs(30),
+            markers_every: 10,
+        }
+    }
+}
+
+struct Robot {
+    light: Publisher<wire::LightReading>,
+    neighbours: Publisher<wire::Neighbours>,
+    motor_cmd: Subscription<wire::MotorCommand>,
+}
+
+/// The simulator node. Build it with [`SimNode::new`], then [`SimNode::spin`].
+pub struct SimNode {
+    _node: Node,
+    sim: Simulation,
+    opts: SimNodeOptions,
+    robots: Vec<Robot>,
+    clock: Publisher<wire::Clock>,
+    poses: Publisher<wire::PoseArray>,
+    markers: Publisher<wire::MarkerArray>,
+    lights: Publisher<wire::Lights>,
+    diagnostics: Publisher<wire::Diagnostics>,
+    /// Kept alive so that late joiners still get the latched arena.
+    _arena: Publisher<wire::MarkerArray>,
+    reset: Server<wire::ResetRequest, wire::ResetResponse>,
+    evaluate: Server<wire::EvaluateRequest, wire::EvaluateResponse>,
+    poll: Poll,
+    /// Ticks since the node started: the clock never goes back, so a bag of
+    /// several evaluations plays as one timeline, and a late command from an
+    /// earlier evaluation can never be taken for a current one.
+    tick: u64,
+    /// The last evaluation answered, so that a repeated request (a client
+    /// retrying before it saw the server) gets the same answer, not a rerun.
+    last: Option<(wire::EvaluateRequest, wire::EvaluateResponse)>,
+    commands: Vec<MotorCommand>,
+}
+
+fn topic(node: &mut Node, ns: &str, name: &str, pkg: &str, ty: &str, qos: &ros2_client::QosProfile) -> Result<ros2_client::Topic> {
+    node.create_topic(&Name::new(ns, name).map_err(ctx("topic name"))?, MessageTypeName::new(pkg, ty), qos)
+        .map_err(ctx("creating a topic"))
+}
+
+impl SimNode {
+    pub fn new(context: &Context, sim: Simulation, opts: SimNodeOptions) -> Result<SimNode> {
+        let mut node = context
+            .new_node(
+                NodeName::new("/", "kilobot_sim").map_err(ctx("node name"))?,
+                NodeOptions::new().enable_rosout(false).start_parameter_services(false),
+            )
+            .map_err(ctx("creating the simulator node"))?;
+        let lock = reliable(LOCKSTEP_DEPTH);
+        let stream = reliable(STREAM_DEPTH);
+        let poll = Poll::new().map_err(ctx("mio poll"))?;
+        let mut robots = Vec::with_capacity(sim.robot_count());
+        for i in 0..sim.robot_count() {
+            let ns = format!("/kilobot_{i}");
+            let t = topic(&mut node, &ns, "light", "kilobot_msgs", "LightReading", &lock)?;
+            let light = node.create_publisher(&t, None).map_err(ctx("light publisher"))?;
+            let t = topic(&mut node, &ns, "neighbours", "kilobot_msgs", "Neighbours", &lock)?;
+            let neighbours = node.create_publisher(&t, None).map_err(ctx("neighbours publisher"))?;
+            let t = topic(&mut node, &ns, "motor_cmd", "kilobot_msgs", "MotorCommand", &lock)?;
+            let mut motor_cmd = node.create_subscription(&t, None).map_err(ctx("motor_cmd subscription"))?;
+            poll.registry()
+                .register(&mut motor_cmd, Token(i), Interest::READABLE)
+                .map_err(ctx("registering a subscription"))?;
+            robots.push(Robot { light, neighbours, motor_cmd });
+        }
+        let t = topic(&mut node, "/", "clock", "rosgraph_msgs", "Clock", &stream)?;
+        let clock = node.create_publisher(&t, None).map_err(ctx("clock publisher"))?;
+        let t = topic(&mut node, "/kilobots", "poses", "geometry_msgs", "PoseArray", &stream)?;
+        let poses = node.create_publisher(&t, None).map_err(ctx("poses publisher"))?;
+        let t = topic(&mut node, "/kilobots", "markers", "visualization_msgs", "MarkerArray", &stream)?;
+        let markers = node.create_publisher(&t, None).map_err(ctx("markers publisher"))?;
+        let t = topic(&mut node, "/kilobots", "lights", "kilobot_msgs", "Lights", &stream)?;
+        let lights = node.create_publisher(&t, None).map_err(ctx("lights publisher"))?;
+        let t = topic(&mut node, "/kilobots", "diagnostics", "kilobot_msgs", "Diagnostics", &stream)?;
+        let diagnostics = node.create_publisher(&t, None).map_err(ctx("diagnostics publisher"))?;
+        let t = topic(&mut node, "/kilobots", "arena", "visualization_msgs", "MarkerArray", &latched())?;
+        let arena: Publisher<wire::MarkerArray> = node.create_publisher(&t, None).map_err(ctx("arena publisher"))?;
+        let service = |name: &str| Name::new("/kilobots", name).map_err(ctx("service name"));
+        let reset = node
+            .create_server(ServiceMapping::Enhanced, &service("reset")?, &ServiceTypeName::new("kilobot_msgs", "Reset"), lock.clone(), lock.clone())
+            .map_err(ctx("reset service"))?;
+        let evaluate = node
+            .create_server(ServiceMapping::Enhanced, &service("evaluate")?, &ServiceTypeName::new("kilobot_msgs", "Evaluate"), lock.clone(), lock)
+            .map_err(ctx("evaluate service"))?;
+        let n = sim.robot_count();
+        arena.publish(arena_markers(sim.config().arena.size_m)).map_err(ctx("publishing the arena"))?;
+        Ok(SimNode {
+            _arena: arena,
+            _node: node,
+            sim,
+            opts,
+            robots,
+            clock,
+            poses,
+            markers,
+            lights,
+            diagnostics,
+            reset,
+            evaluate,
+            poll,
+            tick: 0,
+            last: None,
+            commands: vec![MotorCommand::STOP; n],
+        })
+    }
+
+    /// Serves reset and evaluate requests until `stop` is set.
+    pub fn spin(&mut self, stop: &Arc<AtomicBool>) -> Result<()> {
+        while !stop.load(Ordering::Relaxed) {
+            if !self.serve_once()? {
+                std::thread::sleep(Duration::from_millis(2));
+            }
+        }
+        Ok(())
+    }
+
+    /// Answers at most one pending request of each service; true if any came.
+    pub fn serve_once(&mut self) -> Result<bool> {
+        let mut any = false;
+        if let Some((id, req)) = self.reset.receive_request().map_err(ctx("reading a reset request"))? {
+            any = true;
+            let resp = match self.sim.reset(EvaluationSeed { trial_seed: req.trial_seed, index: req.evaluation_index }) {
+                Ok(()) => wire::ResetResponse { success: true, message: String::new() },
+                Err(e) => wire::ResetResponse { success: false, message: e.to_string() },
+            };
+            self.reset.send_response(id, resp).map_err(ctx("answering reset"))?;
+        }
+        if let Some((id, req)) = self.evaluate.receive_request().map_err(ctx("reading an evaluate request"))? {
+            any = true;
+            let resp = match &self.last {
+                Some((r, resp)) if *r == req => resp.clone(),
+                _ => {
+                    let resp = self.run_evaluation(&req);
+                    self.last = Some((req, resp.clone()));
+                    resp
+                }
+            };
+            self.evaluate.send_response(id, resp).map_err(ctx("answering evaluate"))?;
+        }
+        Ok(any)
+    }
+
+    fn run_evaluation(&mut self, req: &wire::EvaluateRequest) -> wire::EvaluateResponse {
+        let fail = |message: String| wire::EvaluateResponse { success: false, message, ..Default::default() };
+        if let Err(e) = self.sim.reset(EvaluationSeed { trial_seed: req.trial_seed, index: req.evaluation_index }) {
+            return fail(e.to_string());
+        }
+        let n = self.sim.robot_count();
+        let mut missed = vec![0u32; n];
+        let ticks = self.sim.config().ticks;
+        for local in 0..ticks {
+            let first = local == 0;
+            match self.lockstep_tick(first, &mut missed) {
+                Ok(()) => {}
+                Err(e) => return fail(e.0),
+            }
+        }
+        let out = self.sim.outcome();
+        let _ = self.diagnostics.publish(wire::Diagnostics { tick: self.tick, missed_ticks: missed.clone() });
+        let m = out.metrics;
+        wire::EvaluateResponse {
+            success: true,
+            message: String::new(),
+            fitness: out.fitness,
+            mean_light_distance_m: m.mean_light_distance_m,
+            phototaxis_fraction: m.phototaxis_fraction,
+            clusters: m.clusters as u32,
+            largest_cluster_fraction: m.largest_cluster_fraction,
+            missed_ticks: missed,
+        }
+    }
+
+    fn publish_readings(&mut self) -> Result<()> {
+        let tick = self.tick;
+        let sensors = self.sim.sense();
+        for (r, s) in self.robots.iter().zip(sensors) {
+            r.light.publish(wire::LightReading { tick, light: s.light }).map_err(ctx("publishing light"))?;
+            r.neighbours
+                .publish(wire::Neighbours { tick, distances_mm: s.distances().to_vec() })
+                .map_err(ctx("publishing neighbours"))?;
+        }
+        Ok(())
+    }
+
+    fn publish_state(&mut self) -> Result<()> {
+        let tick_s = self.sim.config().tick_s;
+        let stamp = wire::Time::of_tick(self.tick, tick_s);
+        self.clock.publish(wire::Clock { clock: stamp.clone() }).map_err(ctx("publishing /clock"))?;
+        let header = wire::Header { stamp, frame_id: "arena".into() };
+        let poses = self.sim.poses().iter().map(|p| pose(p.x, p.y, 0.0, p.theta)).collect();
+        self.poses.publish(wire::PoseArray { header: header.clone(), poses }).map_err(ctx("publishing poses"))?;
+        let height = self.sim.config().light.height_m;
+        let lights = self.sim.lights();
+        self.lights
+            .publish(wire::Lights {
+                tick: self.tick,
+                positions: lights.iter().map(|l| wire::Point { x: l.x, y: l.y, z: height }).collect(),
+                on: lights.iter().map(|l| l.on).collect(),
+            })
+            .map_err(ctx("publishing lights"))?;
+        if self.tick % self.opts.markers_every == 0 {
+            let m = self.robot_markers(&header);
+            self.markers.publish(m).map_err(ctx("publishing markers"))?;
+        }
+        Ok(())
+    }
+
+    /// One tick: publish, wait for every command (or the timeout), step.
+    fn lockstep_tick(&mut self, first: bool, missed: &mut [u32]) -> Result<()> {
+        self.publish_state()?;
+        self.publish_readings()?;
+        let n = self.robots.len();
+        let mut got = vec![false; n];
+        let mut remaining = n;
+        let start = Instant::now();
+        let mut last_send = start;
+        let mut events = Events::with_capacity(n.max(8));
+        loop {
+            for (i, r) in self.robots.iter().enumerate() {
+                while let Some((cmd, _)) = r.motor_cmd.take().map_err(ctx("reading motor_cmd"))? {
+                    if cmd.tick == self.tick && !got[i] {
+                        got[i] = true;
+                        remaining -= 1;
+                        self.commands[i] = MotorCommand { left: cmd.left, right: cmd.right };
+                    }
+                }
+            }
+            if remaining == 0 {
+                break;
+            }
+            let now = Instant::now();
+            if first {
+                if now - start > self.opts.handshake_timeout {
+                    let silent: Vec<usize> = (0..n).filter(|&i| !got[i]).collect();
+                    return Err(RosError(format!(
+                        "handshake: robots {silent:?} never answered tick {} within {:?}; is a controller running for each?",
+                        self.tick, self.opts.handshake_timeout
+                    )));
+                }
+                if now - last_send > self.opts.handshake_resend {
+                    self.publish_readings()?;
+                    last_send = now;
+                }
+            } else if now - start > self.opts.tick_timeout {
+                for i in (0..n).filter(|&i| !got[i]) {
+                    missed[i] += 1;
+                    self.commands[i] = MotorCommand::STOP;
+                }
+                break;
+            }
+            let wait = Duration::from_millis(if first { 20 } else { 50 });
+            self.poll.poll(&mut events, Some(wait)).map_err(ctx("waiting for commands"))?;
+        }
+        let commands = std::mem::take(&mut self.commands);
+        self.sim.step(&commands);
+        self.commands = commands;
+        self.tick += 1;
+        Ok(())
+    }
+
+    fn robot_markers(&self, header: &wire::Header) -> wire::MarkerArray {
+        let cfg = self.sim.config();
+        let labels = cluster_labels(self.sim.poses(), 0.1, cfg.arena.size_m);
+        let mut markers: Vec<wire::Marker> = self
+            .sim
+            .poses()
+            .iter()
+            .zip(&labels)
+            .enumerate()
+            .map(|(i, (p, &c))| wire::Marker {
+                header: header.clone(),
+                ns: "robots".into(),
+                id: i as i32,
+                r#type: wire::Marker::CYLINDER,
+                action: wire::Marker::ADD,
+                pose: pose(p.x, p.y, 0.01, p.theta),
+                scale: wire::Vector3 { x: 2.0 * cfg.robots.radius_m, y: 2.0 * cfg.robots.radius_m, z: 0.02 },
+                color: palette(c),
+                ..Default::default()
+            })
+            .collect();
+        for (i, l) in self.sim.lights().iter().enumerate() {
+            markers.push(wire::Marker {
+                header: header.clone(),
+                ns: "lights".into(),
+                id: i as i32,
+                r#type: wire::Marker::SPHERE,
+                action: wire::Marker::ADD,
+                pose: pose(l.x, l.y, cfg.light.height_m, 0.0),
+                scale: wire::Vector3 { x: 0.04, y: 0.04, z: 0.04 },
+                color: if l.on { wire::ColorRGBA { r: 1.0, g: 0.8, b: 0.0, a: 1.0 } } else { wire::ColorRGBA { r: 0.4, g: 0.4, b: 0.4, a: 1.0 } },
+                ..Default::default()
+            });
+        }
+        wire::MarkerArray { markers }
+    }
+
+    pub fn robot_count(&self) -> usize {
+        self.robots.len()
+    }
+}
+
+/// The walls as one closed line strip, for RViz and Foxglove.
+fn arena_markers(size_m: f64) -> wire::MarkerArray {
+    {
+        let h = size_m / 2.0;
+        let corner = |x: f64, y: f64| wire::Point { x, y, z: 0.0 };
+        wire::MarkerArray {
+            markers: vec![wire::Marker {
+                header: wire::Header { stamp: wire::Time::default(), frame_id: "arena".into() },
+                ns: "arena".into(),
+                id: 0,
+                r#type: wire::Marker::LINE_STRIP,
+                action: wire::Marker::ADD,
+                pose: pose(0.0, 0.0, 0.0, 0.0),
+                scale: wire::Vector3 { x: 0.01, y: 0.0, z: 0.0 },
+                color: wire::ColorRGBA { r: 0.2, g: 0.2, b: 0.2, a: 1.0 },
+                points: vec![corner(-h, -h), corner(h, -h), corner(h, h), corner(-h, h), corner(-h, -h)],
+                ..Default::default()
+            }],
+        }
+    }
+}
+
+fn pose(x: f64, y: f64, z: f64, theta: f64) -> wire::Pose {
+    let (s, c) = (theta / 2.0).sin_cos();
+    wire::Pose { position: wire::Point { x, y, z }, orientation: wire::Quaternion { x: 0.0, y: 0.0, z: s, w: c } }
+}
+
+fn palette(cluster: usize) -> wire::ColorRGBA {
+    const C: [(f32, f32, f32); 6] = [(0.12, 0.47, 0.71), (1.0, 0.5, 0.05), (0.17, 0.63, 0.17), (0.84, 0.15, 0.16), (0.58, 0.4, 0.74), (0.55, 0.34, 0.29)];
+    let (r, g, b) = C[cluster % C.len()];
+    wire::ColorRGBA { r, g, b, a: 1.0 }
+}
