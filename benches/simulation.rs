@@ -9,17 +9,13 @@
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use kilobot_controller_node::{Controller, GENOME_LEN, Lut, LutController, MotorCommand};
-use kilobot_sim_node::{
-    EvaluationSeed, KinematicPhysics, Physics, PhysicsBackend, RapierPhysics, Simulation,
-};
+use kilobot_sim_node::{EvaluationSeed, KinematicPhysics, Physics, PhysicsBackend, RapierPhysics, Simulation};
 use kilobots::{ExperimentConfig, Setting};
 use rand::{Rng, SeedableRng};
 use std::hint::black_box;
 
-const BACKENDS: [(&str, PhysicsBackend); 2] = [
-    ("kinematic", PhysicsBackend::Kinematic),
-    ("rapier2d", PhysicsBackend::Rapier2d),
-];
+const BACKENDS: [(&str, PhysicsBackend); 2] =
+    [("kinematic", PhysicsBackend::Kinematic), ("rapier2d", PhysicsBackend::Rapier2d)];
 
 fn setup(backend: PhysicsBackend, robots: usize, ticks: u64) -> (Simulation, Vec<LutController>) {
     let mut cfg = ExperimentConfig::load("exp1a").unwrap();
@@ -29,13 +25,7 @@ fn setup(backend: PhysicsBackend, robots: usize, ticks: u64) -> (Simulation, Vec
     cfg.sim.ticks = ticks;
     let setting: Setting = "NDM".parse().unwrap();
     let index = cfg.index(&setting);
-    let sim = Simulation::new(
-        cfg.sim.clone(),
-        cfg.metrics.clone(),
-        index,
-        cfg.fitness.clone(),
-    )
-    .unwrap();
+    let sim = Simulation::new(cfg.sim.clone(), cfg.metrics.clone(), index, cfg.fitness.clone()).unwrap();
     let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
     let controllers = (0..robots)
         .map(|_| {
@@ -59,11 +49,7 @@ fn bench_tick(c: &mut Criterion) {
     for (name, backend) in BACKENDS {
         for robots in [50, 500, 5000] {
             let (mut sim, mut controllers) = setup(backend, robots, u64::MAX / 2);
-            sim.reset(EvaluationSeed {
-                trial_seed: 1,
-                index: 0,
-            })
-            .unwrap();
+            sim.reset(EvaluationSeed { trial_seed: 1, index: 0 }).unwrap();
             let mut commands = vec![MotorCommand::STOP; robots];
             for _ in 0..200 {
                 tick(&mut sim, &mut controllers, &mut commands);
@@ -82,23 +68,15 @@ fn bench_physics(c: &mut Criterion) {
     for (name, backend) in BACKENDS {
         for robots in [50, 500, 5000] {
             let (mut sim, _) = setup(backend, robots, 10);
-            sim.reset(EvaluationSeed {
-                trial_seed: 1,
-                index: 0,
-            })
-            .unwrap();
+            sim.reset(EvaluationSeed { trial_seed: 1, index: 0 }).unwrap();
             let mut poses = sim.poses().to_vec();
             let mut physics: Box<dyn Physics> = match backend {
                 PhysicsBackend::Rapier2d => Box::new(RapierPhysics::new(sim.config())),
                 PhysicsBackend::Kinematic => Box::new(KinematicPhysics::new(sim.config())),
             };
             physics.reset(&poses);
-            let commands: Vec<MotorCommand> = (0..robots)
-                .map(|i| MotorCommand {
-                    left: 1.0,
-                    right: if i % 2 == 0 { 0.9 } else { 0.5 },
-                })
-                .collect();
+            let commands: Vec<MotorCommand> =
+                (0..robots).map(|i| MotorCommand { left: 1.0, right: if i % 2 == 0 { 0.9 } else { 0.5 } }).collect();
             g.throughput(Throughput::Elements(robots as u64));
             g.bench_with_input(BenchmarkId::new(name, robots), &robots, |b, _| {
                 b.iter(|| physics.step(black_box(&commands), &mut poses))
@@ -118,21 +96,13 @@ fn bench_evaluation(c: &mut Criterion) {
             let (mut sim, mut controllers) = setup(backend, robots, ticks);
             g.throughput(Throughput::Elements(robots as u64 * ticks));
             let mut index = 0;
-            g.bench_with_input(
-                BenchmarkId::new(format!("{name}/{ticks}_ticks"), robots),
-                &robots,
-                |b, _| {
-                    b.iter(|| {
-                        index += 1;
-                        sim.reset(EvaluationSeed {
-                            trial_seed: 1,
-                            index,
-                        })
-                        .unwrap();
-                        black_box(sim.run(&mut controllers))
-                    })
-                },
-            );
+            g.bench_with_input(BenchmarkId::new(format!("{name}/{ticks}_ticks"), robots), &robots, |b, _| {
+                b.iter(|| {
+                    index += 1;
+                    sim.reset(EvaluationSeed { trial_seed: 1, index }).unwrap();
+                    black_box(sim.run(&mut controllers))
+                })
+            });
         }
     }
     g.finish();

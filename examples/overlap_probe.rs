@@ -8,36 +8,17 @@ use kilobot_sim_node::{EvaluationSeed, Simulation};
 use kilobots::{ExperimentConfig, Setting};
 fn main() {
     let mut cfg = ExperimentConfig::load("exp1a").unwrap();
-    let n: usize = std::env::args()
-        .nth(1)
-        .map(|a| a.parse().unwrap())
-        .unwrap_or(200);
-    let iters: usize = std::env::args()
-        .nth(2)
-        .map(|a| a.parse().unwrap())
-        .unwrap_or(1);
+    let n: usize = std::env::args().nth(1).map(|a| a.parse().unwrap()).unwrap_or(200);
+    let iters: usize = std::env::args().nth(2).map(|a| a.parse().unwrap()).unwrap_or(1);
     cfg.sim.robots.count = n;
     cfg.sim.physics.solver_iterations = iters;
     let setting: Setting = "N".parse().unwrap();
     let index = cfg.index(&setting);
-    let mut sim = Simulation::new(
-        cfg.sim.clone(),
-        cfg.metrics.clone(),
-        index,
-        cfg.fitness.clone(),
-    )
-    .unwrap();
-    let genes: Vec<f64> = (0..20)
-        .map(|i| if i % 2 == 0 { 1.0 } else { 0.97 })
-        .collect();
-    let mut c: Vec<LutController> = (0..n)
-        .map(|_| LutController::new(Lut::from_genes(&genes).unwrap(), index))
-        .collect();
-    sim.reset(EvaluationSeed {
-        trial_seed: 1,
-        index: 0,
-    })
-    .unwrap();
+    let mut sim = Simulation::new(cfg.sim.clone(), cfg.metrics.clone(), index, cfg.fitness.clone()).unwrap();
+    let genes: Vec<f64> = (0..20).map(|i| if i % 2 == 0 { 1.0 } else { 0.97 }).collect();
+    let mut c: Vec<LutController> =
+        (0..n).map(|_| LutController::new(Lut::from_genes(&genes).unwrap(), index)).collect();
+    sim.reset(EvaluationSeed { trial_seed: 1, index: 0 }).unwrap();
     let r = cfg.sim.robots.radius_m;
     let (mut worst_pair, mut worst_wall) = (0.0f64, 0.0f64);
     let mut cmds = vec![Default::default(); n];

@@ -111,8 +111,37 @@ pub struct EvolveArgs {
     /// Output folder (default: results/<experiment name>).
     #[arg(long, short = 'o')]
     pub out: Option<PathBuf>,
+    /// embedded (in-process, parallel: the default) or ros2 (the whole ROS 2
+    /// graph in this process, evaluations in lockstep over DDS).
+    #[arg(long, default_value = "embedded", value_parser = ["embedded", "ros2"])]
+    pub transport: String,
+    #[command(flatten)]
+    pub graph: GraphArgs,
     #[command(flatten)]
     pub common: CommonArgs,
+}
+
+/// Options of the ROS 2 graph.
+#[derive(clap::Args, Debug, Clone)]
+pub struct GraphArgs {
+    /// Robots that get no LUT controller from us (e.g. 3,7 or 0-4): drive
+    /// them with your own node (see CONTROLLERS.md).
+    #[arg(long, default_value = "")]
+    pub external_robots: String,
+    /// Let DDS use every network interface (default: loopback only).
+    #[arg(long)]
+    pub lan: bool,
+}
+
+impl GraphArgs {
+    /// The external robots, validated against the robot count.
+    pub fn external(&self, robots: usize) -> Result<Vec<usize>, String> {
+        kilobot_ros::args::parse_robots(&self.external_robots, robots).map_err(|e| format!("--external-robots: {e}"))
+    }
+
+    pub fn reach(&self) -> kilobot_ros::net::Reach {
+        kilobot_ros::net::Reach::from_env(self.lan)
+    }
 }
 
 /// Overrides and run options shared by `evolve` and `reproduce`.
@@ -172,9 +201,7 @@ fn parse_backend(s: &str) -> Result<PhysicsBackend, String> {
     match s {
         "kinematic" => Ok(PhysicsBackend::Kinematic),
         "rapier2d" => Ok(PhysicsBackend::Rapier2d),
-        _ => Err(format!(
-            "unknown physics backend '{s}': kinematic or rapier2d"
-        )),
+        _ => Err(format!("unknown physics backend '{s}': kinematic or rapier2d")),
     }
 }
 
@@ -205,22 +232,19 @@ fn presets() {
             cfg.description, cfg.sim.ticks, cfg.generations, cfg.trials
         );
     }
-    println!(
-        "settings: {} (paper), and B, BD, BM, BDM (blind control)",
-        PAPER_SETTINGS.join(", ")
-    );
-    println!(
-        "  O: light deficit as read, N: light normalised to the distance range, B: no light term"
-    );
+    println!("settings: {} (paper), and B, BD, BM, BDM (blind control)", PAPER_SETTINGS.join(", "));
+    println!("  O: light deficit as read, N: light normalised to the distance range, B: no light term");
     println!("  D: mean of the neighbour distances instead of their sum;  M: 2% mutation");
 }
 
-fn fail(message: impl std::fmt::Display) -> ExitCode {
+/// Prints `error: message` and returns exit code 2.
+pub fn fail(message: impl std::fmt::Display) -> ExitCode {
     eprintln!("error: {message}");
     ExitCode::from(EXIT_USAGE)
 }
 
-fn overrides(settings: Vec<String>, c: &CommonArgs) -> Overrides {
+/// The overrides the common flags ask for.
+pub fn overrides(settings: Vec<String>, c: &CommonArgs) -> Overrides {
     Overrides {
         settings,
         trials: c.trials,
@@ -241,50 +265,45 @@ fn overrides(settings: Vec<String>, c: &CommonArgs) -> Overrides {
 }
 
 /// Loads `experiment` and applies the overrides; an error is the line to print.
-fn resolve(experiment: &str, o: &Overrides) -> Result<ExperimentConfig, String> {
+pub fn resolve(experiment: &str, o: &Overrides) -> Result<ExperimentConfig, String> {
     let cfg = ExperimentConfig::load(experiment).map_err(|e| e.to_string())?;
     cfg.with_overrides(o).map_err(|e| e.to_string())
 }
 
-fn jobs(c: &CommonArgs) -> Result<usize, String> {
+pub fn jobs(c: &CommonArgs) -> Result<usize, String> {
     match c.jobs {
         Some(0) => Err("--jobs: must be at least 1".into()),
         Some(j) => Ok(j),
-        None => Ok(std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1)),
+        None => Ok(std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)),
     }
 }
 
-fn check_out(out: &Path) -> Result<(), String> {
+pub fn check_out(out: &Path) -> Result<(), String> {
     if out.exists() && !out.is_dir() {
-        return Err(format!(
-            "--out: {} exists and is not a folder",
-            out.display()
-        ));
+        return Err(format!("--out: {} exists and is not a folder", out.display()));
     }
     Ok(())
 }
 
 fn evolve(args: EvolveArgs) -> ExitCode {
     let prepared = (|| {
-        let cfg = resolve(
-            &args.experiment,
-            &overrides(args.settings.clone(), &args.common),
-        )?;
+        let cfg = resolve(&args.experiment, &overrides(args.settings.clone(), &args.common))?;
         let jobs = jobs(&args.common)?;
-        let out = args
-            .out
-            .clone()
-            .unwrap_or_else(|| PathBuf::from("results").join(&cfg.name));
+        let out = args.out.clone().unwrap_or_else(|| PathBuf::from("results").join(&cfg.name));
         check_out(&out)?;
-        Ok::<_, String>((cfg, jobs, out))
+        let external = args.graph.external(cfg.sim.robots.count)?;
+        let transport = match args.transport.as_str() {
+            "ros2" => Transport::Ros2 { external, reach: args.graph.reach() },
+            _ if !external.is_empty() => return Err("--external-robots needs --transport ros2".into()),
+            _ => Transport::Embedded { jobs },
+        };
+        Ok::<_, String>((cfg, transport, out))
     })();
-    let (cfg, jobs, out) = match prepared {
+    let (cfg, transport, out) = match prepared {
         Ok(p) => p,
         Err(e) => return fail(e),
     };
-    match run_and_write(&cfg, jobs, args.common.quiet, &out) {
+    match run_and_write(&cfg, &transport, args.common.quiet, &out) {
         Ok(results) => {
             if !args.common.quiet {
                 summary(&results);
@@ -295,24 +314,31 @@ fn evolve(args: EvolveArgs) -> ExitCode {
     }
 }
 
+/// Where evaluations run.
+pub enum Transport {
+    /// In this process, `jobs` threads.
+    Embedded { jobs: usize },
+    /// Over a ROS 2 graph started in this process.
+    Ros2 { external: Vec<usize>, reach: kilobot_ros::net::Reach },
+}
+
 /// Runs every setting and trial of `cfg` and writes the results into `out`.
 fn run_and_write(
     cfg: &ExperimentConfig,
-    jobs: usize,
+    transport: &Transport,
     quiet: bool,
     out: &Path,
 ) -> Result<Vec<TrialResult>, ExitCode> {
+    let jobs = match transport {
+        Transport::Embedded { jobs } => *jobs,
+        Transport::Ros2 { .. } => 1,
+    };
     let settings = cfg.settings.join(",");
     let total_trials = cfg.settings.len() * cfg.trials;
     let evaluations = cfg.evaluations_per_generation
-        * if cfg.evaluation == EvaluationMode::Clonal {
-            cfg.sim.robots.count
-        } else {
-            1
-        };
-    let robot_ticks = (total_trials * cfg.generations * evaluations) as f64
-        * cfg.sim.ticks as f64
-        * cfg.sim.robots.count as f64;
+        * if cfg.evaluation == EvaluationMode::Clonal { cfg.sim.robots.count } else { 1 };
+    let robot_ticks =
+        (total_trials * cfg.generations * evaluations) as f64 * cfg.sim.ticks as f64 * cfg.sim.robots.count as f64;
     if !quiet {
         eprintln!(
             "kilobots {}: settings {settings}, {} trials x {} generations x {} evaluations x {} ticks, {} robots, {:?} physics, seed {}, {jobs} jobs -> {}",
@@ -329,7 +355,13 @@ fn run_and_write(
     }
     let started = Instant::now();
     let progress = Bars::new(total_trials, cfg.generations, quiet);
-    let results = evolve::run_experiment(cfg, jobs, &progress).map_err(fail)?;
+    let results = match transport {
+        Transport::Embedded { jobs } => evolve::run_experiment(cfg, *jobs, &progress),
+        Transport::Ros2 { external, reach } => {
+            crate::ros::run_experiment_in_process_graph(cfg, external, *reach, &progress)
+        }
+    }
+    .map_err(fail)?;
     progress.finish();
     let secs = started.elapsed().as_secs_f64();
     if let Err(e) = output::write_all(out, cfg, &results) {
@@ -351,19 +383,13 @@ fn reproduce(args: ReproduceArgs) -> ExitCode {
         "all" => PAPER_EXPERIMENTS.to_vec(),
         name if PAPER_EXPERIMENTS.contains(&name) => vec![name],
         other => {
-            return fail(format!(
-                "unknown experiment '{other}': one of {}, or all",
-                PAPER_EXPERIMENTS.join(", ")
-            ));
+            return fail(format!("unknown experiment '{other}': one of {}, or all", PAPER_EXPERIMENTS.join(", ")));
         }
     };
     let settings: Vec<String> = PAPER_SETTINGS.iter().map(|s| s.to_string()).collect();
     let prepared = (|| {
         let o = overrides(settings.clone(), &args.common);
-        let cfgs = names
-            .iter()
-            .map(|n| resolve(n, &o))
-            .collect::<Result<Vec<_>, _>>()?;
+        let cfgs = names.iter().map(|n| resolve(n, &o)).collect::<Result<Vec<_>, _>>()?;
         let jobs = jobs(&args.common)?;
         check_out(&args.out)?;
         Ok::<_, String>((cfgs, jobs))
@@ -375,7 +401,7 @@ fn reproduce(args: ReproduceArgs) -> ExitCode {
     let started = Instant::now();
     let mut all = Vec::new();
     for cfg in &cfgs {
-        match run_and_write(cfg, jobs, args.common.quiet, &args.out.join(&cfg.name)) {
+        match run_and_write(cfg, &Transport::Embedded { jobs }, args.common.quiet, &args.out.join(&cfg.name)) {
             Ok(results) => all.push((cfg.clone(), results)),
             Err(code) => return code,
         }
@@ -388,11 +414,7 @@ fn reproduce(args: ReproduceArgs) -> ExitCode {
         }
     }
     if !args.common.quiet {
-        eprintln!(
-            "reproduction done in {:.1} s; see {}",
-            started.elapsed().as_secs_f64(),
-            args.out.display()
-        );
+        eprintln!("reproduction done in {:.1} s; see {}", started.elapsed().as_secs_f64(), args.out.display());
     }
     ExitCode::SUCCESS
 }
@@ -401,23 +423,14 @@ fn evaluate(args: EvaluateArgs) -> ExitCode {
     use crate::lutfile::{self, LutSource};
     use crate::setting::Setting;
     let prepared = (|| {
-        let o = Overrides {
-            ticks: args.ticks,
-            robots: args.robots,
-            physics: args.physics,
-            ..Overrides::default()
-        };
+        let o = Overrides { ticks: args.ticks, robots: args.robots, physics: args.physics, ..Overrides::default() };
         let mut cfg = resolve(&args.experiment, &o)?;
         let source = lutfile::read(&args.lut)?;
         let n = cfg.sim.robots.count;
         let swarm: Vec<Vec<f64>> = match source {
             LutSource::Single(g) => vec![g; n],
             LutSource::Population(pop) if args.best => {
-                let best = pop
-                    .iter()
-                    .max_by(|a, b| a.1.total_cmp(&b.1))
-                    .map(|p| p.0.clone())
-                    .unwrap_or_default();
+                let best = pop.iter().max_by(|a, b| a.1.total_cmp(&b.1)).map(|p| p.0.clone()).unwrap_or_default();
                 vec![best; n]
             }
             LutSource::Population(pop) => {
@@ -458,15 +471,10 @@ fn evaluate(args: EvaluateArgs) -> ExitCode {
         Ok(e) => e,
         Err(e) => return fail(e),
     };
-    println!(
-        "evaluation  group_performance  mean_fitness  phototaxis  largest_cluster  clusters  light_distance_m"
-    );
+    println!("evaluation  group_performance  mean_fitness  phototaxis  largest_cluster  clusters  light_distance_m");
     let mut photo = Vec::new();
     for k in 0..args.evaluations {
-        let seed = kilobot_sim_node::EvaluationSeed {
-            trial_seed: args.seed,
-            index: k,
-        };
+        let seed = kilobot_sim_node::EvaluationSeed { trial_seed: args.seed, index: k };
         let mut frames = Vec::new();
         let every = args.render_every;
         let link = cfg.metrics.cluster_link_m;
@@ -477,11 +485,7 @@ fn evaluate(args: EvaluateArgs) -> ExitCode {
                     tick: sim.tick(),
                     poses: sim.poses().to_vec(),
                     lights: sim.lights().to_vec(),
-                    clusters: kilobot_sim_node::cluster_labels(
-                        sim.poses(),
-                        link,
-                        sim.config().arena.size_m,
-                    ),
+                    clusters: kilobot_sim_node::cluster_labels(sim.poses(), link, sim.config().arena.size_m),
                 });
             }
         });
@@ -501,13 +505,7 @@ fn evaluate(args: EvaluateArgs) -> ExitCode {
         );
         photo.push(m.phototaxis_fraction);
         if let Some(path) = args.render.as_ref().filter(|_| want) {
-            if let Err(e) = crate::plot::render_gif(
-                path,
-                &frames,
-                cfg.sim.arena.size_m,
-                cfg.sim.robots.radius_m,
-                80,
-            ) {
+            if let Err(e) = crate::plot::render_gif(path, &frames, cfg.sim.arena.size_m, cfg.sim.robots.radius_m, 80) {
                 eprintln!("error: writing {}: {e}", path.display());
                 return ExitCode::FAILURE;
             }
@@ -531,11 +529,7 @@ fn compare(out: &Path, specs: &[String]) -> ExitCode {
             return fail(format!("'{spec}': a run is LABEL=RUN_DIR"));
         };
         match output::read_run(Path::new(dir)) {
-            Ok((cfg, results)) => runs.push(crate::compare::Run {
-                label: label.to_string(),
-                cfg,
-                results,
-            }),
+            Ok((cfg, results)) => runs.push(crate::compare::Run { label: label.to_string(), cfg, results }),
             Err(e) => return fail(e),
         }
     }
@@ -551,10 +545,7 @@ fn compare(out: &Path, specs: &[String]) -> ExitCode {
         eprintln!("error: writing {}/compare.md: {e}", out.display());
         return ExitCode::FAILURE;
     }
-    eprintln!(
-        "wrote {}/comparison.png, comparison.svg, compare.md",
-        out.display()
-    );
+    eprintln!("wrote {}/comparison.png, comparison.svg, compare.md", out.display());
     ExitCode::SUCCESS
 }
 
@@ -564,20 +555,13 @@ fn plot(dir: &Path) -> ExitCode {
         vec![dir.to_path_buf()]
     } else {
         let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
-            .map(|rd| {
-                rd.filter_map(|e| e.ok().map(|e| e.path()))
-                    .filter(|p| p.join("config.yaml").exists())
-                    .collect()
-            })
+            .map(|rd| rd.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.join("config.yaml").exists()).collect())
             .unwrap_or_default();
         v.sort();
         v
     };
     if folders.is_empty() {
-        return fail(format!(
-            "{}: no results here (no config.yaml in it or its sub-folders)",
-            dir.display()
-        ));
+        return fail(format!("{}: no results here (no config.yaml in it or its sub-folders)", dir.display()));
     }
     let mut all = Vec::new();
     for f in &folders {
@@ -586,10 +570,7 @@ fn plot(dir: &Path) -> ExitCode {
             Err(e) => return fail(e),
         };
         if let Err(e) = output::draw_figures(f, &cfg, &results).and_then(|_| {
-            std::fs::write(
-                f.join("report.md"),
-                crate::report::experiment_report(&cfg, &results, "figures"),
-            )
+            std::fs::write(f.join("report.md"), crate::report::experiment_report(&cfg, &results, "figures"))
         }) {
             eprintln!("error: drawing into {}: {e}", f.display());
             return ExitCode::FAILURE;
@@ -598,32 +579,22 @@ fn plot(dir: &Path) -> ExitCode {
         all.push((cfg, results));
     }
     if !single && all.len() > 1 {
-        let _ = std::fs::write(
-            dir.join("report.md"),
-            crate::report::summary_report(&all, f64::NAN),
-        );
+        let _ = std::fs::write(dir.join("report.md"), crate::report::summary_report(&all, f64::NAN));
         eprintln!("wrote {}/report.md", dir.display());
     }
     ExitCode::SUCCESS
 }
 
 /// Final-generation means per setting, on stdout.
-fn summary(results: &[TrialResult]) {
+pub fn summary(results: &[TrialResult]) {
     println!("setting  first_group_perf  last_group_perf  last_phototaxis  last_largest_cluster");
     let mut settings: Vec<&str> = results.iter().map(|r| r.setting.as_str()).collect();
     settings.dedup();
     for s in settings {
         let trials: Vec<&TrialResult> = results.iter().filter(|r| r.setting == s).collect();
-        let mean = |f: &dyn Fn(&TrialResult) -> f64| {
-            trials.iter().map(|t| f(t)).sum::<f64>() / trials.len() as f64
-        };
+        let mean = |f: &dyn Fn(&TrialResult) -> f64| trials.iter().map(|t| f(t)).sum::<f64>() / trials.len() as f64;
         let first = mean(&|t| t.generations[0].group_performance);
-        let last = |t: &TrialResult| {
-            t.generations
-                .last()
-                .cloned()
-                .expect("at least one generation")
-        };
+        let last = |t: &TrialResult| t.generations.last().cloned().expect("at least one generation");
         println!(
             "{s:7}  {first:16.1}  {:15.1}  {:15.3}  {:20.3}",
             mean(&|t| last(t).group_performance),
@@ -634,7 +605,7 @@ fn summary(results: &[TrialResult]) {
 }
 
 /// Progress: indicatif bars on a terminal, a plain line per finished trial otherwise.
-struct Bars {
+pub struct Bars {
     bars: Option<(MultiProgress, ProgressBar, ProgressBar)>,
     plain: bool,
     total: usize,
@@ -642,32 +613,21 @@ struct Bars {
 }
 
 impl Bars {
-    fn new(trials: usize, generations: usize, quiet: bool) -> Bars {
+    pub fn new(trials: usize, generations: usize, quiet: bool) -> Bars {
         let tty = std::io::stderr().is_terminal();
         let bars = (!quiet && tty).then(|| {
             let mp = MultiProgress::new();
-            let style = |t: &str| {
-                ProgressStyle::with_template(t)
-                    .expect("valid template")
-                    .progress_chars("=> ")
-            };
+            let style = |t: &str| ProgressStyle::with_template(t).expect("valid template").progress_chars("=> ");
             let tb = mp.add(ProgressBar::new(trials as u64));
             tb.set_style(style("trials      [{bar:40}] {pos}/{len} {msg}"));
             let gb = mp.add(ProgressBar::new((trials * generations) as u64));
-            gb.set_style(style(
-                "generations [{bar:40}] {pos}/{len} {per_sec} eta {eta}",
-            ));
+            gb.set_style(style("generations [{bar:40}] {pos}/{len} {per_sec} eta {eta}"));
             (mp, tb, gb)
         });
-        Bars {
-            bars,
-            plain: !quiet && !tty,
-            total: trials,
-            done: Mutex::new(0),
-        }
+        Bars { bars, plain: !quiet && !tty, total: trials, done: Mutex::new(0) }
     }
 
-    fn finish(&self) {
+    pub fn finish(&self) {
         if let Some((_, tb, gb)) = &self.bars {
             tb.finish();
             gb.finish();
@@ -685,10 +645,7 @@ impl Progress for Bars {
     fn trial_done(&self, r: &TrialResult) {
         let mut done = self.done.lock().unwrap_or_else(|e| e.into_inner());
         *done += 1;
-        let (first, last) = (
-            &r.generations[0],
-            r.generations.last().expect("at least one generation"),
-        );
+        let (first, last) = (&r.generations[0], r.generations.last().expect("at least one generation"));
         let line = format!(
             "trial {}/{}: setting {} trial {} group performance {:.0} -> {:.0}, phototaxis {:.2}, largest cluster {:.2}",
             *done,

@@ -26,33 +26,17 @@ pub struct Run {
 
 /// Simulated robot-ticks one generation of `cfg` costs.
 pub fn robot_ticks_per_generation(cfg: &ExperimentConfig) -> f64 {
-    let clones = if cfg.evaluation == EvaluationMode::Clonal {
-        cfg.sim.robots.count
-    } else {
-        1
-    };
-    (cfg.evaluations_per_generation * clones) as f64
-        * cfg.sim.ticks as f64
-        * cfg.sim.robots.count as f64
+    let clones = if cfg.evaluation == EvaluationMode::Clonal { cfg.sim.robots.count } else { 1 };
+    (cfg.evaluations_per_generation * clones) as f64 * cfg.sim.ticks as f64 * cfg.sim.robots.count as f64
 }
 
 /// (phototaxis, largest cluster) of `swarm`, averaged over the re-measurement placements.
-fn measure(
-    cfg: &ExperimentConfig,
-    setting: &Setting,
-    swarm: &[Vec<f64>],
-) -> Result<(f64, f64), String> {
+fn measure(cfg: &ExperimentConfig, setting: &Setting, swarm: &[Vec<f64>]) -> Result<(f64, f64), String> {
     let mut ev = Evaluator::new(cfg, setting).map_err(|e| e.to_string())?;
     let (mut p, mut c) = (0.0, 0.0);
     for k in 0..REMEASURE_EVALUATIONS {
         let m = ev
-            .evaluate(
-                swarm,
-                EvaluationSeed {
-                    trial_seed: REMEASURE_SEED,
-                    index: k,
-                },
-            )
+            .evaluate(swarm, EvaluationSeed { trial_seed: REMEASURE_SEED, index: k })
             .map_err(|e| e.to_string())?
             .metrics;
         p += m.phototaxis_fraction / REMEASURE_EVALUATIONS as f64;
@@ -67,10 +51,7 @@ pub fn compare(runs: &[Run], out: &Path, title: &str) -> Result<String, String> 
         .iter()
         .enumerate()
         .flat_map(|(i, r)| {
-            r.results.iter().map(move |t| TrialResult {
-                setting: format!("{i} {}", r.label),
-                ..t.clone()
-            })
+            r.results.iter().map(move |t| TrialResult { setting: format!("{i} {}", r.label), ..t.clone() })
         })
         .collect();
     crate::plot::draw_comparison(out, title, &relabelled)?;
@@ -89,12 +70,7 @@ pub fn compare(runs: &[Run], out: &Path, title: &str) -> Result<String, String> 
             .values()
             .next()
             .map(|v| {
-                v.iter()
-                    .enumerate()
-                    .fold(
-                        (0, f64::NEG_INFINITY),
-                        |b, (g, x)| if x.0 > b.1 { (g, x.0) } else { b },
-                    )
+                v.iter().enumerate().fold((0, f64::NEG_INFINITY), |b, (g, x)| if x.0 > b.1 { (g, x.0) } else { b })
             })
             .unwrap_or((0, f64::NAN));
         let (mut swarm_p, mut swarm_c, mut clone_p, mut clone_c) = (vec![], vec![], vec![], vec![]);

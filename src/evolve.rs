@@ -7,8 +7,7 @@ use crate::setting::Setting;
 use ga_node::{Ga, GaError, Genome};
 use kilobot_controller_node::{LUT_ROWS, Lut, LutController, SituationIndex};
 use kilobot_sim_node::{
-    ConfigError, EvaluationMetrics, EvaluationOutcome, EvaluationSeed, PlacementError, Simulation,
-    Stream, stream_seed,
+    ConfigError, EvaluationMetrics, EvaluationOutcome, EvaluationSeed, PlacementError, Simulation, Stream, stream_seed,
 };
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -26,10 +25,7 @@ pub enum EvolveError {
     #[error("{0}")]
     Placement(#[from] PlacementError),
     #[error("genome {index}: {source}")]
-    Genome {
-        index: usize,
-        source: kilobot_controller_node::LutError,
-    },
+    Genome { index: usize, source: kilobot_controller_node::LutError },
 }
 
 /// Behavioural metrics averaged over the evaluations of one generation
@@ -134,29 +130,15 @@ pub struct Evaluator {
 impl Evaluator {
     pub fn new(cfg: &ExperimentConfig, setting: &Setting) -> Result<Evaluator, ConfigError> {
         let index = cfg.index(setting);
-        let sim = Simulation::new(
-            cfg.sim.clone(),
-            cfg.metrics.clone(),
-            index,
-            cfg.fitness.clone(),
-        )?;
-        Ok(Evaluator {
-            sim,
-            index,
-            controllers: Vec::new(),
-        })
+        let sim = Simulation::new(cfg.sim.clone(), cfg.metrics.clone(), index, cfg.fitness.clone())?;
+        Ok(Evaluator { sim, index, controllers: Vec::new() })
     }
 
     /// Evaluates `population` (one genome per robot) in the evaluation seeded `seed`.
-    pub fn evaluate(
-        &mut self,
-        population: &[Genome],
-        seed: EvaluationSeed,
-    ) -> Result<EvaluationOutcome, EvolveError> {
+    pub fn evaluate(&mut self, population: &[Genome], seed: EvaluationSeed) -> Result<EvaluationOutcome, EvolveError> {
         self.controllers.clear();
         for (index, genes) in population.iter().enumerate() {
-            let lut =
-                Lut::from_genes(genes).map_err(|source| EvolveError::Genome { index, source })?;
+            let lut = Lut::from_genes(genes).map_err(|source| EvolveError::Genome { index, source })?;
             self.controllers.push(LutController::new(lut, self.index));
         }
         self.sim.reset(seed)?;
@@ -174,8 +156,7 @@ impl Evaluator {
         use kilobot_controller_node::{Controller, MotorCommand};
         self.controllers.clear();
         for (index, genes) in population.iter().enumerate() {
-            let lut =
-                Lut::from_genes(genes).map_err(|source| EvolveError::Genome { index, source })?;
+            let lut = Lut::from_genes(genes).map_err(|source| EvolveError::Genome { index, source })?;
             self.controllers.push(LutController::new(lut, self.index));
         }
         self.sim.reset(seed)?;
@@ -183,12 +164,7 @@ impl Evaluator {
         while self.sim.tick() < self.sim.config().ticks {
             observe(&self.sim);
             let sensors = self.sim.sense();
-            for ((c, s), cmd) in self
-                .controllers
-                .iter_mut()
-                .zip(sensors)
-                .zip(commands.iter_mut())
-            {
+            for ((c, s), cmd) in self.controllers.iter_mut().zip(sensors).zip(commands.iter_mut()) {
                 *cmd = c.step(s);
             }
             self.sim.step(&commands);
@@ -345,7 +321,9 @@ pub fn run_trial_with(
     backend: &mut dyn EvaluationBackend,
     on_generation: impl FnMut(&GenerationRecord),
 ) -> Result<TrialResult, EvolveError> {
-    run_trial_scored(cfg, setting, trial, on_generation, |pop, seed, g| score_generation_with(cfg, backend, pop, seed, g))
+    run_trial_scored(cfg, setting, trial, on_generation, |pop, seed, g| {
+        score_generation_with(cfg, backend, pop, seed, g)
+    })
 }
 
 fn run_trial_scored(
@@ -356,10 +334,7 @@ fn run_trial_scored(
     mut score: impl FnMut(&[Genome], u64, usize) -> Result<GenerationScore, EvolveError>,
 ) -> Result<TrialResult, EvolveError> {
     let seed = trial_seed(cfg.seed, trial);
-    let mut ga = Ga::new(
-        cfg.ga_params(setting.mutation),
-        stream_seed(seed, Stream::Ga, 0),
-    )?;
+    let mut ga = Ga::new(cfg.ga_params(setting.mutation), stream_seed(seed, Stream::Ga, 0))?;
     let mut generations = Vec::with_capacity(cfg.generations);
     let mut last_fitness = Vec::new();
     for generation in 0..cfg.generations {
@@ -390,18 +365,9 @@ fn run_trial_scored(
         .ask()
         .iter()
         .zip(&last_fitness)
-        .map(|(genes, &fitness)| Individual {
-            genes: genes.clone(),
-            fitness,
-        })
+        .map(|(genes, &fitness)| Individual { genes: genes.clone(), fitness })
         .collect();
-    Ok(TrialResult {
-        setting: setting.to_string(),
-        trial,
-        trial_seed: seed,
-        generations,
-        final_population,
-    })
+    Ok(TrialResult { setting: setting.to_string(), trial, trial_seed: seed, generations, final_population })
 }
 
 /// Hears about progress while trials run on several threads.
@@ -423,11 +389,8 @@ pub fn run_experiment(
     jobs: usize,
     progress: &dyn Progress,
 ) -> Result<Vec<TrialResult>, EvolveError> {
-    let work: Vec<(Setting, usize)> = cfg
-        .parsed_settings()
-        .into_iter()
-        .flat_map(|s| (0..cfg.trials).map(move |t| (s, t)))
-        .collect();
+    let work: Vec<(Setting, usize)> =
+        cfg.parsed_settings().into_iter().flat_map(|s| (0..cfg.trials).map(move |t| (s, t))).collect();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs.max(1))
         .build()

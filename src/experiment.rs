@@ -46,9 +46,7 @@ impl std::str::FromStr for EvaluationMode {
         match s {
             "heterogeneous" => Ok(EvaluationMode::Heterogeneous),
             "clonal" => Ok(EvaluationMode::Clonal),
-            _ => Err(format!(
-                "unknown evaluation mode '{s}': heterogeneous or clonal"
-            )),
+            _ => Err(format!("unknown evaluation mode '{s}': heterogeneous or clonal")),
         }
     }
 }
@@ -134,10 +132,7 @@ pub enum LoadError {
     #[error("unknown preset '{0}' and no such file; the presets are {presets}", presets = preset_names().join(", "))]
     UnknownPreset(String),
     #[error("cannot read {path}: {source}")]
-    Read {
-        path: String,
-        source: std::io::Error,
-    },
+    Read { path: String, source: std::io::Error },
     #[error("{origin}: malformed config: {message}")]
     Yaml { origin: String, message: String },
     #[error("{0}")]
@@ -149,11 +144,7 @@ pub fn preset_names() -> Vec<&'static str> {
 }
 
 fn check(ok: bool, field: &str, message: impl FnOnce() -> String) -> Result<(), ConfigError> {
-    if ok {
-        Ok(())
-    } else {
-        Err(ConfigError::new(field, message()))
-    }
+    if ok { Ok(()) } else { Err(ConfigError::new(field, message())) }
 }
 
 impl ExperimentConfig {
@@ -166,19 +157,15 @@ impl ExperimentConfig {
         if !path.exists() {
             return Err(LoadError::UnknownPreset(preset_or_path.to_string()));
         }
-        let text = std::fs::read_to_string(path).map_err(|source| LoadError::Read {
-            path: preset_or_path.to_string(),
-            source,
-        })?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| LoadError::Read { path: preset_or_path.to_string(), source })?;
         ExperimentConfig::from_yaml(&text, preset_or_path)
     }
 
     /// Parses and validates YAML text; `origin` names it in errors.
     pub fn from_yaml(text: &str, origin: &str) -> Result<ExperimentConfig, LoadError> {
-        let cfg: ExperimentConfig = serde_yaml::from_str(text).map_err(|e| LoadError::Yaml {
-            origin: origin.to_string(),
-            message: e.to_string(),
-        })?;
+        let cfg: ExperimentConfig = serde_yaml::from_str(text)
+            .map_err(|e| LoadError::Yaml { origin: origin.to_string(), message: e.to_string() })?;
         cfg.validate()?;
         Ok(cfg)
     }
@@ -241,27 +228,15 @@ impl ExperimentConfig {
 
     /// Checks every field; the error names the first bad one and what is allowed.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        check(!self.settings.is_empty(), "settings", || {
-            "needs at least one setting, e.g. [N]".into()
-        })?;
+        check(!self.settings.is_empty(), "settings", || "needs at least one setting, e.g. [N]".into())?;
         for (i, s) in self.settings.iter().enumerate() {
-            s.parse::<Setting>()
-                .map_err(|m| ConfigError::new(format!("settings[{i}]"), m))?;
+            s.parse::<Setting>().map_err(|m| ConfigError::new(format!("settings[{i}]"), m))?;
         }
         check(self.trials >= 1, "trials", || "must be at least 1".into())?;
-        check(self.generations >= 1, "generations", || {
-            "must be at least 1".into()
+        check(self.generations >= 1, "generations", || "must be at least 1".into())?;
+        check((1..=1000).contains(&self.evaluations_per_generation), "evaluations_per_generation", || {
+            format!("must be between 1 and 1000, got {}", self.evaluations_per_generation)
         })?;
-        check(
-            (1..=1000).contains(&self.evaluations_per_generation),
-            "evaluations_per_generation",
-            || {
-                format!(
-                    "must be between 1 and 1000, got {}",
-                    self.evaluations_per_generation
-                )
-            },
-        )?;
         self.sim.validate().map_err(|e| e.within("sim"))?;
         check(self.sim.robots.count >= 2, "sim.robots.count", || {
             "must be at least 2: the GA population is one individual per robot".into()
@@ -277,12 +252,7 @@ impl ExperimentConfig {
 
     /// The snapshot ticks that fall inside an evaluation, with the last tick, sorted.
     pub fn snapshots(&self) -> Vec<u64> {
-        let mut t: Vec<u64> = self
-            .snapshot_ticks
-            .iter()
-            .copied()
-            .filter(|&t| t < self.sim.ticks)
-            .collect();
+        let mut t: Vec<u64> = self.snapshot_ticks.iter().copied().filter(|&t| t < self.sim.ticks).collect();
         t.push(self.sim.ticks);
         t.sort_unstable();
         t.dedup();
@@ -291,10 +261,7 @@ impl ExperimentConfig {
 
     /// The settings to run, parsed (validated before).
     pub fn parsed_settings(&self) -> Vec<Setting> {
-        self.settings
-            .iter()
-            .map(|s| s.parse().expect("settings are validated"))
-            .collect()
+        self.settings.iter().map(|s| s.parse().expect("settings are validated")).collect()
     }
 
     /// The situation index of `setting` under this experiment's task.
@@ -304,12 +271,7 @@ impl ExperimentConfig {
             DistanceChoice::Sum => DistanceAggregate::Sum,
             DistanceChoice::Mean => DistanceAggregate::Mean,
         };
-        SituationIndex {
-            task: self.task,
-            light: setting.light,
-            distance,
-            range_mm: self.sim.comm.range_mm,
-        }
+        SituationIndex { task: self.task, light: setting.light, distance, range_mm: self.sim.comm.range_mm }
     }
 
     /// The GA's parameters; mutation only where the setting has M.

@@ -12,6 +12,7 @@ pub mod lutfile;
 pub mod output;
 pub mod plot;
 pub mod report;
+pub mod ros;
 pub mod setting;
 pub mod snapshot;
 

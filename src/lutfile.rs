@@ -18,15 +18,9 @@ pub enum LutSource {
 #[derive(Deserialize)]
 #[serde(untagged)]
 enum Raw {
-    Rows {
-        rows: Vec<[f64; 2]>,
-    },
-    Genes {
-        genes: Vec<f64>,
-    },
-    Population {
-        final_population: Vec<RawIndividual>,
-    },
+    Rows { rows: Vec<[f64; 2]> },
+    Genes { genes: Vec<f64> },
+    Population { final_population: Vec<RawIndividual> },
     Bare(Vec<f64>),
 }
 
@@ -51,15 +45,9 @@ pub fn parse(text: &str, origin: &str) -> Result<LutSource, String> {
     match raw {
         Raw::Rows { rows } => {
             if rows.len() != LUT_ROWS {
-                return Err(format!(
-                    "{origin}: rows: a LUT has {LUT_ROWS} rows, got {}",
-                    rows.len()
-                ));
+                return Err(format!("{origin}: rows: a LUT has {LUT_ROWS} rows, got {}", rows.len()));
             }
-            Ok(LutSource::Single(check(
-                rows.iter().flatten().copied().collect(),
-                origin,
-            )?))
+            Ok(LutSource::Single(check(rows.iter().flatten().copied().collect(), origin)?))
         }
         Raw::Genes { genes } | Raw::Bare(genes) => Ok(LutSource::Single(check(genes, origin)?)),
         Raw::Population { final_population } => {
@@ -69,12 +57,7 @@ pub fn parse(text: &str, origin: &str) -> Result<LutSource, String> {
             final_population
                 .into_iter()
                 .enumerate()
-                .map(|(i, ind)| {
-                    Ok((
-                        check(ind.genes, &format!("{origin}: individual {i}"))?,
-                        ind.fitness,
-                    ))
-                })
+                .map(|(i, ind)| Ok((check(ind.genes, &format!("{origin}: individual {i}"))?, ind.fitness)))
                 .collect::<Result<_, String>>()
                 .map(LutSource::Population)
         }
@@ -83,8 +66,7 @@ pub fn parse(text: &str, origin: &str) -> Result<LutSource, String> {
 
 /// Reads and parses a LUT file.
 pub fn read(path: &str) -> Result<LutSource, String> {
-    let text =
-        std::fs::read_to_string(path).map_err(|e| format!("--lut: cannot read {path}: {e}"))?;
+    let text = std::fs::read_to_string(path).map_err(|e| format!("--lut: cannot read {path}: {e}"))?;
     parse(&text, path)
 }
 
@@ -95,34 +77,14 @@ mod tests {
     #[test]
     fn every_form_parses_and_bad_ones_say_why() {
         let shipped = include_str!("../examples/luts/hand_made_phototaxis.yaml");
-        let LutSource::Single(g) = parse(shipped, "shipped").unwrap() else {
-            panic!("one LUT")
-        };
+        let LutSource::Single(g) = parse(shipped, "shipped").unwrap() else { panic!("one LUT") };
         assert_eq!(&g[8..12], &[0.0, 0.0, 1.0, 0.9]);
         assert_eq!(parse("genes: [0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5]", "x").unwrap(), LutSource::Single(vec![0.5; 20]));
-        assert_eq!(
-            parse(&format!("{:?}", vec![0.25; 20]), "x").unwrap(),
-            LutSource::Single(vec![0.25; 20])
-        );
+        assert_eq!(parse(&format!("{:?}", vec![0.25; 20]), "x").unwrap(), LutSource::Single(vec![0.25; 20]));
         let pop = r#"{"final_population": [{"genes": [0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1], "fitness": 3.0}]}"#;
-        assert_eq!(
-            parse(pop, "x").unwrap(),
-            LutSource::Population(vec![(vec![0.1; 20], 3.0)])
-        );
-        assert!(
-            parse("rows: [[0, 0]]", "f")
-                .unwrap_err()
-                .contains("a LUT has 10 rows, got 1")
-        );
-        assert!(
-            parse(&format!("{:?}", vec![1.5; 20]), "f")
-                .unwrap_err()
-                .contains("must be a number in [0, 1]")
-        );
-        assert!(
-            parse("hello: 1", "f")
-                .unwrap_err()
-                .contains("not a LUT file")
-        );
+        assert_eq!(parse(pop, "x").unwrap(), LutSource::Population(vec![(vec![0.1; 20], 3.0)]));
+        assert!(parse("rows: [[0, 0]]", "f").unwrap_err().contains("a LUT has 10 rows, got 1"));
+        assert!(parse(&format!("{:?}", vec![1.5; 20]), "f").unwrap_err().contains("must be a number in [0, 1]"));
+        assert!(parse("hello: 1", "f").unwrap_err().contains("not a LUT file"));
     }
 }

@@ -40,53 +40,37 @@ pub fn write_all(dir: &Path, cfg: &ExperimentConfig, results: &[TrialResult]) ->
     std::fs::write(dir.join("config.yaml"), yaml)?;
     std::fs::write(dir.join("generations.csv"), generations_csv(results))?;
     for r in results {
-        let path = dir
-            .join("populations")
-            .join(format!("{}_trial{:02}.json", r.setting, r.trial));
+        let path = dir.join("populations").join(format!("{}_trial{:02}.json", r.setting, r.trial));
         let json = serde_json::to_string_pretty(r).map_err(io::Error::other)?;
         std::fs::write(path, json)?;
     }
     draw_figures(dir, cfg, results)?;
-    std::fs::write(
-        dir.join("report.md"),
-        crate::report::experiment_report(cfg, results, "figures"),
-    )
+    std::fs::write(dir.join("report.md"), crate::report::experiment_report(cfg, results, "figures"))
 }
 
 /// Reads a run back from its folder: `config.yaml` and `populations/*.json`
 /// (which hold every generation's record), in (setting, trial) order.
 pub fn read_run(dir: &Path) -> Result<(ExperimentConfig, Vec<TrialResult>), String> {
     let config = dir.join("config.yaml");
-    let cfg = ExperimentConfig::load(config.to_str().ok_or("folder name is not UTF-8")?)
-        .map_err(|e| e.to_string())?;
+    let cfg = ExperimentConfig::load(config.to_str().ok_or("folder name is not UTF-8")?).map_err(|e| e.to_string())?;
     let pops = dir.join("populations");
     let mut results = Vec::new();
-    let entries =
-        std::fs::read_dir(&pops).map_err(|e| format!("cannot read {}: {e}", pops.display()))?;
+    let entries = std::fs::read_dir(&pops).map_err(|e| format!("cannot read {}: {e}", pops.display()))?;
     for entry in entries {
         let path = entry.map_err(|e| e.to_string())?.path();
         if path.extension().is_some_and(|e| e == "json") {
-            let text = std::fs::read_to_string(&path)
-                .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-            let r: TrialResult =
-                serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+            let text = std::fs::read_to_string(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+            let r: TrialResult = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
             results.push(r);
         }
     }
     if results.is_empty() {
         return Err(format!("{} holds no trial results", pops.display()));
     }
-    let order: Vec<String> = cfg
-        .parsed_settings()
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
+    let order: Vec<String> = cfg.parsed_settings().iter().map(|s| s.to_string()).collect();
     let rank = |s: &str| order.iter().position(|o| o == s).unwrap_or(usize::MAX);
     results.sort_by(|a, b| {
-        rank(&a.setting)
-            .cmp(&rank(&b.setting))
-            .then(a.setting.cmp(&b.setting))
-            .then(a.trial.cmp(&b.trial))
+        rank(&a.setting).cmp(&rank(&b.setting)).then(a.setting.cmp(&b.setting)).then(a.trial.cmp(&b.trial))
     });
     Ok((cfg, results))
 }

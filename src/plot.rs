@@ -98,23 +98,10 @@ struct Curves<'a> {
 
 impl Curves<'_> {
     fn draw_on<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
-        let gens = self
-            .data
-            .values()
-            .map(|v| v.len())
-            .max()
-            .unwrap_or(1)
-            .max(2);
+        let gens = self.data.values().map(|v| v.len()).max().unwrap_or(1).max(2);
         let (lo, hi) = self.y_range.unwrap_or_else(|| {
-            let finite = self
-                .data
-                .values()
-                .flatten()
-                .flat_map(|&(_, lo, hi)| [lo, hi])
-                .filter(|v| v.is_finite());
-            let (mut lo, mut hi) = finite.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-                (a.min(v), b.max(v))
-            });
+            let finite = self.data.values().flatten().flat_map(|&(_, lo, hi)| [lo, hi]).filter(|v| v.is_finite());
+            let (mut lo, mut hi) = finite.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
             if !lo.is_finite() {
                 (lo, hi) = (0.0, 1.0);
             }
@@ -146,9 +133,7 @@ impl Curves<'_> {
                 .map(|(g, v)| (g as f64, v.2))
                 .chain(stats.iter().enumerate().rev().map(|(g, v)| (g as f64, v.1)))
                 .collect();
-            chart
-                .draw_series(std::iter::once(Polygon::new(band, color.mix(0.12))))
-                .map_err(err)?;
+            chart.draw_series(std::iter::once(Polygon::new(band, color.mix(0.12)))).map_err(err)?;
             chart
                 .draw_series(LineSeries::new(
                     stats.iter().enumerate().map(|(g, v)| (g as f64, v.0)),
@@ -156,9 +141,7 @@ impl Curves<'_> {
                 ))
                 .map_err(err)?
                 .label(setting.as_str())
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                });
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
         }
         chart
             .configure_series_labels()
@@ -201,9 +184,7 @@ impl Figure for Snapshots<'_> {
     }
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
         let (title_area, body) = root.split_vertically(30);
-        title_area
-            .titled(&self.title, ("sans-serif", 18))
-            .map_err(err)?;
+        title_area.titled(&self.title, ("sans-serif", 18)).map_err(err)?;
         let areas = body.split_evenly((1, self.frames.len().max(1)));
         for (frame, area) in self.frames.iter().zip(&areas) {
             draw_frame(area, frame, self.arena_m, self.radius_m)?;
@@ -226,20 +207,11 @@ fn draw_frame<DB: DrawingBackend>(
         .margin(8)
         .build_cartesian_2d(-h..h, -h..h)
         .map_err(err)?;
-    chart
-        .plotting_area()
-        .fill(&RGBColor(245, 245, 245))
-        .map_err(err)?;
+    chart.plotting_area().fill(&RGBColor(245, 245, 245)).map_err(err)?;
     let px_per_m = area.dim_in_pixel().0.saturating_sub(16) as f64 / arena_m;
     for l in &frame.lights {
-        let style = if l.on {
-            RGBColor(255, 200, 0).filled()
-        } else {
-            RGBColor(120, 120, 120).stroke_width(2)
-        };
-        chart
-            .draw_series(std::iter::once(Circle::new((l.x, l.y), 9, style)))
-            .map_err(err)?;
+        let style = if l.on { RGBColor(255, 200, 0).filled() } else { RGBColor(120, 120, 120).stroke_width(2) };
+        chart.draw_series(std::iter::once(Circle::new((l.x, l.y), 9, style))).map_err(err)?;
     }
     let r_px = ((radius_m * px_per_m).round() as i32).max(2);
     let mut sizes = vec![0usize; frame.clusters.len() + 1];
@@ -247,43 +219,19 @@ fn draw_frame<DB: DrawingBackend>(
         sizes[c] += 1;
     }
     for (p, &c) in frame.poses.iter().zip(&frame.clusters) {
-        let color = if sizes[c] == 1 {
-            RGBColor(150, 150, 150)
-        } else {
-            setting_color(c)
-        };
+        let color = if sizes[c] == 1 { RGBColor(150, 150, 150) } else { setting_color(c) };
+        chart.draw_series(std::iter::once(Circle::new((p.x, p.y), r_px, color.filled()))).map_err(err)?;
+        let tip = (p.x + radius_m * p.theta.cos(), p.y + radius_m * p.theta.sin());
         chart
-            .draw_series(std::iter::once(Circle::new(
-                (p.x, p.y),
-                r_px,
-                color.filled(),
-            )))
-            .map_err(err)?;
-        let tip = (
-            p.x + radius_m * p.theta.cos(),
-            p.y + radius_m * p.theta.sin(),
-        );
-        chart
-            .draw_series(std::iter::once(PathElement::new(
-                vec![(p.x, p.y), tip],
-                BLACK.stroke_width(1),
-            )))
+            .draw_series(std::iter::once(PathElement::new(vec![(p.x, p.y), tip], BLACK.stroke_width(1))))
             .map_err(err)?;
     }
     Ok(())
 }
 
 /// Writes an animated GIF of `frames`, `delay_ms` per frame.
-pub fn render_gif(
-    path: &Path,
-    frames: &[Frame],
-    arena_m: f64,
-    radius_m: f64,
-    delay_ms: u32,
-) -> Result<(), PlotError> {
-    let root = BitMapBackend::gif(path, (420, 440), delay_ms)
-        .map_err(err)?
-        .into_drawing_area();
+pub fn render_gif(path: &Path, frames: &[Frame], arena_m: f64, radius_m: f64, delay_ms: u32) -> Result<(), PlotError> {
+    let root = BitMapBackend::gif(path, (420, 440), delay_ms).map_err(err)?.into_drawing_area();
     for frame in frames {
         root.fill(&WHITE).map_err(err)?;
         draw_frame(&root, frame, arena_m, radius_m)?;
@@ -305,19 +253,11 @@ pub fn draw_curves(dir: &Path, title: &str, results: &[TrialResult]) -> Result<(
             y_range: None,
         }]),
     )?;
-    let (left, right) = (
-        summarise(results, |r| r.mean_left),
-        summarise(results, |r| r.mean_right),
-    );
+    let (left, right) = (summarise(results, |r| r.mean_left), summarise(results, |r| r.mean_right));
     save(
         &dir.join("motor_speeds"),
         &Panels(vec![
-            Curves {
-                title: format!("{title}: mean left motor"),
-                y_label: "speed [0, 1]",
-                data: &left,
-                y_range: None,
-            },
+            Curves { title: format!("{title}: mean left motor"), y_label: "speed [0, 1]", data: &left, y_range: None },
             Curves {
                 title: format!("{title}: mean right motor"),
                 y_label: "speed [0, 1]",
@@ -344,12 +284,7 @@ pub fn draw_curves(dir: &Path, title: &str, results: &[TrialResult]) -> Result<(
                 data: &cluster,
                 y_range: Some((0.0, 1.0)),
             },
-            Curves {
-                title: "distance to the light".into(),
-                y_label: "m",
-                data: &dist,
-                y_range: None,
-            },
+            Curves { title: "distance to the light".into(), y_label: "m", data: &dist, y_range: None },
         ]),
     )
 }
@@ -398,12 +333,7 @@ pub fn draw_comparison(dir: &Path, title: &str, results: &[TrialResult]) -> Resu
                 data: &cluster,
                 y_range: Some((0.0, 1.0)),
             },
-            Curves {
-                title: "mean individual fitness".into(),
-                y_label: "fitness",
-                data: &group,
-                y_range: None,
-            },
+            Curves { title: "mean individual fitness".into(), y_label: "fitness", data: &group, y_range: None },
         ]),
     )
 }

@@ -12,19 +12,12 @@ use std::fmt::Write as _;
 pub fn mean_sd(v: &[f64]) -> (f64, f64) {
     let n = v.len() as f64;
     let mean = v.iter().sum::<f64>() / n.max(1.0);
-    let var = if v.len() > 1 {
-        v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)
-    } else {
-        0.0
-    };
+    let var = if v.len() > 1 { v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0) } else { 0.0 };
     (mean, var.sqrt())
 }
 
 /// The trials of each setting, in the config's setting order.
-pub fn by_setting<'a>(
-    cfg: &ExperimentConfig,
-    results: &'a [TrialResult],
-) -> Vec<(String, Vec<&'a TrialResult>)> {
+pub fn by_setting<'a>(cfg: &ExperimentConfig, results: &'a [TrialResult]) -> Vec<(String, Vec<&'a TrialResult>)> {
     let mut map: BTreeMap<&str, Vec<&TrialResult>> = BTreeMap::new();
     for r in results {
         map.entry(r.setting.as_str()).or_default().push(r);
@@ -41,28 +34,14 @@ pub fn by_setting<'a>(
 
 /// A quantity of the final generation over the trials of one setting.
 pub fn final_values(trials: &[&TrialResult], f: impl Fn(&GenerationRecord) -> f64) -> Vec<f64> {
-    trials
-        .iter()
-        .filter_map(|t| t.generations.last())
-        .map(f)
-        .collect()
+    trials.iter().filter_map(|t| t.generations.last()).map(f).collect()
 }
 
 /// The trial-mean group performance per generation.
 pub fn mean_curve(trials: &[&TrialResult]) -> Vec<f64> {
-    let gens = trials
-        .iter()
-        .map(|t| t.generations.len())
-        .min()
-        .unwrap_or(0);
+    let gens = trials.iter().map(|t| t.generations.len()).min().unwrap_or(0);
     (0..gens)
-        .map(|g| {
-            trials
-                .iter()
-                .map(|t| t.generations[g].group_performance)
-                .sum::<f64>()
-                / trials.len() as f64
-        })
+        .map(|g| trials.iter().map(|t| t.generations[g].group_performance).sum::<f64>() / trials.len() as f64)
         .collect()
 }
 
@@ -96,22 +75,16 @@ pub fn final_table(cfg: &ExperimentConfig, results: &[TrialResult]) -> String {
         "| setting | group performance | phototaxis fraction | largest cluster | clusters | distance to light (m) | mean left | mean right | convergence generation |\n|---|---|---|---|---|---|---|---|---|\n",
     );
     for (setting, trials) in by_setting(cfg, results) {
-        let conv = convergence_generation(&mean_curve(&trials))
-            .map_or("none (rise < 2%)".to_string(), |g| g.to_string());
+        let conv =
+            convergence_generation(&mean_curve(&trials)).map_or("none (rise < 2%)".to_string(), |g| g.to_string());
         let _ = writeln!(
             out,
             "| {setting} | {} | {} | {} | {} | {} | {} | {} | {conv} |",
             cell(&final_values(&trials, |g| g.group_performance), 0),
             cell(&final_values(&trials, |g| g.metrics.phototaxis_fraction), 3),
-            cell(
-                &final_values(&trials, |g| g.metrics.largest_cluster_fraction),
-                3
-            ),
+            cell(&final_values(&trials, |g| g.metrics.largest_cluster_fraction), 3),
             cell(&final_values(&trials, |g| g.metrics.clusters), 1),
-            cell(
-                &final_values(&trials, |g| g.metrics.mean_light_distance_m),
-                3
-            ),
+            cell(&final_values(&trials, |g| g.metrics.mean_light_distance_m), 3),
             cell(&final_values(&trials, |g| g.mean_left), 3),
             cell(&final_values(&trials, |g| g.mean_right), 3),
         );
@@ -136,18 +109,9 @@ pub fn experiment_report(cfg: &ExperimentConfig, results: &[TrialResult], figure
         cfg.seed,
         config_hash(cfg)
     );
-    let _ = writeln!(
-        out,
-        "Curves: mean over trials, band from the lowest to the highest trial.\n"
-    );
-    let _ = writeln!(
-        out,
-        "## Group performance\n\n![group performance]({figures}/group_performance.png)\n"
-    );
-    let _ = writeln!(
-        out,
-        "## Evolved motor speeds\n\n![motor speeds]({figures}/motor_speeds.png)\n"
-    );
+    let _ = writeln!(out, "Curves: mean over trials, band from the lowest to the highest trial.\n");
+    let _ = writeln!(out, "## Group performance\n\n![group performance]({figures}/group_performance.png)\n");
+    let _ = writeln!(out, "## Evolved motor speeds\n\n![motor speeds]({figures}/motor_speeds.png)\n");
     let _ = writeln!(
         out,
         "## Behaviour at the end of each evaluation\n\nPhototaxis fraction: robots within {} m of the nearest light that is on ({}), largest cluster: share of robots in the largest group of centres within {} m.\n\n![behaviour]({figures}/behaviour.png)\n",
@@ -163,11 +127,7 @@ pub fn experiment_report(cfg: &ExperimentConfig, results: &[TrialResult], figure
         },
         cfg.metrics.cluster_link_m
     );
-    let _ = writeln!(
-        out,
-        "## Final generation (generation {}), mean ± sd over trials\n",
-        cfg.generations - 1
-    );
+    let _ = writeln!(out, "## Final generation (generation {}), mean ± sd over trials\n", cfg.generations - 1);
     out.push_str(&final_table(cfg, results));
     let _ = writeln!(
         out,
@@ -183,23 +143,13 @@ pub fn experiment_report(cfg: &ExperimentConfig, results: &[TrialResult], figure
 /// The top-level `report.md` of a reproduction: each experiment's table,
 /// linked to its own report. `wall_s` is NaN when unknown (a redraw).
 pub fn summary_report(runs: &[(ExperimentConfig, Vec<TrialResult>)], wall_s: f64) -> String {
-    let mut out = String::from(
-        "# Reproduction of \"Evolving Collective Behaviours in Simulated Kilobots\"\n\n",
-    );
+    let mut out = String::from("# Reproduction of \"Evolving Collective Behaviours in Simulated Kilobots\"\n\n");
     if wall_s.is_finite() {
         let _ = writeln!(out, "Wall time of the whole run: {wall_s:.0} s.\n");
     }
     for (cfg, results) in runs {
-        let _ = writeln!(
-            out,
-            "## [{}]({}/report.md): {}\n",
-            cfg.name, cfg.name, cfg.description
-        );
-        let _ = writeln!(
-            out,
-            "![group performance]({}/figures/group_performance.png)\n",
-            cfg.name
-        );
+        let _ = writeln!(out, "## [{}]({}/report.md): {}\n", cfg.name, cfg.name, cfg.description);
+        let _ = writeln!(out, "![group performance]({}/figures/group_performance.png)\n", cfg.name);
         let _ = writeln!(out, "![behaviour]({}/figures/behaviour.png)\n", cfg.name);
         out.push_str(&final_table(cfg, results));
         out.push('\n');

@@ -23,11 +23,7 @@ pub const PAPER_SETTINGS: [&str; 6] = ["O", "OM", "ODM", "N", "NM", "NDM"];
 impl Setting {
     /// The distance aggregate of this setting (D: mean, otherwise sum).
     pub fn distance(&self) -> DistanceAggregate {
-        if self.mean_distance {
-            DistanceAggregate::Mean
-        } else {
-            DistanceAggregate::Sum
-        }
+        if self.mean_distance { DistanceAggregate::Mean } else { DistanceAggregate::Sum }
     }
 }
 
@@ -57,11 +53,7 @@ impl FromStr for Setting {
             "DM" => (true, true),
             _ => return Err(bad()),
         };
-        Ok(Setting {
-            light,
-            mean_distance,
-            mutation,
-        })
+        Ok(Setting { light, mean_distance, mutation })
     }
 }
 
@@ -72,12 +64,7 @@ impl fmt::Display for Setting {
             LightTerm::Normalised => "N",
             LightTerm::Blind => "B",
         };
-        write!(
-            f,
-            "{base}{}{}",
-            if self.mean_distance { "D" } else { "" },
-            if self.mutation { "M" } else { "" }
-        )
+        write!(f, "{base}{}{}", if self.mean_distance { "D" } else { "" }, if self.mutation { "M" } else { "" })
     }
 }
 
@@ -91,14 +78,7 @@ mod tests {
             assert_eq!(name.parse::<Setting>().unwrap().to_string(), *name);
         }
         let ndm: Setting = "NDM".parse().unwrap();
-        assert_eq!(
-            ndm,
-            Setting {
-                light: LightTerm::Normalised,
-                mean_distance: true,
-                mutation: true
-            }
-        );
+        assert_eq!(ndm, Setting { light: LightTerm::Normalised, mean_distance: true, mutation: true });
     }
 
     #[test]

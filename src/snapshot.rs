@@ -38,14 +38,9 @@ pub fn final_swarm(cfg: &ExperimentConfig, result: &TrialResult) -> Vec<Vec<f64>
 
 /// Re-runs the first evaluation of `result`'s final generation and captures
 /// the frames at `cfg.snapshots()`.
-pub fn final_generation_frames(
-    cfg: &ExperimentConfig,
-    result: &TrialResult,
-) -> Result<Vec<Frame>, EvolveError> {
-    let setting: Setting = result
-        .setting
-        .parse()
-        .map_err(|m: String| kilobot_sim_node::ConfigError::new("setting", m))?;
+pub fn final_generation_frames(cfg: &ExperimentConfig, result: &TrialResult) -> Result<Vec<Frame>, EvolveError> {
+    let setting: Setting =
+        result.setting.parse().map_err(|m: String| kilobot_sim_node::ConfigError::new("setting", m))?;
     let mut evaluator = Evaluator::new(cfg, &setting)?;
     let index = ((cfg.generations - 1) * cfg.evaluations_per_generation) as u64;
     let ticks = cfg.snapshots();
@@ -53,10 +48,7 @@ pub fn final_generation_frames(
     let link = cfg.metrics.cluster_link_m;
     evaluator.evaluate_observed(
         &final_swarm(cfg, result),
-        EvaluationSeed {
-            trial_seed: result.trial_seed,
-            index,
-        },
+        EvaluationSeed { trial_seed: result.trial_seed, index },
         |sim| {
             if ticks.contains(&sim.tick()) {
                 frames.push(Frame {

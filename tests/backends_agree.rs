@@ -13,9 +13,7 @@ const SEEDS: u64 = 6;
 const TOLERANCE: f64 = 0.08;
 
 fn hand_made() -> Vec<f64> {
-    (0..GENOME_LEN / 2)
-        .flat_map(|row| if row < 5 { [0.0, 0.0] } else { [1.0, 0.9] })
-        .collect()
+    (0..GENOME_LEN / 2).flat_map(|row| if row < 5 { [0.0, 0.0] } else { [1.0, 0.9] }).collect()
 }
 
 fn run(backend: PhysicsBackend, luts: &[Vec<f64>], seed: u64) -> EvaluationMetrics {
@@ -23,22 +21,10 @@ fn run(backend: PhysicsBackend, luts: &[Vec<f64>], seed: u64) -> EvaluationMetri
     cfg.sim.physics.backend = backend;
     let setting: Setting = "ND".parse().unwrap();
     let index = cfg.index(&setting);
-    let mut sim = Simulation::new(
-        cfg.sim.clone(),
-        cfg.metrics.clone(),
-        index,
-        cfg.fitness.clone(),
-    )
-    .unwrap();
-    let mut controllers: Vec<LutController> = luts
-        .iter()
-        .map(|g| LutController::new(Lut::from_genes(g).unwrap(), index))
-        .collect();
-    sim.reset(EvaluationSeed {
-        trial_seed: seed,
-        index: 0,
-    })
-    .unwrap();
+    let mut sim = Simulation::new(cfg.sim.clone(), cfg.metrics.clone(), index, cfg.fitness.clone()).unwrap();
+    let mut controllers: Vec<LutController> =
+        luts.iter().map(|g| LutController::new(Lut::from_genes(g).unwrap(), index)).collect();
+    sim.reset(EvaluationSeed { trial_seed: seed, index: 0 }).unwrap();
     sim.run(&mut controllers).metrics
 }
 
@@ -56,17 +42,9 @@ fn averaged(backend: PhysicsBackend, luts_for: &dyn Fn(u64) -> Vec<Vec<f64>>) ->
 fn compare(name: &str, luts_for: &dyn Fn(u64) -> Vec<Vec<f64>>) {
     let rapier = averaged(PhysicsBackend::Rapier2d, luts_for);
     let kinematic = averaged(PhysicsBackend::Kinematic, luts_for);
-    eprintln!(
-        "{name}: rapier2d (phototaxis, largest cluster) = {rapier:?}, kinematic = {kinematic:?}"
-    );
-    assert!(
-        (rapier.0 - kinematic.0).abs() <= TOLERANCE,
-        "{name}: phototaxis {rapier:?} vs {kinematic:?}"
-    );
-    assert!(
-        (rapier.1 - kinematic.1).abs() <= TOLERANCE,
-        "{name}: largest cluster {rapier:?} vs {kinematic:?}"
-    );
+    eprintln!("{name}: rapier2d (phototaxis, largest cluster) = {rapier:?}, kinematic = {kinematic:?}");
+    assert!((rapier.0 - kinematic.0).abs() <= TOLERANCE, "{name}: phototaxis {rapier:?} vs {kinematic:?}");
+    assert!((rapier.1 - kinematic.1).abs() <= TOLERANCE, "{name}: largest cluster {rapier:?} vs {kinematic:?}");
 }
 
 #[test]
@@ -78,8 +56,6 @@ fn hand_made_lut_behaves_the_same_under_both_backends() {
 fn random_luts_behave_the_same_under_both_backends() {
     compare("random", &|seed| {
         let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
-        (0..50)
-            .map(|_| (0..GENOME_LEN).map(|_| rng.random::<f64>()).collect())
-            .collect()
+        (0..50).map(|_| (0..GENOME_LEN).map(|_| rng.random::<f64>()).collect()).collect()
     });
 }

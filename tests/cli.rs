@@ -6,10 +6,7 @@ use std::path::Path;
 use std::process::{Command, Output};
 
 fn kilobots(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_kilobots"))
-        .args(args)
-        .output()
-        .expect("the kilobots binary runs")
+    Command::new(env!("CARGO_BIN_EXE_kilobots")).args(args).output().expect("the kilobots binary runs")
 }
 
 fn small_run(out: &Path, jobs: &str) -> Output {
@@ -48,16 +45,9 @@ fn evolve_writes_config_csv_populations_and_figures() {
         "setting,trial,generation,group_performance,best_fitness,mean_fitness,mean_left,mean_right,mean_light_distance_m,phototaxis_fraction,clusters,largest_cluster_fraction"
     );
     assert_eq!(lines.count(), 2 * 2 * 3);
-    for f in [
-        "N_trial00.json",
-        "N_trial01.json",
-        "O_trial00.json",
-        "O_trial01.json",
-    ] {
-        let json: serde_json::Value = serde_json::from_str(
-            &std::fs::read_to_string(out.join("populations").join(f)).unwrap(),
-        )
-        .unwrap();
+    for f in ["N_trial00.json", "N_trial01.json", "O_trial00.json", "O_trial01.json"] {
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("populations").join(f)).unwrap()).unwrap();
         let pop = json["final_population"].as_array().unwrap();
         assert_eq!(pop.len(), 12, "{f}: one individual per robot");
         assert_eq!(pop[0]["genes"].as_array().unwrap().len(), 20);
@@ -75,10 +65,7 @@ fn evolve_writes_config_csv_populations_and_figures() {
         again.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert_eq!(
-        csv,
-        std::fs::read_to_string(again.join("generations.csv")).unwrap()
-    );
+    assert_eq!(csv, std::fs::read_to_string(again.join("generations.csv")).unwrap());
 }
 
 #[test]
@@ -126,19 +113,14 @@ fn refused_with(args: &[&str], needle: &str, one_line: bool) {
         "{args:?}: expected '{needle}' in the first line of: {err}"
     );
     if one_line {
-        assert_eq!(
-            err.trim_end().lines().count(),
-            1,
-            "{args:?}: one line expected, got: {err}"
-        );
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: one line expected, got: {err}");
     }
     assert!(!err.contains("panicked"), "{err}");
     assert!(!out.exists(), "{args:?}: something was written");
 }
 
 fn config_with(replace: &str, with: &str) -> tempfile::NamedTempFile {
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/presets/exp1a.yaml"))
-        .unwrap();
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/presets/exp1a.yaml")).unwrap();
     assert!(text.contains(replace), "preset has no '{replace}'");
     let f = tempfile::Builder::new().suffix(".yaml").tempfile().unwrap();
     std::fs::write(f.path(), text.replacen(replace, with, 1)).unwrap();
@@ -148,22 +130,10 @@ fn config_with(replace: &str, with: &str) -> tempfile::NamedTempFile {
 #[test]
 fn bad_input_is_one_clear_line_and_exit_code_2() {
     refused(&["evolve", "exp9"], "unknown preset 'exp9'");
-    refused(
-        &["evolve", "exp1a", "--setting", "X"],
-        "unknown setting 'X'",
-    );
-    refused(
-        &["evolve", "exp1a", "--robots", "5000"],
-        "sim.robots.count: must be between 1 and",
-    );
-    refused(
-        &["evolve", "exp1a", "--ticks", "0"],
-        "sim.ticks: must be at least 1",
-    );
-    refused(
-        &["evolve", "exp1a", "--generations", "0"],
-        "generations: must be at least 1",
-    );
+    refused(&["evolve", "exp1a", "--setting", "X"], "unknown setting 'X'");
+    refused(&["evolve", "exp1a", "--robots", "5000"], "sim.robots.count: must be between 1 and");
+    refused(&["evolve", "exp1a", "--ticks", "0"], "sim.ticks: must be at least 1");
+    refused(&["evolve", "exp1a", "--generations", "0"], "generations: must be at least 1");
     refused(&["evolve", "exp1a", "--jobs", "0"], "--jobs");
     refused_by_clap(&["evolve", "exp1a", "--trials=-1"], "--trials");
     refused_by_clap(&["evolve", "exp1a", "--robots", "many"], "--robots");
@@ -171,37 +141,22 @@ fn bad_input_is_one_clear_line_and_exit_code_2() {
     let f = config_with("crossover_rate: 0.3", "crossover_rate: 1.5");
     refused(&["evolve", f.path().to_str().unwrap()], "ga.crossover_rate");
     let f = config_with("light_probability: 0.2", "light_probability: 1.2");
-    refused(
-        &["evolve", f.path().to_str().unwrap()],
-        "sim.noise.light_probability: must be a probability in [0, 1]",
-    );
+    refused(&["evolve", f.path().to_str().unwrap()], "sim.noise.light_probability: must be a probability in [0, 1]");
     let f = config_with("distance_sigma_mm: 1.0", "distance_sigma_mm: -1.0");
-    refused(
-        &["evolve", f.path().to_str().unwrap()],
-        "sim.noise.distance_sigma_mm",
-    );
+    refused(&["evolve", f.path().to_str().unwrap()], "sim.noise.distance_sigma_mm");
     let f = config_with("kind: centre", "kind: disco");
-    refused(
-        &["evolve", f.path().to_str().unwrap()],
-        "unknown variant `disco`",
-    );
+    refused(&["evolve", f.path().to_str().unwrap()], "unknown variant `disco`");
     let f = config_with("seed: 1 ", "seed: [1 ");
     refused(&["evolve", f.path().to_str().unwrap()], "malformed config");
     let f = config_with("trials: 10 ", "trails: 10 ");
-    refused(
-        &["evolve", f.path().to_str().unwrap()],
-        "unknown field `trails`",
-    );
+    refused(&["evolve", f.path().to_str().unwrap()], "unknown field `trails`");
 }
 
 #[test]
 fn evaluate_runs_a_lut_file_and_a_population_and_renders_a_gif() {
     let dir = tempfile::tempdir().unwrap();
     let gif = dir.path().join("run.gif");
-    let lut = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/examples/luts/hand_made_phototaxis.yaml"
-    );
+    let lut = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/luts/hand_made_phototaxis.yaml");
     let o = kilobots(&[
         "evaluate",
         "exp1a",
@@ -218,11 +173,7 @@ fn evaluate_runs_a_lut_file_and_a_population_and_renders_a_gif() {
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = String::from_utf8_lossy(&o.stdout);
-    assert_eq!(
-        text.lines().count(),
-        1 + 2 + 1,
-        "header, two evaluations, the mean: {text}"
-    );
+    assert_eq!(text.lines().count(), 1 + 2 + 1, "header, two evaluations, the mean: {text}");
     let bytes = std::fs::read(&gif).unwrap();
     assert_eq!(&bytes[..6], b"GIF89a");
 
@@ -231,35 +182,13 @@ fn evaluate_runs_a_lut_file_and_a_population_and_renders_a_gif() {
     assert!(small_run(&run, "2").status.success());
     let pop = run.join("populations/N_trial00.json");
     for extra in [&[][..], &["--best"][..]] {
-        let mut args = vec![
-            "evaluate",
-            "exp1a",
-            "--lut",
-            pop.to_str().unwrap(),
-            "--ticks",
-            "200",
-        ];
+        let mut args = vec!["evaluate", "exp1a", "--lut", pop.to_str().unwrap(), "--ticks", "200"];
         args.extend_from_slice(extra);
         let o = kilobots(&args);
-        assert!(
-            o.status.success(),
-            "{extra:?}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
+        assert!(o.status.success(), "{extra:?}: {}", String::from_utf8_lossy(&o.stderr));
     }
-    let o = kilobots(&[
-        "evaluate",
-        "exp1a",
-        "--lut",
-        pop.to_str().unwrap(),
-        "--robots",
-        "30",
-    ]);
-    assert_eq!(
-        o.status.code(),
-        Some(2),
-        "a population of 12 on 30 robots is refused"
-    );
+    let o = kilobots(&["evaluate", "exp1a", "--lut", pop.to_str().unwrap(), "--robots", "30"]);
+    assert_eq!(o.status.code(), Some(2), "a population of 12 on 30 robots is refused");
     let o = kilobots(&["evaluate", "exp1a", "--lut", "/nonexistent.yaml"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("cannot read /nonexistent.yaml"));
@@ -268,11 +197,7 @@ fn evaluate_runs_a_lut_file_and_a_population_and_renders_a_gif() {
 #[test]
 fn compare_draws_runs_side_by_side() {
     let dir = tempfile::tempdir().unwrap();
-    let (a, b, out) = (
-        dir.path().join("a"),
-        dir.path().join("b"),
-        dir.path().join("cmp"),
-    );
+    let (a, b, out) = (dir.path().join("a"), dir.path().join("b"), dir.path().join("cmp"));
     assert!(small_run(&a, "1").status.success());
     assert!(small_run(&b, "1").status.success());
     let o = kilobots(&[
@@ -284,10 +209,7 @@ fn compare_draws_runs_side_by_side() {
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let md = std::fs::read_to_string(out.join("compare.md")).unwrap();
-    assert!(
-        md.contains("| first | 4 |") && md.contains("| second | 4 |"),
-        "{md}"
-    );
+    assert!(md.contains("| first | 4 |") && md.contains("| second | 4 |"), "{md}");
     assert!(out.join("comparison.png").exists());
     let o = kilobots(&["compare", "--out", out.to_str().unwrap(), "no-equals-sign"]);
     assert_eq!(o.status.code(), Some(2));

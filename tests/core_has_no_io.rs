@@ -8,17 +8,8 @@ use std::process::Command;
 
 const PURE_CRATES: [&str; 3] = ["kilobot_sim_node", "kilobot_controller_node", "ga_node"];
 const FORBIDDEN_DEPS: [&str; 3] = ["ros2-client", "rustdds", "mcap"];
-const FORBIDDEN_CODE: [&str; 9] = [
-    "std::fs",
-    "std::net",
-    "std::thread",
-    "std::time",
-    "std::env",
-    "std::io",
-    "println!",
-    "eprintln!",
-    "std::process",
-];
+const FORBIDDEN_CODE: [&str; 9] =
+    ["std::fs", "std::net", "std::thread", "std::time", "std::env", "std::io", "println!", "eprintln!", "std::process"];
 
 /// Names of every normal (non-dev, non-build) dependency reachable from `root`.
 fn normal_deps(root: &str) -> HashSet<String> {
@@ -33,11 +24,7 @@ fn normal_deps(root: &str) -> HashSet<String> {
         ])
         .output()
         .expect("cargo metadata runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let meta: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let names: HashMap<&str, &str> = meta["packages"]
         .as_array()
@@ -45,25 +32,13 @@ fn normal_deps(root: &str) -> HashSet<String> {
         .iter()
         .map(|p| (p["id"].as_str().unwrap(), p["name"].as_str().unwrap()))
         .collect();
-    let nodes: HashMap<&str, &serde_json::Value> = meta["resolve"]["nodes"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|n| (n["id"].as_str().unwrap(), n))
-        .collect();
-    let start = names
-        .iter()
-        .find(|(_, n)| **n == root)
-        .map(|(id, _)| *id)
-        .expect("crate in workspace");
+    let nodes: HashMap<&str, &serde_json::Value> =
+        meta["resolve"]["nodes"].as_array().unwrap().iter().map(|n| (n["id"].as_str().unwrap(), n)).collect();
+    let start = names.iter().find(|(_, n)| **n == root).map(|(id, _)| *id).expect("crate in workspace");
     let (mut seen, mut stack) = (HashSet::new(), vec![start]);
     while let Some(id) = stack.pop() {
         for dep in nodes[id]["deps"].as_array().unwrap() {
-            let normal = dep["dep_kinds"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .any(|k| k["kind"].is_null());
+            let normal = dep["dep_kinds"].as_array().unwrap().iter().any(|k| k["kind"].is_null());
             let dep_id = dep["pkg"].as_str().unwrap();
             if normal && seen.insert(names[dep_id].to_string()) {
                 stack.push(dep_id);
@@ -77,10 +52,7 @@ fn normal_deps(root: &str) -> HashSet<String> {
 fn pure_crates_depend_on_no_middleware_or_recording() {
     for krate in PURE_CRATES {
         let deps = normal_deps(krate);
-        assert!(
-            deps.contains("serde"),
-            "{krate}: the dependency walk found nothing, so it proves nothing"
-        );
+        assert!(deps.contains("serde"), "{krate}: the dependency walk found nothing, so it proves nothing");
         for bad in FORBIDDEN_DEPS {
             assert!(!deps.contains(bad), "{krate} depends on {bad}");
         }
@@ -90,9 +62,7 @@ fn pure_crates_depend_on_no_middleware_or_recording() {
 #[test]
 fn pure_crates_use_no_io_in_their_sources() {
     for krate in PURE_CRATES {
-        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join(krate)
-            .join("src");
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(krate).join("src");
         let mut checked = 0;
         for entry in std::fs::read_dir(&dir).unwrap() {
             let path = entry.unwrap().path();

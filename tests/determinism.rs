@@ -18,10 +18,7 @@ fn small(seed: u64) -> ExperimentConfig {
         seed: Some(seed),
         ..Overrides::default()
     };
-    ExperimentConfig::load("exp2a")
-        .unwrap()
-        .with_overrides(&o)
-        .unwrap()
+    ExperimentConfig::load("exp2a").unwrap().with_overrides(&o).unwrap()
 }
 
 #[test]
@@ -32,11 +29,7 @@ fn generations_csv_is_byte_identical_for_any_jobs() {
     let four = generations_csv(&run_experiment(&cfg, 4, &Quiet).unwrap());
     assert_eq!(one, two);
     assert_eq!(one, four);
-    assert_eq!(
-        one.lines().count(),
-        1 + 2 * 3 * 4,
-        "header plus settings x trials x generations rows"
-    );
+    assert_eq!(one.lines().count(), 1 + 2 * 3 * 4, "header plus settings x trials x generations rows");
     let other = generations_csv(&run_experiment(&small(8), 2, &Quiet).unwrap());
     assert_ne!(one, other, "a different seed must give different results");
 }
@@ -64,34 +57,19 @@ fn run_digests(seed: u64) -> Digests {
     let cfg = ExperimentConfig::load("exp1a").unwrap();
     let setting: Setting = "NDM".parse().unwrap();
     let index = cfg.index(&setting);
-    let mut sim = Simulation::new(
-        cfg.sim.clone(),
-        cfg.metrics.clone(),
-        index,
-        cfg.fitness.clone(),
-    )
-    .unwrap();
+    let mut sim = Simulation::new(cfg.sim.clone(), cfg.metrics.clone(), index, cfg.fitness.clone()).unwrap();
     let mut controllers: Vec<LutController> = (0..cfg.sim.robots.count)
         .map(|i| {
-            let genes: Vec<f64> = (0..GENOME_LEN)
-                .map(|g| ((i * 31 + g * 7) % 100) as f64 / 100.0)
-                .collect();
+            let genes: Vec<f64> = (0..GENOME_LEN).map(|g| ((i * 31 + g * 7) % 100) as f64 / 100.0).collect();
             LutController::new(Lut::from_genes(&genes).unwrap(), index)
         })
         .collect();
-    sim.reset(EvaluationSeed {
-        trial_seed: seed,
-        index: 3,
-    })
-    .unwrap();
+    sim.reset(EvaluationSeed { trial_seed: seed, index: 3 }).unwrap();
     let (mut poses, mut readings) = (Digest::default(), Digest::default());
     let mut commands = vec![MotorCommand::STOP; controllers.len()];
     for _ in 0..1000 {
         let sensors = sim.sense().to_vec();
-        for (s, (c, cmd)) in sensors
-            .iter()
-            .zip(controllers.iter_mut().zip(commands.iter_mut()))
-        {
+        for (s, (c, cmd)) in sensors.iter().zip(controllers.iter_mut().zip(commands.iter_mut())) {
             readings.add(s.light);
             s.distances().iter().for_each(|&d| readings.add(d));
             *cmd = c.step(s);
@@ -105,20 +83,10 @@ fn run_digests(seed: u64) -> Digests {
     let (mut fitness, mut metrics) = (Digest::default(), Digest::default());
     out.fitness.iter().for_each(|&f| fitness.add(f));
     let m = out.metrics;
-    [
-        m.mean_light_distance_m,
-        m.phototaxis_fraction,
-        m.clusters as f64,
-        m.largest_cluster_fraction,
-    ]
-    .into_iter()
-    .for_each(|v| metrics.add(v));
-    Digests {
-        poses: poses.0,
-        readings: readings.0,
-        fitness: fitness.0,
-        metrics: metrics.0,
-    }
+    [m.mean_light_distance_m, m.phototaxis_fraction, m.clusters as f64, m.largest_cluster_fraction]
+        .into_iter()
+        .for_each(|v| metrics.add(v));
+    Digests { poses: poses.0, readings: readings.0, fitness: fitness.0, metrics: metrics.0 }
 }
 
 #[test]
@@ -136,41 +104,12 @@ fn an_evaluation_does_not_depend_on_the_one_before() {
     // evaluation 3 run after another evaluation on the same world.
     let cfg = small(1);
     let setting: Setting = "N".parse().unwrap();
-    let genes: Vec<Vec<f64>> = (0..20)
-        .map(|i| {
-            (0..GENOME_LEN)
-                .map(|g| ((i + g) % 10) as f64 / 10.0)
-                .collect()
-        })
-        .collect();
+    let genes: Vec<Vec<f64>> =
+        (0..20).map(|i| (0..GENOME_LEN).map(|g| ((i + g) % 10) as f64 / 10.0).collect()).collect();
     let mut fresh = kilobots::Evaluator::new(&cfg, &setting).unwrap();
-    let alone = fresh
-        .evaluate(
-            &genes,
-            EvaluationSeed {
-                trial_seed: 1,
-                index: 3,
-            },
-        )
-        .unwrap();
+    let alone = fresh.evaluate(&genes, EvaluationSeed { trial_seed: 1, index: 3 }).unwrap();
     let mut reused = kilobots::Evaluator::new(&cfg, &setting).unwrap();
-    reused
-        .evaluate(
-            &genes,
-            EvaluationSeed {
-                trial_seed: 1,
-                index: 0,
-            },
-        )
-        .unwrap();
-    let after = reused
-        .evaluate(
-            &genes,
-            EvaluationSeed {
-                trial_seed: 1,
-                index: 3,
-            },
-        )
-        .unwrap();
+    reused.evaluate(&genes, EvaluationSeed { trial_seed: 1, index: 0 }).unwrap();
+    let after = reused.evaluate(&genes, EvaluationSeed { trial_seed: 1, index: 3 }).unwrap();
     assert_eq!(alone, after);
 }

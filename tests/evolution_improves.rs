@@ -19,16 +19,8 @@ const TRIALS: usize = 12;
 const GENERATIONS: usize = 100;
 
 fn small() -> ExperimentConfig {
-    let o = Overrides {
-        ticks: Some(1000),
-        generations: Some(GENERATIONS),
-        seed: Some(11),
-        ..Overrides::default()
-    };
-    ExperimentConfig::load("exp1a")
-        .unwrap()
-        .with_overrides(&o)
-        .unwrap()
+    let o = Overrides { ticks: Some(1000), generations: Some(GENERATIONS), seed: Some(11), ..Overrides::default() };
+    ExperimentConfig::load("exp1a").unwrap().with_overrides(&o).unwrap()
 }
 
 /// Placements on which first and last populations are compared: none of them
@@ -40,16 +32,7 @@ fn reevaluate(cfg: &ExperimentConfig, setting: &Setting, population: &[Vec<f64>]
     let mut evaluator = Evaluator::new(cfg, setting).unwrap();
     let total: f64 = (0..REEVALUATIONS)
         .map(|k| {
-            evaluator
-                .evaluate(
-                    population,
-                    EvaluationSeed {
-                        trial_seed: 999,
-                        index: k,
-                    },
-                )
-                .unwrap()
-                .group_performance()
+            evaluator.evaluate(population, EvaluationSeed { trial_seed: 999, index: k }).unwrap().group_performance()
         })
         .sum();
     total / REEVALUATIONS as f64
@@ -57,11 +40,7 @@ fn reevaluate(cfg: &ExperimentConfig, setting: &Setting, population: &[Vec<f64>]
 
 fn first_population(cfg: &ExperimentConfig, setting: &Setting, trial: usize) -> Ga {
     let seed = trial_seed(cfg.seed, trial);
-    Ga::new(
-        cfg.ga_params(setting.mutation),
-        stream_seed(seed, Stream::Ga, 0),
-    )
-    .unwrap()
+    Ga::new(cfg.ga_params(setting.mutation), stream_seed(seed, Stream::Ga, 0)).unwrap()
 }
 
 /// The last population of a run whose GA is told a constant fitness.
@@ -85,8 +64,7 @@ fn selection_raises_group_performance_beyond_what_random_breeding_gives() {
                 s.spawn(move || {
                     let first = reevaluate(cfg, &setting, first_population(cfg, &setting, t).ask());
                     let r = run_trial(cfg, &setting, t, |_| {}).unwrap();
-                    let last: Vec<Vec<f64>> =
-                        r.final_population.into_iter().map(|i| i.genes).collect();
+                    let last: Vec<Vec<f64>> = r.final_population.into_iter().map(|i| i.genes).collect();
                     let evolved = reevaluate(cfg, &setting, &last);
                     let drifted = reevaluate(cfg, &setting, &without_selection(cfg, &setting, t));
                     (evolved / first, drifted / first)
@@ -105,11 +83,7 @@ fn selection_raises_group_performance_beyond_what_random_breeding_gives() {
         mean(&evolved),
         mean(&control)
     );
-    assert!(
-        mean(&evolved) > 1.04,
-        "selection gained only {:.3}",
-        mean(&evolved)
-    );
+    assert!(mean(&evolved) > 1.04, "selection gained only {:.3}", mean(&evolved));
     // Paired by trial (same first population, same re-evaluation placements):
     // the mean difference must exceed 2.5 standard errors, which a selection
     // that does nothing reaches with probability below 2% (one-sided t, 11
@@ -117,13 +91,7 @@ fn selection_raises_group_performance_beyond_what_random_breeding_gives() {
     // this size it measured 2.9 standard errors.
     let diff: Vec<f64> = evolved.iter().zip(&control).map(|(e, c)| e - c).collect();
     let m = mean(&diff);
-    let se = (diff.iter().map(|d| (d - m).powi(2)).sum::<f64>()
-        / (diff.len() - 1) as f64
-        / diff.len() as f64)
-        .sqrt();
+    let se = (diff.iter().map(|d| (d - m).powi(2)).sum::<f64>() / (diff.len() - 1) as f64 / diff.len() as f64).sqrt();
     eprintln!("paired difference {m:.3}, standard error {se:.3}");
-    assert!(
-        m > 2.5 * se,
-        "selection beats random breeding by {m:.3}, under 2.5 standard errors ({se:.3})"
-    );
+    assert!(m > 2.5 * se, "selection beats random breeding by {m:.3}, under 2.5 standard errors ({se:.3})");
 }

@@ -10,35 +10,18 @@ use rand::{Rng, SeedableRng};
 
 /// Rows 1-5: (0, 0), stop; rows 6-10: (1.0, 0.9), drive in wide arcs.
 pub fn hand_made_genes() -> Vec<f64> {
-    (0..GENOME_LEN / 2)
-        .flat_map(|row| if row < 5 { [0.0, 0.0] } else { [1.0, 0.9] })
-        .collect()
+    (0..GENOME_LEN / 2).flat_map(|row| if row < 5 { [0.0, 0.0] } else { [1.0, 0.9] }).collect()
 }
 
-fn phototaxis_share(
-    backend: PhysicsBackend,
-    genes_for: impl Fn(usize) -> Vec<f64>,
-    seed: u64,
-) -> f64 {
+fn phototaxis_share(backend: PhysicsBackend, genes_for: impl Fn(usize) -> Vec<f64>, seed: u64) -> f64 {
     let mut cfg = ExperimentConfig::load("exp1a").unwrap();
     cfg.sim.physics.backend = backend;
     let setting: Setting = "ND".parse().unwrap();
     let index = cfg.index(&setting);
-    let mut sim = Simulation::new(
-        cfg.sim.clone(),
-        cfg.metrics.clone(),
-        index,
-        cfg.fitness.clone(),
-    )
-    .unwrap();
-    let mut controllers: Vec<LutController> = (0..cfg.sim.robots.count)
-        .map(|i| LutController::new(Lut::from_genes(&genes_for(i)).unwrap(), index))
-        .collect();
-    sim.reset(EvaluationSeed {
-        trial_seed: seed,
-        index: 0,
-    })
-    .unwrap();
+    let mut sim = Simulation::new(cfg.sim.clone(), cfg.metrics.clone(), index, cfg.fitness.clone()).unwrap();
+    let mut controllers: Vec<LutController> =
+        (0..cfg.sim.robots.count).map(|i| LutController::new(Lut::from_genes(&genes_for(i)).unwrap(), index)).collect();
+    sim.reset(EvaluationSeed { trial_seed: seed, index: 0 }).unwrap();
     sim.run(&mut controllers).metrics.phototaxis_fraction
 }
 
@@ -55,9 +38,7 @@ fn check(backend: PhysicsBackend) {
     for seed in 1..=4u64 {
         hand.push(phototaxis_share(backend, |_| hand_made_genes(), seed));
         let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
-        let luts: Vec<Vec<f64>> = (0..50)
-            .map(|_| (0..GENOME_LEN).map(|_| rng.random::<f64>()).collect())
-            .collect();
+        let luts: Vec<Vec<f64>> = (0..50).map(|_| (0..GENOME_LEN).map(|_| rng.random::<f64>()).collect()).collect();
         random.push(phototaxis_share(backend, |i| luts[i].clone(), seed));
     }
     eprintln!("{backend:?}: hand-made LUT phototaxis shares: {hand:?}; random LUTs: {random:?}");
@@ -69,10 +50,6 @@ fn check(backend: PhysicsBackend) {
         );
     }
     for (seed, share) in random.iter().enumerate() {
-        assert!(
-            *share <= 0.25,
-            "{backend:?} seed {}: {share} of robots near the light with random LUTs",
-            seed + 1
-        );
+        assert!(*share <= 0.25, "{backend:?} seed {}: {share} of robots near the light with random LUTs", seed + 1);
     }
 }

@@ -20,15 +20,8 @@ const WALL_TOLERANCE_M: f64 = 0.0005;
 fn scenario(kind: u8) -> Scenario {
     match kind % 3 {
         0 => Scenario::Centre { light: [0.1, -0.1] },
-        1 => Scenario::TwoCornersOneOff {
-            lights: [[-0.2, 0.2], [0.2, -0.2]],
-            off_light: 1,
-            off_tick: 40,
-        },
-        _ => Scenario::Moving {
-            from: [0.2, -0.2],
-            to: [-0.2, 0.2],
-        },
+        1 => Scenario::TwoCornersOneOff { lights: [[-0.2, 0.2], [0.2, -0.2]], off_light: 1, off_tick: 40 },
+        _ => Scenario::Moving { from: [0.2, -0.2], to: [-0.2, 0.2] },
     }
 }
 

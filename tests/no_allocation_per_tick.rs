@@ -39,26 +39,14 @@ fn allocations_per_1000_ticks(backend: PhysicsBackend) -> usize {
     cfg.sim.comm.drop_probability = 0.1;
     let setting: Setting = "NDM".parse().unwrap();
     let index = cfg.index(&setting);
-    let mut sim = Simulation::new(
-        cfg.sim.clone(),
-        cfg.metrics.clone(),
-        index,
-        cfg.fitness.clone(),
-    )
-    .unwrap();
+    let mut sim = Simulation::new(cfg.sim.clone(), cfg.metrics.clone(), index, cfg.fitness.clone()).unwrap();
     let mut controllers: Vec<LutController> = (0..cfg.sim.robots.count)
         .map(|i| {
-            let genes: Vec<f64> = (0..GENOME_LEN)
-                .map(|g| ((i * 13 + g * 29) % 100) as f64 / 100.0)
-                .collect();
+            let genes: Vec<f64> = (0..GENOME_LEN).map(|g| ((i * 13 + g * 29) % 100) as f64 / 100.0).collect();
             LutController::new(Lut::from_genes(&genes).unwrap(), index)
         })
         .collect();
-    sim.reset(EvaluationSeed {
-        trial_seed: 2,
-        index: 0,
-    })
-    .unwrap();
+    sim.reset(EvaluationSeed { trial_seed: 2, index: 0 }).unwrap();
     let mut commands = vec![MotorCommand::STOP; controllers.len()];
     let mut tick = |sim: &mut Simulation| {
         let sensors = sim.sense();
@@ -84,8 +72,5 @@ fn ticks_do_not_allocate() {
     let rapier = allocations_per_1000_ticks(PhysicsBackend::Rapier2d);
     eprintln!("allocations per 1000 ticks: kinematic {kinematic}, rapier2d {rapier}");
     assert_eq!(kinematic, 0, "the kinematic tick allocates");
-    assert!(
-        rapier <= 10_000,
-        "rapier2d allocates {rapier} times in 1000 ticks (was 6345)"
-    );
+    assert!(rapier <= 10_000, "rapier2d allocates {rapier} times in 1000 ticks (was 6345)");
 }

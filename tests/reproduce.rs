@@ -9,10 +9,7 @@ use kilobots::snapshot::final_generation_frames;
 use std::process::Command;
 
 fn kilobots(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_kilobots"))
-        .args(args)
-        .output()
-        .expect("the kilobots binary runs")
+    Command::new(env!("CARGO_BIN_EXE_kilobots")).args(args).output().expect("the kilobots binary runs")
 }
 
 #[test]
@@ -37,24 +34,13 @@ fn reproduce_writes_every_setting_figures_and_report_and_plot_redraws_them() {
     let exp = out.join("exp2a");
     let csv = std::fs::read_to_string(exp.join("generations.csv")).unwrap();
     for setting in ["O", "OM", "ODM", "N", "NM", "NDM"] {
-        assert_eq!(
-            csv.lines()
-                .filter(|l| l.starts_with(&format!("{setting},")))
-                .count(),
-            2 * 12,
-            "{setting}"
-        );
-        for stem in [
-            format!("snapshots_{setting}"),
-            "group_performance".into(),
-            "motor_speeds".into(),
-            "behaviour".into(),
-        ] {
+        assert_eq!(csv.lines().filter(|l| l.starts_with(&format!("{setting},"))).count(), 2 * 12, "{setting}");
+        for stem in
+            [format!("snapshots_{setting}"), "group_performance".into(), "motor_speeds".into(), "behaviour".into()]
+        {
             for ext in ["png", "svg"] {
                 let f = exp.join("figures").join(format!("{stem}.{ext}"));
-                let size = std::fs::metadata(&f)
-                    .unwrap_or_else(|_| panic!("{} missing", f.display()))
-                    .len();
+                let size = std::fs::metadata(&f).unwrap_or_else(|_| panic!("{} missing", f.display())).len();
                 assert!(size > 1000, "{} is nearly empty", f.display());
                 if ext == "png" {
                     assert!(size < 300_000, "{} is {size} bytes", f.display());
@@ -63,20 +49,14 @@ fn reproduce_writes_every_setting_figures_and_report_and_plot_redraws_them() {
         }
     }
     let report = std::fs::read_to_string(exp.join("report.md")).unwrap();
-    assert!(
-        report.contains("| NDM |") && report.contains("convergence generation"),
-        "{report}"
-    );
+    assert!(report.contains("| NDM |") && report.contains("convergence generation"), "{report}");
 
     // `plot` rebuilds the report from the files alone.
     std::fs::remove_file(exp.join("report.md")).unwrap();
     std::fs::remove_dir_all(exp.join("figures")).unwrap();
     let o = kilobots(&["plot", out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert_eq!(
-        std::fs::read_to_string(exp.join("report.md")).unwrap(),
-        report
-    );
+    assert_eq!(std::fs::read_to_string(exp.join("report.md")).unwrap(), report);
     assert!(exp.join("figures/snapshots_N.png").exists());
 }
 
@@ -102,27 +82,13 @@ fn snapshots_replay_the_final_generation_exactly() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let (cfg, results) = read_run(&out).unwrap();
     let frames = final_generation_frames(&cfg, &results[0]).unwrap();
-    assert_eq!(
-        frames.iter().map(|f| f.tick).collect::<Vec<_>>(),
-        vec![0, 2000, 2500]
-    );
-    assert!(
-        frames[1].lights[0].on == false && frames[1].lights[1].on,
-        "light 0 is off from tick 2000"
-    );
+    assert_eq!(frames.iter().map(|f| f.tick).collect::<Vec<_>>(), vec![0, 2000, 2500]);
+    assert!(frames[1].lights[0].on == false && frames[1].lights[1].on, "light 0 is off from tick 2000");
     // The last frame is where the final generation's evaluation ended: its
     // largest cluster matches the recorded metric.
     let last = frames.last().unwrap();
-    let largest = (0..last.clusters.len())
-        .map(|c| last.clusters.iter().filter(|&&x| x == c).count())
-        .max()
-        .unwrap();
-    let recorded = results[0]
-        .generations
-        .last()
-        .unwrap()
-        .metrics
-        .largest_cluster_fraction;
+    let largest = (0..last.clusters.len()).map(|c| last.clusters.iter().filter(|&&x| x == c).count()).max().unwrap();
+    let recorded = results[0].generations.last().unwrap().metrics.largest_cluster_fraction;
     assert_eq!(largest as f64 / last.poses.len() as f64, recorded);
 }
 

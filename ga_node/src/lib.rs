@@ -44,9 +44,7 @@ pub enum GaError {
     GenomeLen(usize),
     #[error("ga.elites must be below the population ({population}), got {elites}")]
     Elites { elites: usize, population: usize },
-    #[error(
-        "ga.tournament_size must be in 1..={max} (population - 1, so that parent B can differ from A), got {got}"
-    )]
+    #[error("ga.tournament_size must be in 1..={max} (population - 1, so that parent B can differ from A), got {got}")]
     Tournament { got: usize, max: usize },
     #[error("ga.{name} must be a probability in [0, 1], got {value}")]
     Probability { name: &'static str, value: f64 },
@@ -55,11 +53,7 @@ pub enum GaError {
     #[error(
         "initial population: expected {expected_n} genomes of {expected_len} genes in [0, 1]; genome {index} is not"
     )]
-    BadGenome {
-        index: usize,
-        expected_n: usize,
-        expected_len: usize,
-    },
+    BadGenome { index: usize, expected_n: usize, expected_len: usize },
 }
 
 impl GaParams {
@@ -71,21 +65,12 @@ impl GaParams {
             return Err(GaError::GenomeLen(self.genome_len));
         }
         if self.elites >= self.population {
-            return Err(GaError::Elites {
-                elites: self.elites,
-                population: self.population,
-            });
+            return Err(GaError::Elites { elites: self.elites, population: self.population });
         }
         if self.tournament_size == 0 || self.tournament_size > self.population - 1 {
-            return Err(GaError::Tournament {
-                got: self.tournament_size,
-                max: self.population - 1,
-            });
+            return Err(GaError::Tournament { got: self.tournament_size, max: self.population - 1 });
         }
-        for (name, value) in [
-            ("crossover_rate", self.crossover_rate),
-            ("mutation_rate", self.mutation_rate),
-        ] {
+        for (name, value) in [("crossover_rate", self.crossover_rate), ("mutation_rate", self.mutation_rate)] {
             if !(0.0..=1.0).contains(&value) {
                 return Err(GaError::Probability { name, value });
             }
@@ -109,25 +94,15 @@ impl Ga {
     pub fn new(params: GaParams, seed: u64) -> Result<Ga, GaError> {
         params.validate()?;
         let mut rng = Pcg64::seed_from_u64(seed);
-        let population = (0..params.population)
-            .map(|_| {
-                (0..params.genome_len)
-                    .map(|_| rng.random::<f64>())
-                    .collect()
-            })
-            .collect();
+        let population =
+            (0..params.population).map(|_| (0..params.genome_len).map(|_| rng.random::<f64>()).collect()).collect();
         Ok(Ga::from_parts(params, population, rng))
     }
 
     /// A GA that starts from a given population (e.g. a saved one).
-    pub fn with_population(
-        params: GaParams,
-        population: Vec<Genome>,
-        seed: u64,
-    ) -> Result<Ga, GaError> {
+    pub fn with_population(params: GaParams, population: Vec<Genome>, seed: u64) -> Result<Ga, GaError> {
         params.validate()?;
-        let bad =
-            |g: &Genome| g.len() != params.genome_len || g.iter().any(|x| !(0.0..=1.0).contains(x));
+        let bad = |g: &Genome| g.len() != params.genome_len || g.iter().any(|x| !(0.0..=1.0).contains(x));
         if population.len() != params.population {
             return Err(GaError::BadGenome {
                 index: population.len(),
@@ -136,28 +111,14 @@ impl Ga {
             });
         }
         if let Some(index) = population.iter().position(bad) {
-            return Err(GaError::BadGenome {
-                index,
-                expected_n: params.population,
-                expected_len: params.genome_len,
-            });
+            return Err(GaError::BadGenome { index, expected_n: params.population, expected_len: params.genome_len });
         }
-        Ok(Ga::from_parts(
-            params,
-            population,
-            Pcg64::seed_from_u64(seed),
-        ))
+        Ok(Ga::from_parts(params, population, Pcg64::seed_from_u64(seed)))
     }
 
     fn from_parts(params: GaParams, population: Vec<Genome>, rng: Pcg64) -> Ga {
         let next = population.clone();
-        Ga {
-            params,
-            population,
-            next,
-            generation: 0,
-            rng,
-        }
+        Ga { params, population, next, generation: 0, rng }
     }
 
     /// The population to evaluate now.
@@ -180,15 +141,9 @@ impl Ga {
     pub fn tell(&mut self, fitness: &[f64]) -> Result<(), GaError> {
         let n = self.params.population;
         if fitness.len() != n {
-            return Err(GaError::FitnessCount {
-                expected: n,
-                got: fitness.len(),
-            });
+            return Err(GaError::FitnessCount { expected: n, got: fitness.len() });
         }
-        let fitness: Vec<f64> = fitness
-            .iter()
-            .map(|&f| if f.is_nan() { f64::NEG_INFINITY } else { f })
-            .collect();
+        let fitness: Vec<f64> = fitness.iter().map(|&f| if f.is_nan() { f64::NEG_INFINITY } else { f }).collect();
 
         // Elites: the best individuals by fitness; ties go to the lower index.
         let mut order: Vec<usize> = (0..n).collect();
@@ -199,12 +154,7 @@ impl Ga {
 
         for slot in self.params.elites..n {
             let a = tournament(&fitness, self.params.tournament_size, None, &mut self.rng);
-            let b = tournament(
-                &fitness,
-                self.params.tournament_size,
-                Some(a),
-                &mut self.rng,
-            );
+            let b = tournament(&fitness, self.params.tournament_size, Some(a), &mut self.rng);
             let child = &mut self.next[slot];
             if self.rng.random_bool(self.params.crossover_rate) {
                 let cut = self.rng.random_range(1..self.params.genome_len);
@@ -222,12 +172,7 @@ impl Ga {
 
 /// Draws `size` distinct individuals (never `exclude`) and returns the
 /// fittest; on a tie the one drawn first wins.
-pub fn tournament<R: Rng>(
-    fitness: &[f64],
-    size: usize,
-    exclude: Option<usize>,
-    rng: &mut R,
-) -> usize {
+pub fn tournament<R: Rng>(fitness: &[f64], size: usize, exclude: Option<usize>, rng: &mut R) -> usize {
     let pool = fitness.len() - usize::from(exclude.is_some());
     let skip = |i: usize| match exclude {
         Some(e) if i >= e => i + 1,
@@ -325,36 +270,12 @@ mod tests {
     #[test]
     fn wrong_fitness_count_and_bad_params_are_errors() {
         let mut ga = Ga::new(params(), 1).unwrap();
-        assert_eq!(
-            ga.tell(&[1.0; 3]),
-            Err(GaError::FitnessCount {
-                expected: 10,
-                got: 3
-            })
-        );
-        let bad = GaParams {
-            tournament_size: 10,
-            ..params()
-        };
-        assert!(matches!(
-            Ga::new(bad, 1),
-            Err(GaError::Tournament { got: 10, max: 9 })
-        ));
-        let bad = GaParams {
-            crossover_rate: 1.5,
-            ..params()
-        };
-        assert!(matches!(
-            Ga::new(bad, 1),
-            Err(GaError::Probability {
-                name: "crossover_rate",
-                ..
-            })
-        ));
-        let bad = GaParams {
-            elites: 10,
-            ..params()
-        };
+        assert_eq!(ga.tell(&[1.0; 3]), Err(GaError::FitnessCount { expected: 10, got: 3 }));
+        let bad = GaParams { tournament_size: 10, ..params() };
+        assert!(matches!(Ga::new(bad, 1), Err(GaError::Tournament { got: 10, max: 9 })));
+        let bad = GaParams { crossover_rate: 1.5, ..params() };
+        assert!(matches!(Ga::new(bad, 1), Err(GaError::Probability { name: "crossover_rate", .. })));
+        let bad = GaParams { elites: 10, ..params() };
         assert!(Ga::new(bad, 1).is_err());
     }
 
@@ -363,11 +284,7 @@ mod tests {
         let run = || {
             let mut ga = Ga::new(params(), 42).unwrap();
             for g in 0..5 {
-                let f: Vec<f64> = ga
-                    .ask()
-                    .iter()
-                    .map(|x| x.iter().sum::<f64>() + g as f64)
-                    .collect();
+                let f: Vec<f64> = ga.ask().iter().map(|x| x.iter().sum::<f64>() + g as f64).collect();
                 ga.tell(&f).unwrap();
             }
             ga.ask().to_vec()

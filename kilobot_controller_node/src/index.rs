@@ -114,22 +114,13 @@ mod tests {
     use super::*;
 
     fn idx(task: Task, light: LightTerm, distance: DistanceAggregate) -> SituationIndex {
-        SituationIndex {
-            task,
-            light,
-            distance,
-            range_mm: 100.0,
-        }
+        SituationIndex { task, light, distance, range_mm: 100.0 }
     }
 
     #[test]
     fn normalised_positive_sum() {
         // p = (30 + 40) + 100 (1 - 0.8) = 90; p_max = 4 * 100 + 100 = 500; floor(10 * 90 / 500) + 1 = 2
-        let i = idx(
-            Task::Positive,
-            LightTerm::Normalised,
-            DistanceAggregate::Sum,
-        );
+        let i = idx(Task::Positive, LightTerm::Normalised, DistanceAggregate::Sum);
         let s = Sensors::new(0.8, &[30.0, 40.0]);
         assert!((i.value(&s) - 90.0).abs() < 1e-9);
         assert_eq!(i.max_value(), 500.0);
@@ -149,11 +140,7 @@ mod tests {
     #[test]
     fn normalised_negative_mean() {
         // mean 60; light term 100 * 0.1 = 10, inverse 0.1; p = 60.1; p_max = 100 + 100; 3.005 -> row 4
-        let i = idx(
-            Task::Negative,
-            LightTerm::Normalised,
-            DistanceAggregate::Mean,
-        );
+        let i = idx(Task::Negative, LightTerm::Normalised, DistanceAggregate::Mean);
         let s = Sensors::new(0.9, &[50.0, 70.0]);
         assert!((i.value(&s) - 60.1).abs() < 1e-9);
         assert_eq!(i.max_value(), 200.0);
@@ -171,11 +158,7 @@ mod tests {
 
     #[test]
     fn worst_case_clamps_to_row_10_and_best_to_row_1() {
-        let i = idx(
-            Task::Positive,
-            LightTerm::Normalised,
-            DistanceAggregate::Sum,
-        );
+        let i = idx(Task::Positive, LightTerm::Normalised, DistanceAggregate::Sum);
         assert_eq!(i.row(&Sensors::new(0.0, &[100.0; 4])), 10); // p = p_max
         assert_eq!(i.row(&Sensors::new(1.0, &[0.0])), 1); // p = 0
         assert_eq!(i.row(&Sensors::new(f64::NAN, &[10.0])), 10);

@@ -36,11 +36,7 @@ pub struct Sensors {
 impl Sensors {
     /// A reading with no neighbour heard.
     pub const fn alone(light: f64) -> Self {
-        Sensors {
-            light,
-            distances: [0.0; MAX_MESSAGES],
-            count: 0,
-        }
+        Sensors { light, distances: [0.0; MAX_MESSAGES], count: 0 }
     }
 
     /// A reading with the given neighbour distances (mm).
@@ -49,10 +45,7 @@ impl Sensors {
     /// If more than [`MAX_MESSAGES`] distances are given: the radio model never
     /// delivers more, so this is a bug in the caller.
     pub fn new(light: f64, distances: &[f64]) -> Self {
-        assert!(
-            distances.len() <= MAX_MESSAGES,
-            "a Kilobot hears at most {MAX_MESSAGES} messages a tick"
-        );
+        assert!(distances.len() <= MAX_MESSAGES, "a Kilobot hears at most {MAX_MESSAGES} messages a tick");
         let mut s = Sensors::alone(light);
         s.distances[..distances.len()].copy_from_slice(distances);
         s.count = distances.len() as u8;
@@ -84,19 +77,13 @@ pub struct MotorCommand {
 }
 
 impl MotorCommand {
-    pub const STOP: MotorCommand = MotorCommand {
-        left: 0.0,
-        right: 0.0,
-    };
+    pub const STOP: MotorCommand = MotorCommand { left: 0.0, right: 0.0 };
 
     /// Clamps both speeds into `[0, 1]`; NaN becomes 0 (a robot with a broken
     /// command stands still rather than poisoning the physics).
     pub fn sanitized(self) -> Self {
         let fix = |v: f64| if v.is_nan() { 0.0 } else { v.clamp(0.0, 1.0) };
-        MotorCommand {
-            left: fix(self.left),
-            right: fix(self.right),
-        }
+        MotorCommand { left: fix(self.left), right: fix(self.right) }
     }
 }
 

@@ -29,16 +29,10 @@ impl Lut {
         if genes.len() != GENOME_LEN {
             return Err(LutError::WrongLength(genes.len()));
         }
-        if let Some((index, &value)) = genes
-            .iter()
-            .enumerate()
-            .find(|(_, g)| !(0.0..=1.0).contains(*g))
-        {
+        if let Some((index, &value)) = genes.iter().enumerate().find(|(_, g)| !(0.0..=1.0).contains(*g)) {
             return Err(LutError::OutOfRange { index, value });
         }
-        let mut lut = Lut {
-            genes: [0.0; GENOME_LEN],
-        };
+        let mut lut = Lut { genes: [0.0; GENOME_LEN] };
         lut.genes.copy_from_slice(genes);
         Ok(lut)
     }
@@ -46,10 +40,7 @@ impl Lut {
     /// The motor command stored in 1-based `row`.
     pub fn row(&self, row: usize) -> MotorCommand {
         let i = 2 * (row - 1);
-        MotorCommand {
-            left: self.genes[i],
-            right: self.genes[i + 1],
-        }
+        MotorCommand { left: self.genes[i], right: self.genes[i + 1] }
     }
 
     pub fn genes(&self) -> &[f64; GENOME_LEN] {
@@ -85,20 +76,8 @@ mod tests {
     fn genes_are_row_major_left_then_right() {
         let genes: Vec<f64> = (0..GENOME_LEN).map(|g| g as f64 / 100.0).collect();
         let lut = Lut::from_genes(&genes).unwrap();
-        assert_eq!(
-            lut.row(1),
-            MotorCommand {
-                left: 0.0,
-                right: 0.01
-            }
-        );
-        assert_eq!(
-            lut.row(10),
-            MotorCommand {
-                left: 0.18,
-                right: 0.19
-            }
-        );
+        assert_eq!(lut.row(1), MotorCommand { left: 0.0, right: 0.01 });
+        assert_eq!(lut.row(10), MotorCommand { left: 0.18, right: 0.19 });
     }
 
     #[test]
@@ -106,15 +85,9 @@ mod tests {
         assert_eq!(Lut::from_genes(&[0.5; 19]), Err(LutError::WrongLength(19)));
         let mut g = vec![0.5; GENOME_LEN];
         g[7] = f64::NAN;
-        assert!(matches!(
-            Lut::from_genes(&g),
-            Err(LutError::OutOfRange { index: 7, .. })
-        ));
+        assert!(matches!(Lut::from_genes(&g), Err(LutError::OutOfRange { index: 7, .. })));
         g[7] = 1.5;
-        assert!(matches!(
-            Lut::from_genes(&g),
-            Err(LutError::OutOfRange { index: 7, .. })
-        ));
+        assert!(matches!(Lut::from_genes(&g), Err(LutError::OutOfRange { index: 7, .. })));
     }
 
     #[test]
@@ -128,12 +101,6 @@ mod tests {
         };
         let mut c = LutController::new(Lut::from_genes(&genes).unwrap(), index);
         // row 2 (see index tests): genes 2 and 3
-        assert_eq!(
-            c.step(&Sensors::new(0.8, &[30.0, 40.0])),
-            MotorCommand {
-                left: 0.02,
-                right: 0.03
-            }
-        );
+        assert_eq!(c.step(&Sensors::new(0.8, &[30.0, 40.0])), MotorCommand { left: 0.02, right: 0.03 });
     }
 }

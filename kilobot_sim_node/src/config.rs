@@ -20,10 +20,7 @@ pub struct ConfigError {
 
 impl ConfigError {
     pub fn new(field: impl Into<String>, message: impl Into<String>) -> Self {
-        ConfigError {
-            field: field.into(),
-            message: message.into(),
-        }
+        ConfigError { field: field.into(), message: message.into() }
     }
 
     /// The same error with `prefix.` put before its field path.
@@ -33,34 +30,20 @@ impl ConfigError {
     }
 }
 
-pub(crate) fn check(
-    ok: bool,
-    field: &str,
-    message: impl FnOnce() -> String,
-) -> Result<(), ConfigError> {
-    if ok {
-        Ok(())
-    } else {
-        Err(ConfigError::new(field, message()))
-    }
+pub(crate) fn check(ok: bool, field: &str, message: impl FnOnce() -> String) -> Result<(), ConfigError> {
+    if ok { Ok(()) } else { Err(ConfigError::new(field, message())) }
 }
 
 fn positive(value: f64, field: &str) -> Result<(), ConfigError> {
-    check(value.is_finite() && value > 0.0, field, || {
-        format!("must be a positive number, got {value}")
-    })
+    check(value.is_finite() && value > 0.0, field, || format!("must be a positive number, got {value}"))
 }
 
 fn non_negative(value: f64, field: &str) -> Result<(), ConfigError> {
-    check(value.is_finite() && value >= 0.0, field, || {
-        format!("must be a number >= 0, got {value}")
-    })
+    check(value.is_finite() && value >= 0.0, field, || format!("must be a number >= 0, got {value}"))
 }
 
 fn probability(value: f64, field: &str) -> Result<(), ConfigError> {
-    check((0.0..=1.0).contains(&value), field, || {
-        format!("must be a probability in [0, 1], got {value}")
-    })
+    check((0.0..=1.0).contains(&value), field, || format!("must be a probability in [0, 1], got {value}"))
 }
 
 /// The square arena, centred on the origin and enclosed by walls.
@@ -196,16 +179,9 @@ impl SimConfig {
         positive(self.arena.size_m, "arena.size_m")?;
         let r = &self.robots;
         positive(r.radius_m, "robots.radius_m")?;
-        check(
-            2.0 * r.radius_m < self.arena.size_m,
-            "robots.radius_m",
-            || {
-                format!(
-                    "a robot of radius {} m does not fit in a {} m arena",
-                    r.radius_m, self.arena.size_m
-                )
-            },
-        )?;
+        check(2.0 * r.radius_m < self.arena.size_m, "robots.radius_m", || {
+            format!("a robot of radius {} m does not fit in a {} m arena", r.radius_m, self.arena.size_m)
+        })?;
         positive(r.mass_kg, "robots.mass_kg")?;
         positive(r.wheelbase_m, "robots.wheelbase_m")?;
         positive(r.max_speed_m_s, "robots.max_speed_m_s")?;
@@ -223,45 +199,23 @@ impl SimConfig {
         check(self.ticks > 0, "ticks", || "must be at least 1".into())?;
         non_negative(self.light.height_m, "light.height_m")?;
         positive(self.light.intensity, "light.intensity")?;
-        check(
-            self.light.sensor_angle_deg.is_finite(),
-            "light.sensor_angle_deg",
-            || "must be a number".into(),
-        )?;
-        self.scenario
-            .validate(self.arena.size_m, self.ticks)
-            .map_err(|e| e.within("scenario"))?;
+        check(self.light.sensor_angle_deg.is_finite(), "light.sensor_angle_deg", || "must be a number".into())?;
+        self.scenario.validate(self.arena.size_m, self.ticks).map_err(|e| e.within("scenario"))?;
         probability(self.noise.light_probability, "noise.light_probability")?;
         non_negative(self.noise.light_amplitude, "noise.light_amplitude")?;
         non_negative(self.noise.distance_sigma_mm, "noise.distance_sigma_mm")?;
         positive(self.comm.range_mm, "comm.range_mm")?;
         let cap = kilobot_controller_node::MAX_MESSAGES;
-        check(
-            (1..=cap).contains(&self.comm.max_messages),
-            "comm.max_messages",
-            || {
-                format!(
-                    "must be between 1 and {cap} (a Kilobot's receive buffer), got {}",
-                    self.comm.max_messages
-                )
-            },
-        )?;
+        check((1..=cap).contains(&self.comm.max_messages), "comm.max_messages", || {
+            format!("must be between 1 and {cap} (a Kilobot's receive buffer), got {}", self.comm.max_messages)
+        })?;
         probability(self.comm.drop_probability, "comm.drop_probability")?;
-        check(
-            (1..=100).contains(&self.physics.substeps),
-            "physics.substeps",
-            || format!("must be between 1 and 100, got {}", self.physics.substeps),
-        )?;
-        check(
-            (1..=100).contains(&self.physics.solver_iterations),
-            "physics.solver_iterations",
-            || {
-                format!(
-                    "must be between 1 and 100, got {}",
-                    self.physics.solver_iterations
-                )
-            },
-        )?;
+        check((1..=100).contains(&self.physics.substeps), "physics.substeps", || {
+            format!("must be between 1 and 100, got {}", self.physics.substeps)
+        })?;
+        check((1..=100).contains(&self.physics.solver_iterations), "physics.solver_iterations", || {
+            format!("must be between 1 and 100, got {}", self.physics.solver_iterations)
+        })?;
         Ok(())
     }
 }

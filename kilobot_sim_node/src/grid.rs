@@ -104,9 +104,8 @@ mod tests {
                 }
             });
             found.sort();
-            let brute: Vec<usize> = (0..pts.len())
-                .filter(|&j| j != i && (pts[j].0 - x).hypot(pts[j].1 - y) <= 0.1)
-                .collect();
+            let brute: Vec<usize> =
+                (0..pts.len()).filter(|&j| j != i && (pts[j].0 - x).hypot(pts[j].1 - y) <= 0.1).collect();
             assert_eq!(found, brute, "robot {i}");
         }
     }

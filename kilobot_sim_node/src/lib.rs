@@ -20,8 +20,8 @@ mod scenario;
 mod sim;
 
 pub use config::{
-    ArenaConfig, CommConfig, ConfigError, FitnessConfig, LightConfig, NoiseConfig, PhysicsBackend,
-    PhysicsConfig, RobotConfig, SimConfig,
+    ArenaConfig, CommConfig, ConfigError, FitnessConfig, LightConfig, NoiseConfig, PhysicsBackend, PhysicsConfig,
+    RobotConfig, SimConfig,
 };
 pub use light::{Light, light_reading};
 pub use metrics::{EvaluationMetrics, MetricsConfig, cluster_labels, cluster_sizes};

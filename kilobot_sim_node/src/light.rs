@@ -37,9 +37,5 @@ pub fn light_reading(pose: &Pose, lights: &[Light], cfg: &LightConfig) -> f64 {
 /// light is off, to the nearest light at all (so the metric stays defined).
 pub fn nearest_light_distance(x: f64, y: f64, lights: &[Light]) -> f64 {
     let any_on = lights.iter().any(|l| l.on);
-    lights
-        .iter()
-        .filter(|l| l.on || !any_on)
-        .map(|l| (l.x - x).hypot(l.y - y))
-        .fold(f64::INFINITY, f64::min)
+    lights.iter().filter(|l| l.on || !any_on).map(|l| (l.x - x).hypot(l.y - y)).fold(f64::INFINITY, f64::min)
 }

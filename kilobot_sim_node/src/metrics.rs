@@ -27,9 +27,7 @@ impl MetricsConfig {
             (self.far_light_m, "far_light_m"),
             (self.cluster_link_m, "cluster_link_m"),
         ] {
-            check(v.is_finite() && v > 0.0, f, || {
-                format!("must be a positive number of metres, got {v}")
-            })?;
+            check(v.is_finite() && v > 0.0, f, || format!("must be a positive number of metres, got {v}"))?;
         }
         Ok(())
     }
@@ -50,17 +48,9 @@ pub struct EvaluationMetrics {
 }
 
 impl EvaluationMetrics {
-    pub fn compute(
-        poses: &[Pose],
-        lights: &[Light],
-        task: Task,
-        cfg: &MetricsConfig,
-        arena_m: f64,
-    ) -> Self {
+    pub fn compute(poses: &[Pose], lights: &[Light], task: Task, cfg: &MetricsConfig, arena_m: f64) -> Self {
         let n = poses.len().max(1) as f64;
-        let dists = poses
-            .iter()
-            .map(|p| nearest_light_distance(p.x, p.y, lights));
+        let dists = poses.iter().map(|p| nearest_light_distance(p.x, p.y, lights));
         let (mut sum, mut hits) = (0.0, 0usize);
         for d in dists {
             sum += d;
@@ -139,38 +129,16 @@ mod tests {
     #[test]
     fn chains_link_transitively_and_gaps_split() {
         // 0-1-2 chained at 0.09 m, 3 alone 0.3 m away, 4-5 a pair.
-        let poses = [
-            at(0.0, 0.0),
-            at(0.09, 0.0),
-            at(0.18, 0.0),
-            at(0.48, 0.0),
-            at(-0.3, 0.3),
-            at(-0.3, 0.38),
-        ];
+        let poses = [at(0.0, 0.0), at(0.09, 0.0), at(0.18, 0.0), at(0.48, 0.0), at(-0.3, 0.3), at(-0.3, 0.38)];
         assert_eq!(cluster_sizes(&poses, 0.1, 1.0), vec![3, 2, 1]);
         assert_eq!(cluster_labels(&poses, 0.1, 1.0), vec![0, 0, 0, 2, 1, 1]);
     }
 
     #[test]
     fn metrics_by_hand() {
-        let lights = [
-            Light {
-                x: 0.0,
-                y: 0.0,
-                on: true,
-            },
-            Light {
-                x: 0.4,
-                y: 0.4,
-                on: false,
-            },
-        ];
+        let lights = [Light { x: 0.0, y: 0.0, on: true }, Light { x: 0.4, y: 0.4, on: false }];
         let poses = [at(0.1, 0.0), at(0.0, 0.3), at(0.35, 0.4), at(-0.45, 0.0)];
-        let cfg = MetricsConfig {
-            near_light_m: 0.2,
-            far_light_m: 0.4,
-            cluster_link_m: 0.1,
-        };
+        let cfg = MetricsConfig { near_light_m: 0.2, far_light_m: 0.4, cluster_link_m: 0.1 };
         let m = EvaluationMetrics::compute(&poses, &lights, Task::Positive, &cfg, 1.0);
         // distances to the only light that is on: 0.1, 0.3, 0.5315, 0.45
         let expected = (0.1 + 0.3 + 0.35f64.hypot(0.4) + 0.45) / 4.0;

@@ -91,17 +91,12 @@ impl Physics for RapierPhysics {
         world.gravity = Vector::ZERO;
         world.integration_parameters = self.params;
         let (h, t) = ((self.arena_m / 2.0) as Real, WALL_M as Real);
-        for (x, y, hx, hy) in [
-            (0.0, h + t, h + 2.0 * t, t),
-            (0.0, -h - t, h + 2.0 * t, t),
-            (h + t, 0.0, t, h),
-            (-h - t, 0.0, t, h),
-        ] {
+        for (x, y, hx, hy) in
+            [(0.0, h + t, h + 2.0 * t, t), (0.0, -h - t, h + 2.0 * t, t), (h + t, 0.0, t, h), (-h - t, 0.0, t, h)]
+        {
             world.insert(
                 RigidBodyBuilder::fixed().translation(Vector::new(x, y)),
-                ColliderBuilder::cuboid(hx, hy)
-                    .friction(0.0)
-                    .restitution(0.0),
+                ColliderBuilder::cuboid(hx, hy).friction(0.0).restitution(0.0),
             );
         }
         self.bodies.clear();
@@ -111,10 +106,7 @@ impl Physics for RapierPhysics {
                     .translation(Vector::new(p.x as Real, p.y as Real))
                     .rotation(p.theta as Real)
                     .can_sleep(false),
-                ColliderBuilder::ball(self.radius_m as Real)
-                    .mass(self.mass_kg as Real)
-                    .friction(0.0)
-                    .restitution(0.0),
+                ColliderBuilder::ball(self.radius_m as Real).mass(self.mass_kg as Real).friction(0.0).restitution(0.0),
             );
             self.bodies.push(handle);
         }
@@ -136,11 +128,7 @@ impl Physics for RapierPhysics {
         for (pose, &handle) in poses.iter_mut().zip(&self.bodies) {
             let body = &self.world.bodies[handle];
             let t = body.translation();
-            *pose = Pose {
-                x: t.x as f64,
-                y: t.y as f64,
-                theta: body.rotation().angle() as f64,
-            };
+            *pose = Pose { x: t.x as f64, y: t.y as f64, theta: body.rotation().angle() as f64 };
         }
     }
 }
@@ -196,13 +184,7 @@ impl KinematicPhysics {
     /// One push-apart pass; returns whether any pair overlapped.
     fn separate(&mut self) -> bool {
         let mut any = false;
-        let KinematicPhysics {
-            poses,
-            grid,
-            radius,
-            half,
-            ..
-        } = self;
+        let KinematicPhysics { poses, grid, radius, half, .. } = self;
         let min = 2.0 * *radius;
         let min2 = min * min;
         grid.rebuild(poses.iter().map(|p| (p.x, p.y)));
@@ -220,11 +202,7 @@ impl KinematicPhysics {
                 any = true;
                 let d = d2.sqrt();
                 // Coincident centres: push apart along x, lower index to the left.
-                let (ux, uy) = if d > 1e-12 {
-                    (dx / d, dy / d)
-                } else {
-                    (1.0, 0.0)
-                };
+                let (ux, uy) = if d > 1e-12 { (dx / d, dy / d) } else { (1.0, 0.0) };
                 let push = 0.5 * (min - d);
                 poses[i].x -= push * ux;
                 poses[i].y -= push * uy;
@@ -246,19 +224,13 @@ impl Physics for KinematicPhysics {
         self.poses.clear();
         self.poses.extend_from_slice(poses);
         self.headings.clear();
-        self.headings
-            .extend(poses.iter().map(|p| (p.theta.cos(), p.theta.sin())));
+        self.headings.extend(poses.iter().map(|p| (p.theta.cos(), p.theta.sin())));
     }
 
     fn step(&mut self, commands: &[MotorCommand], poses: &mut [Pose]) {
         use std::f64::consts::PI;
         for _ in 0..self.substeps {
-            for ((p, h), cmd) in self
-                .poses
-                .iter_mut()
-                .zip(self.headings.iter_mut())
-                .zip(commands)
-            {
+            for ((p, h), cmd) in self.poses.iter_mut().zip(self.headings.iter_mut()).zip(commands) {
                 let (v, w) = drive(cmd, self.max_speed, self.wheelbase);
                 // Midpoint rule: translate along the heading turned by half
                 // this step's rotation, then turn the rest of the way.
@@ -309,10 +281,7 @@ mod tests {
         for i in -200..=200 {
             let a = i as f64 * 0.0007;
             let (c, s) = small_angle_cos_sin(a);
-            assert!(
-                (c - a.cos()).abs() < 1e-14 && (s - a.sin()).abs() < 1e-14,
-                "{a}"
-            );
+            assert!((c - a.cos()).abs() < 1e-14 && (s - a.sin()).abs() < 1e-14, "{a}");
         }
     }
 }

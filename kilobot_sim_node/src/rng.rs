@@ -29,10 +29,7 @@ fn mix(mut z: u64) -> u64 {
 /// The seed of `stream` for evaluation `index` of the trial seeded `master`.
 pub fn stream_seed(master: u64, stream: Stream, index: u64) -> u64 {
     let golden = 0x9e37_79b9_7f4a_7c15_u64;
-    mix(
-        mix(mix(master.wrapping_add(golden)) ^ (stream as u64).wrapping_mul(golden))
-            ^ index.wrapping_mul(golden),
-    )
+    mix(mix(mix(master.wrapping_add(golden)) ^ (stream as u64).wrapping_mul(golden)) ^ index.wrapping_mul(golden))
 }
 
 /// Which evaluation of which trial: the seed of everything random in it.

@@ -41,35 +41,15 @@ impl Scenario {
     pub fn lights_at(&self, tick: u64, ticks: u64, out: &mut Vec<Light>) {
         out.clear();
         match self {
-            Scenario::Centre { light } => out.push(Light {
-                x: light[0],
-                y: light[1],
-                on: true,
-            }),
-            Scenario::TwoCornersOneOff {
-                lights,
-                off_light,
-                off_tick,
-            } => {
+            Scenario::Centre { light } => out.push(Light { x: light[0], y: light[1], on: true }),
+            Scenario::TwoCornersOneOff { lights, off_light, off_tick } => {
                 for (i, p) in lights.iter().enumerate() {
-                    out.push(Light {
-                        x: p[0],
-                        y: p[1],
-                        on: i != *off_light || tick < *off_tick,
-                    });
+                    out.push(Light { x: p[0], y: p[1], on: i != *off_light || tick < *off_tick });
                 }
             }
             Scenario::Moving { from, to } => {
-                let s = if ticks > 1 {
-                    tick.min(ticks - 1) as f64 / (ticks - 1) as f64
-                } else {
-                    0.0
-                };
-                out.push(Light {
-                    x: from[0] + s * (to[0] - from[0]),
-                    y: from[1] + s * (to[1] - from[1]),
-                    on: true,
-                });
+                let s = if ticks > 1 { tick.min(ticks - 1) as f64 / (ticks - 1) as f64 } else { 0.0 };
+                out.push(Light { x: from[0] + s * (to[0] - from[0]), y: from[1] + s * (to[1] - from[1]), on: true });
             }
         }
     }
@@ -77,27 +57,16 @@ impl Scenario {
     pub(crate) fn validate(&self, arena_m: f64, _ticks: u64) -> Result<(), ConfigError> {
         let inside = |p: &[f64; 2], field: &str| {
             let h = arena_m / 2.0;
-            check(
-                p.iter().all(|c| c.is_finite() && c.abs() <= h),
-                field,
-                || {
-                    format!(
-                        "light at ({}, {}) must lie inside the arena, |x|, |y| <= {h} m",
-                        p[0], p[1]
-                    )
-                },
-            )
+            check(p.iter().all(|c| c.is_finite() && c.abs() <= h), field, || {
+                format!("light at ({}, {}) must lie inside the arena, |x|, |y| <= {h} m", p[0], p[1])
+            })
         };
         match self {
             Scenario::Centre { light } => inside(light, "light"),
-            Scenario::TwoCornersOneOff {
-                lights, off_light, ..
-            } => {
+            Scenario::TwoCornersOneOff { lights, off_light, .. } => {
                 inside(&lights[0], "lights[0]")?;
                 inside(&lights[1], "lights[1]")?;
-                check(*off_light < 2, "off_light", || {
-                    format!("must be 0 or 1, got {off_light}")
-                })
+                check(*off_light < 2, "off_light", || format!("must be 0 or 1, got {off_light}"))
             }
             Scenario::Moving { from, to } => {
                 inside(from, "from")?;

@@ -6,9 +6,7 @@ use crate::light::{Light, light_reading};
 use crate::metrics::{EvaluationMetrics, MetricsConfig};
 use crate::physics::{self, Physics, Pose};
 use crate::rng::{EvaluationSeed, Stream};
-use kilobot_controller_node::{
-    Controller, LUT_ROWS, MAX_MESSAGES, MotorCommand, Sensors, SituationIndex,
-};
+use kilobot_controller_node::{Controller, LUT_ROWS, MAX_MESSAGES, MotorCommand, Sensors, SituationIndex};
 use rand::{Rng, SeedableRng};
 use rand_distr::StandardNormal;
 use rand_pcg::Pcg64Mcg;
@@ -125,12 +123,7 @@ impl Simulation {
     /// fitness zeroed, tick 0, noise streams reseeded from `seed`.
     pub fn reset(&mut self, seed: EvaluationSeed) -> Result<(), PlacementError> {
         let mut rng = Pcg64Mcg::seed_from_u64(seed.stream(Stream::Placement));
-        place(
-            &mut self.poses,
-            self.cfg.arena.size_m,
-            self.cfg.robots.radius_m,
-            &mut rng,
-        )?;
+        place(&mut self.poses, self.cfg.arena.size_m, self.cfg.robots.radius_m, &mut rng)?;
         self.physics.reset(&self.poses);
         self.light_rng = Pcg64Mcg::seed_from_u64(seed.stream(Stream::LightNoise));
         self.distance_rng = Pcg64Mcg::seed_from_u64(seed.stream(Stream::DistanceNoise));
@@ -143,9 +136,7 @@ impl Simulation {
     }
 
     fn update_lights(&mut self) {
-        self.cfg
-            .scenario
-            .lights_at(self.tick, self.cfg.ticks, &mut self.lights);
+        self.cfg.scenario.lights_at(self.tick, self.cfg.ticks, &mut self.lights);
     }
 
     /// The readings of the current tick, computed once per tick; computing
@@ -163,11 +154,7 @@ impl Simulation {
     /// # Panics
     /// If `commands` does not hold exactly one command per robot.
     pub fn step(&mut self, commands: &[MotorCommand]) {
-        assert_eq!(
-            commands.len(),
-            self.poses.len(),
-            "one motor command per robot"
-        );
+        assert_eq!(commands.len(), self.poses.len(), "one motor command per robot");
         self.sense();
         for (dst, src) in self.commands.iter_mut().zip(commands) {
             *dst = src.sanitized();
@@ -181,11 +168,7 @@ impl Simulation {
     /// Runs a whole evaluation (from the current state to `ticks`) with one
     /// controller per robot and returns the fitness and the end metrics.
     pub fn run<C: Controller>(&mut self, controllers: &mut [C]) -> EvaluationOutcome {
-        assert_eq!(
-            controllers.len(),
-            self.poses.len(),
-            "one controller per robot"
-        );
+        assert_eq!(controllers.len(), self.poses.len(), "one controller per robot");
         let mut commands = vec![MotorCommand::STOP; controllers.len()];
         while self.tick < self.cfg.ticks {
             let sensors = self.sense();
@@ -199,20 +182,11 @@ impl Simulation {
 
     /// Fitness so far and the metrics of the current state.
     pub fn outcome(&self) -> EvaluationOutcome {
-        EvaluationOutcome {
-            fitness: self.fitness.clone(),
-            metrics: self.metrics(),
-        }
+        EvaluationOutcome { fitness: self.fitness.clone(), metrics: self.metrics() }
     }
 
     pub fn metrics(&self) -> EvaluationMetrics {
-        EvaluationMetrics::compute(
-            &self.poses,
-            &self.lights,
-            self.index.task,
-            &self.metrics_cfg,
-            self.cfg.arena.size_m,
-        )
+        EvaluationMetrics::compute(&self.poses, &self.lights, self.index.task, &self.metrics_cfg, self.cfg.arena.size_m)
     }
 
     pub fn tick(&self) -> u64 {
@@ -239,19 +213,8 @@ impl Simulation {
     }
 
     fn compute_sensors(&mut self) {
-        let Simulation {
-            cfg,
-            grid,
-            poses,
-            sensors,
-            rows,
-            fitness,
-            transmitters,
-            lights,
-            index,
-            performance,
-            ..
-        } = self;
+        let Simulation { cfg, grid, poses, sensors, rows, fitness, transmitters, lights, index, performance, .. } =
+            self;
         let range_m = cfg.comm.range_mm / 1000.0;
         let range2 = range_m * range_m;
         grid.rebuild(poses.iter().map(|p| (p.x, p.y)));
@@ -265,11 +228,7 @@ impl Simulation {
             }
         }
         let noise = &cfg.noise;
-        let (drop_p, conflicts, cap) = (
-            cfg.comm.drop_probability,
-            cfg.comm.conflicts,
-            cfg.comm.max_messages,
-        );
+        let (drop_p, conflicts, cap) = (cfg.comm.drop_probability, cfg.comm.conflicts, cfg.comm.max_messages);
         for i in 0..poses.len() {
             let p = poses[i];
             let mut light = light_reading(&p, lights, &cfg.light);
@@ -307,8 +266,7 @@ impl Simulation {
             for &d2 in heard[..cap].iter().take_while(|d| d.is_finite()) {
                 let noise_mm: f64 = self.distance_rng.sample(StandardNormal);
                 s.push_distance(
-                    (d2.sqrt() * 1000.0 + noise.distance_sigma_mm * noise_mm)
-                        .clamp(0.0, cfg.comm.range_mm),
+                    (d2.sqrt() * 1000.0 + noise.distance_sigma_mm * noise_mm).clamp(0.0, cfg.comm.range_mm),
                 );
             }
             sensors[i] = s;
@@ -326,34 +284,20 @@ fn dist2(a: &Pose, b: &Pose) -> f64 {
 
 /// Random sequential placement: uniform positions inside the walls, uniform
 /// headings, a position redrawn while it overlaps an earlier robot.
-fn place(
-    poses: &mut [Pose],
-    arena_m: f64,
-    radius: f64,
-    rng: &mut Pcg64Mcg,
-) -> Result<(), PlacementError> {
+fn place(poses: &mut [Pose], arena_m: f64, radius: f64, rng: &mut Pcg64Mcg) -> Result<(), PlacementError> {
     const ATTEMPTS_PER_ROBOT: usize = 100_000;
     let count = poses.len();
     let lim = arena_m / 2.0 - radius;
     let min2 = (2.0 * radius) * (2.0 * radius);
     let cell = 2.0 * radius;
     let dim = ((arena_m / cell).floor() as usize).max(1);
-    let cell_of = |v: f64| {
-        (((v + arena_m / 2.0) / arena_m * dim as f64)
-            .floor()
-            .max(0.0) as usize)
-            .min(dim - 1)
-    };
+    let cell_of = |v: f64| (((v + arena_m / 2.0) / arena_m * dim as f64).floor().max(0.0) as usize).min(dim - 1);
     let mut cells: Vec<Vec<usize>> = vec![Vec::new(); dim * dim];
     for placed in 0..count {
         let mut attempts = 0;
         loop {
             if attempts == ATTEMPTS_PER_ROBOT {
-                return Err(PlacementError {
-                    placed,
-                    count,
-                    attempts,
-                });
+                return Err(PlacementError { placed, count, attempts });
             }
             attempts += 1;
             let x = rng.random_range(-lim..=lim);
@@ -368,11 +312,7 @@ fn place(
                 })
             });
             if !overlaps {
-                poses[placed] = Pose {
-                    x,
-                    y,
-                    theta: rng.random_range(-PI..PI),
-                };
+                poses[placed] = Pose { x, y, theta: rng.random_range(-PI..PI) };
                 cells[cy * dim + cx].push(placed);
                 break;
             }
@@ -387,17 +327,11 @@ mod tests {
 
     #[test]
     fn local_performance_is_the_power_law() {
-        let cfg = FitnessConfig {
-            max_k: 20.0,
-            alpha: 3.0,
-        };
+        let cfg = FitnessConfig { max_k: 20.0, alpha: 3.0 };
         assert_eq!(local_performance(1, &cfg), 20.0);
         assert_eq!(local_performance(2, &cfg), 2.5);
         assert!((local_performance(10, &cfg) - 0.02).abs() < 1e-12);
-        let flat = FitnessConfig {
-            max_k: 20.0,
-            alpha: 0.0,
-        };
+        let flat = FitnessConfig { max_k: 20.0, alpha: 0.0 };
         assert_eq!(local_performance(7, &flat), 20.0);
     }
 }

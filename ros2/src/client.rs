@@ -19,7 +19,7 @@ pub struct GraphClient {
     pub call_timeout: Duration,
 }
 
-fn call<Req: Message + Clone, Resp: Message>(
+fn call<Req: Message + Clone + 'static, Resp: Message + 'static>(
     client: &Client<Req, Resp>,
     req: Req,
     resend: Duration,
@@ -89,7 +89,13 @@ impl GraphClient {
             .find(|(i, _)| *i == robot)
             .ok_or_else(|| RosError(format!("robot {robot} has no LUT controller in this graph")))?;
         let what = format!("set_lut of robot {robot}");
-        let resp = call(client, wire::SetLutRequest { genes: genes.to_vec() }, Duration::from_millis(500), Duration::from_secs(60), &what)?;
+        let resp = call(
+            client,
+            wire::SetLutRequest { genes: genes.to_vec() },
+            Duration::from_millis(500),
+            Duration::from_secs(60),
+            &what,
+        )?;
         if resp.success { Ok(()) } else { Err(RosError(format!("{what}: refused: {}", resp.message))) }
     }
 

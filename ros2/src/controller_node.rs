@@ -70,7 +70,9 @@ impl ControllerHost {
                 )
                 .map_err(ctx("set_lut service"))?;
             poll.registry().register(&mut light, Token(2 * k), Interest::READABLE).map_err(ctx("registering"))?;
-            poll.registry().register(&mut neighbours, Token(2 * k + 1), Interest::READABLE).map_err(ctx("registering"))?;
+            poll.registry()
+                .register(&mut neighbours, Token(2 * k + 1), Interest::READABLE)
+                .map_err(ctx("registering"))?;
             let zeros = Lut::from_genes(&[0.0; GENOME_LEN]).expect("zeros are a valid LUT");
             out.push(RobotController {
                 _node: node,
@@ -99,7 +101,9 @@ impl ControllerHost {
     /// Handles whatever has arrived, without blocking.
     pub fn serve_once(&mut self) -> Result<()> {
         for r in &mut self.robots {
-            while let Some((req, id)) = r.set_lut.receive_request().map_err(ctx("reading set_lut"))?.map(|(id, req)| (req, id)) {
+            while let Some((req, id)) =
+                r.set_lut.receive_request().map_err(ctx("reading set_lut"))?.map(|(id, req)| (req, id))
+            {
                 let resp = match Lut::from_genes(&req.genes) {
                     Ok(lut) => {
                         r.controller.lut = lut;

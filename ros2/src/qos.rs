@@ -5,7 +5,7 @@ use ros2_client::QosProfile;
 use ros2_client::qos::{Durability, History, WhenFull};
 
 /// Reliable, volatile, KeepLast(depth): lockstep topics and services.
-pub fn reliable(depth: i32) -> QosProfile {
+pub fn reliable(depth: usize) -> QosProfile {
     QosProfile::publisher_default()
         .reliability_reliable(WhenFull::DEFAULT)
         .durability(Durability::Volatile)
@@ -21,6 +21,6 @@ pub fn latched() -> QosProfile {
 }
 
 /// Lockstep depth: one message per topic per tick, so a small depth loses nothing.
-pub const LOCKSTEP_DEPTH: i32 = 16;
+pub const LOCKSTEP_DEPTH: usize = 16;
 /// Streaming topics a viewer or recorder reads (poses, markers, clock).
-pub const STREAM_DEPTH: i32 = 100;
+pub const STREAM_DEPTH: usize = 100;

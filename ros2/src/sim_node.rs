@@ -73,7 +73,14 @@ pub struct SimNode {
     commands: Vec<MotorCommand>,
 }
 
-fn topic(node: &mut Node, ns: &str, name: &str, pkg: &str, ty: &str, qos: &ros2_client::QosProfile) -> Result<ros2_client::Topic> {
+fn topic(
+    node: &mut Node,
+    ns: &str,
+    name: &str,
+    pkg: &str,
+    ty: &str,
+    qos: &ros2_client::QosProfile,
+) -> Result<rustdds::Topic> {
     node.create_topic(&Name::new(ns, name).map_err(ctx("topic name"))?, MessageTypeName::new(pkg, ty), qos)
         .map_err(ctx("creating a topic"))
 }
@@ -117,10 +124,22 @@ impl SimNode {
         let arena: Publisher<wire::MarkerArray> = node.create_publisher(&t, None).map_err(ctx("arena publisher"))?;
         let service = |name: &str| Name::new("/kilobots", name).map_err(ctx("service name"));
         let reset = node
-            .create_server(ServiceMapping::Enhanced, &service("reset")?, &ServiceTypeName::new("kilobot_msgs", "Reset"), lock.clone(), lock.clone())
+            .create_server(
+                ServiceMapping::Enhanced,
+                &service("reset")?,
+                &ServiceTypeName::new("kilobot_msgs", "Reset"),
+                lock.clone(),
+                lock.clone(),
+            )
             .map_err(ctx("reset service"))?;
         let evaluate = node
-            .create_server(ServiceMapping::Enhanced, &service("evaluate")?, &ServiceTypeName::new("kilobot_msgs", "Evaluate"), lock.clone(), lock)
+            .create_server(
+                ServiceMapping::Enhanced,
+                &service("evaluate")?,
+                &ServiceTypeName::new("kilobot_msgs", "Evaluate"),
+                lock.clone(),
+                lock,
+            )
             .map_err(ctx("evaluate service"))?;
         let n = sim.robot_count();
         arena.publish(arena_markers(sim.config().arena.size_m)).map_err(ctx("publishing the arena"))?;
@@ -159,7 +178,8 @@ impl SimNode {
         let mut any = false;
         if let Some((id, req)) = self.reset.receive_request().map_err(ctx("reading a reset request"))? {
             any = true;
-            let resp = match self.sim.reset(EvaluationSeed { trial_seed: req.trial_seed, index: req.evaluation_index }) {
+            let resp = match self.sim.reset(EvaluationSeed { trial_seed: req.trial_seed, index: req.evaluation_index })
+            {
                 Ok(()) => wire::ResetResponse { success: true, message: String::new() },
                 Err(e) => wire::ResetResponse { success: false, message: e.to_string() },
             };
@@ -328,7 +348,11 @@ impl SimNode {
                 action: wire::Marker::ADD,
                 pose: pose(l.x, l.y, cfg.light.height_m, 0.0),
                 scale: wire::Vector3 { x: 0.04, y: 0.04, z: 0.04 },
-                color: if l.on { wire::ColorRGBA { r: 1.0, g: 0.8, b: 0.0, a: 1.0 } } else { wire::ColorRGBA { r: 0.4, g: 0.4, b: 0.4, a: 1.0 } },
+                color: if l.on {
+                    wire::ColorRGBA { r: 1.0, g: 0.8, b: 0.0, a: 1.0 }
+                } else {
+                    wire::ColorRGBA { r: 0.4, g: 0.4, b: 0.4, a: 1.0 }
+                },
                 ..Default::default()
             });
         }
@@ -368,7 +392,14 @@ fn pose(x: f64, y: f64, z: f64, theta: f64) -> wire::Pose {
 }
 
 fn palette(cluster: usize) -> wire::ColorRGBA {
-    const C: [(f32, f32, f32); 6] = [(0.12, 0.47, 0.71), (1.0, 0.5, 0.05), (0.17, 0.63, 0.17), (0.84, 0.15, 0.16), (0.58, 0.4, 0.74), (0.55, 0.34, 0.29)];
+    const C: [(f32, f32, f32); 6] = [
+        (0.12, 0.47, 0.71),
+        (1.0, 0.5, 0.05),
+        (0.17, 0.63, 0.17),
+        (0.84, 0.15, 0.16),
+        (0.58, 0.4, 0.74),
+        (0.55, 0.34, 0.29),
+    ];
     let (r, g, b) = C[cluster % C.len()];
     wire::ColorRGBA { r, g, b, a: 1.0 }
 }
