@@ -525,7 +525,7 @@ fn evaluate(args: EvaluateArgs) -> ExitCode {
 fn compare(out: &Path, specs: &[String]) -> ExitCode {
     let mut runs = Vec::new();
     for spec in specs {
-        let Some((label, dir)) = spec.split_once('=') else {
+        let Some((label, dir)) = spec.rsplit_once('=') else {
             return fail(format!("'{spec}': a run is LABEL=RUN_DIR"));
         };
         match output::read_run(Path::new(dir)) {
