@@ -20,6 +20,9 @@ struct Args {
     /// Which robots to control, e.g. 0-49 or 0-4,7 (default: all).
     #[arg(long)]
     robots: Option<String>,
+    /// Robots to leave to another controller (subtracted from --robots), e.g. 3,7.
+    #[arg(long, default_value = "")]
+    except: String,
     /// The number of robots in the swarm, if not the experiment's.
     #[arg(long)]
     robot_count: Option<usize>,
@@ -38,10 +41,12 @@ fn main() -> ExitCode {
         };
         let cfg = resolve(&args.experiment, &o)?;
         let n = cfg.sim.robots.count;
-        let robots = match &args.robots {
+        let mut robots = match &args.robots {
             Some(spec) => kilobot_ros::args::parse_robots(spec, n).map_err(|e| format!("--robots: {e}"))?,
             None => (0..n).collect(),
         };
+        let except = kilobot_ros::args::parse_robots(&args.except, n).map_err(|e| format!("--except: {e}"))?;
+        robots.retain(|r| !except.contains(r));
         if robots.is_empty() {
             return Err("--robots: the list is empty".to_string());
         }

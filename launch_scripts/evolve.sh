@@ -1,0 +1,62 @@
+#!/usr/bin/env bash
+# The evolution as a ROS 2 graph of separate processes: the simulator node,
+# one process hosting the LUT controller nodes, and the GA node, on DDS
+# (loopback unless --lan). Takes the flags of `kilobots evolve`, with one
+# --setting per graph (several: one graph after the other, each into
+# OUT/<setting>). Waits for the GA, and stops every process it started when
+# it ends or on Ctrl-C.
+#
+#   launch_scripts/evolve.sh exp1a --setting N --trials 2 --generations 5 --out results/ros
+#
+# Binaries: $KILOBOTS_BIN (default target/release; build with `cargo build --release`).
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+bin=${KILOBOTS_BIN:-$root/target/release}
+for b in kilobot_sim_node kilobot_controller_node ga_node; do
+  [ -x "$bin/$b" ] || { echo "error: $bin/$b not found; run: cargo build --release" >&2; exit 2; }
+done
+
+[ $# -ge 1 ] || { echo "usage: $0 <preset|FILE> --setting S [kilobots evolve flags]" >&2; exit 2; }
+experiment=$1; shift
+settings=""; out=""; robots=""; external=""; lan=""; node_args=()
+while [ $# -gt 0 ]; do
+  case "$1" in
+    -s|--setting) settings=$2; shift 2 ;;
+    --setting=*) settings=${1#*=}; shift ;;
+    -o|--out) out=$2; shift 2 ;;
+    --out=*) out=${1#*=}; shift ;;
+    --robots) robots=$2; node_args+=("$1" "$2"); shift 2 ;;
+    --external-robots) external=$2; shift 2 ;;
+    --lan) lan=--lan; shift ;;
+    --transport|--transport=*) echo "error: evolve.sh is the ros2 transport; drop $1" >&2; exit 2 ;;
+    -q|--quiet) node_args+=("$1"); shift ;;
+    --*=*) node_args+=("$1"); shift ;;
+    --*) node_args+=("$1" "$2"); shift 2 ;;
+    *) echo "error: unexpected argument '$1'" >&2; exit 2 ;;
+  esac
+done
+[ -n "$settings" ] || { echo "error: --setting: evolve.sh runs one graph per setting; name it (e.g. --setting N)" >&2; exit 2; }
+out=${out:-results/$(basename "$experiment" .yaml)}
+
+pids=()
+cleanup() {
+  for p in "${pids[@]:-}"; do [ -n "$p" ] && kill "$p" 2>/dev/null || true; done
+  for p in "${pids[@]:-}"; do [ -n "$p" ] && wait "$p" 2>/dev/null || true; done
+  pids=()
+}
+trap cleanup EXIT
+trap 'cleanup; exit 130' INT TERM
+
+IFS=',' read -r -a setting_list <<< "$settings"
+for s in "${setting_list[@]}"; do
+  dir=$out
+  [ "${#setting_list[@]}" -gt 1 ] && dir=$out/$s
+  count_args=()
+  [ -n "$robots" ] && count_args=(--robot-count "$robots")
+  ext_args=()
+  [ -n "$external" ] && ext_args=(--external-robots "$external")
+  "$bin/kilobot_sim_node" "$experiment" --setting "$s" "${node_args[@]}" $lan & pids+=($!)
+  "$bin/kilobot_controller_node" "$experiment" --setting "$s" "${count_args[@]}" ${external:+--except "$external"} $lan & pids+=($!)
+  "$bin/ga_node" "$experiment" --setting "$s" "${node_args[@]}" "${ext_args[@]}" $lan --out "$dir"
+  cleanup
+done

@@ -1,0 +1,123 @@
+//! An alternative controller that is not a LUT: a hand-written rule, as an
+//! example of driving robots of the graph with your own node (CONTROLLERS.md).
+//!
+//!     kilobots evolve exp1a --setting N --transport ros2 --external-robots 3,7 &
+//!     kilobot_rule_controller --robots 3,7
+//!
+//! The rule: bright and someone close: stop; bright: creep in a tight turn;
+//! dark: drive in a wide arc. It speaks only the topics of the contract, with
+//! the wire types of `kilobot_msgs` and plain ros2-client.
+
+use clap::Parser;
+use kilobot_msgs::{LightReading, MotorCommand, Neighbours};
+use ros2_client::{Context, MessageTypeName, Name, NodeName, NodeOptions, Publisher, QosProfile, Subscription};
+use ros2_client::qos::{Durability, History, WhenFull};
+use std::process::ExitCode;
+use std::time::Duration;
+
+#[derive(Parser, Debug)]
+#[command(name = "kilobot_rule_controller", version)]
+struct Args {
+    /// Robots to drive, e.g. 3,7 or 0-4.
+    #[arg(long)]
+    robots: String,
+    /// Robots in the swarm (to check the list).
+    #[arg(long, default_value_t = 50)]
+    robot_count: usize,
+}
+
+/// The contract's QoS: reliable, volatile, KeepLast(16).
+fn qos() -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability_reliable(WhenFull::DEFAULT)
+        .durability(Durability::Volatile)
+        .history(History::KeepLast { depth: 16 })
+}
+
+fn rule(light: f64, distances: &[f64]) -> (f64, f64) {
+    let close = distances.iter().any(|&d| d < 50.0);
+    match (light > 0.7, close) {
+        (true, true) => (0.0, 0.0),
+        (true, false) => (0.3, 0.1),
+        (false, _) => (1.0, 0.9),
+    }
+}
+
+struct Robot {
+    light: Subscription<LightReading>,
+    neighbours: Subscription<Neighbours>,
+    cmd: Publisher<MotorCommand>,
+    last_light: Option<LightReading>,
+    last_neighbours: Option<Neighbours>,
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse_from(kilobot_ros::args::strip_ros_args(std::env::args()));
+    let robots = match kilobot_ros::args::parse_robots(&args.robots, args.robot_count) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: --robots: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let run = || -> Result<(), String> {
+        let ctx: Context = kilobot_ros::net::context(kilobot_ros::net::Reach::from_env(false)).map_err(|e| e.to_string())?;
+        let mut node = ctx
+            .new_node(NodeName::new("/", "rule_controller").map_err(|e| e.to_string())?, NodeOptions::new().enable_rosout(false))
+            .map_err(|e| format!("{e:?}"))?;
+        let mut all = Vec::new();
+        for i in robots {
+            let ns = format!("/kilobot_{i}");
+            let topic = |node: &mut ros2_client::Node, name: &str, ty: &str| {
+                node.create_topic(&Name::new(&ns, name).expect("valid name"), MessageTypeName::new("kilobot_msgs", ty), &qos())
+                    .map_err(|e| format!("{e:?}"))
+            };
+            let t = topic(&mut node, "light", "LightReading")?;
+            let light = node.create_subscription(&t, None).map_err(|e| format!("{e:?}"))?;
+            let t = topic(&mut node, "neighbours", "Neighbours")?;
+            let neighbours = node.create_subscription(&t, None).map_err(|e| format!("{e:?}"))?;
+            let t = topic(&mut node, "motor_cmd", "MotorCommand")?;
+            let cmd = node.create_publisher(&t, None).map_err(|e| format!("{e:?}"))?;
+            all.push(Robot { light, neighbours, cmd, last_light: None, last_neighbours: None });
+        }
+        eprintln!("kilobot_rule_controller: driving {} robots", all.len());
+        loop {
+            let mut idle = true;
+            for r in &mut all {
+                while let Some((m, _)) = r.light.take().map_err(|e| format!("{e:?}"))? {
+                    r.last_light = Some(m);
+                    idle = false;
+                    answer(r)?;
+                }
+                while let Some((m, _)) = r.neighbours.take().map_err(|e| format!("{e:?}"))? {
+                    r.last_neighbours = Some(m);
+                    idle = false;
+                    answer(r)?;
+                }
+            }
+            if idle {
+                std::thread::sleep(Duration::from_micros(200));
+            }
+        }
+    };
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// Answers once both readings of one tick are in.
+fn answer(r: &mut Robot) -> Result<(), String> {
+    if let (Some(l), Some(n)) = (&r.last_light, &r.last_neighbours)
+        && l.tick == n.tick
+    {
+        let (left, right) = rule(l.light, &n.distances_mm);
+        r.cmd.publish(MotorCommand { tick: l.tick, left, right }).map_err(|e| format!("{e:?}"))?;
+        r.last_light = None;
+        r.last_neighbours = None;
+    }
+    Ok(())
+}
