@@ -6,7 +6,7 @@ use crate::evolve::{EvaluationBackend, EvolveError, Progress, TrialResult, run_t
 use crate::experiment::ExperimentConfig;
 use crate::setting::Setting;
 use ga_node::Genome;
-use kilobot_ros::client::GraphClient;
+use kilobot_ros::client::{GraphClient, StatsPublisher};
 use kilobot_ros::controller_node::ControllerHost;
 use kilobot_ros::net::{Reach, context};
 use kilobot_ros::sim_node::{SimNode, SimNodeOptions};
@@ -60,6 +60,23 @@ impl EvaluationBackend for RosBackend {
     }
 }
 
+fn generation_stats(g: &crate::evolve::GenerationRecord) -> kilobot_msgs::GenerationStats {
+    kilobot_msgs::GenerationStats {
+        setting: g.setting.clone(),
+        trial: g.trial as u32,
+        generation: g.generation as u32,
+        group_performance: g.group_performance,
+        best_fitness: g.best_fitness,
+        mean_fitness: g.mean_fitness,
+        mean_left: g.mean_left,
+        mean_right: g.mean_right,
+        mean_light_distance_m: g.metrics.mean_light_distance_m,
+        phototaxis_fraction: g.metrics.phototaxis_fraction,
+        clusters: g.metrics.clusters,
+        largest_cluster_fraction: g.metrics.largest_cluster_fraction,
+    }
+}
+
 /// The simulation a simulator node runs for `setting` of `cfg`.
 pub fn simulation(cfg: &ExperimentConfig, setting: &Setting) -> Result<Simulation, EvolveError> {
     Ok(Simulation::new(cfg.sim.clone(), cfg.metrics.clone(), cfg.index(setting), cfg.fitness.clone())?)
@@ -80,10 +97,16 @@ pub fn run_setting_on_graph(
 ) -> Result<Vec<TrialResult>, EvolveError> {
     let ctx = context(reach).map_err(transport)?;
     let client = GraphClient::new(&ctx, &lut_robots(cfg, external)).map_err(transport)?;
+    let stats = StatsPublisher::new(&ctx).map_err(transport)?;
     let mut backend = RosBackend::new(client, cfg.sim.robots.count);
     let mut out = Vec::new();
     for trial in 0..cfg.trials {
-        let r = run_trial_with(cfg, setting, trial, &mut backend, |g| progress.generation_done(g))?;
+        let r = run_trial_with(cfg, setting, trial, &mut backend, |g| {
+            progress.generation_done(g);
+            if let Err(e) = stats.publish(generation_stats(g)) {
+                eprintln!("warning: {e}");
+            }
+        })?;
         progress.trial_done(&r);
         out.push(r);
     }

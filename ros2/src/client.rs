@@ -111,3 +111,34 @@ impl GraphClient {
         if resp.success { Ok(resp) } else { Err(RosError(format!("evaluate failed: {}", resp.message))) }
     }
 }
+
+/// The GA's statistics topic, /ga/generation.
+pub struct StatsPublisher {
+    _node: Node,
+    publisher: ros2_client::Publisher<wire::GenerationStats>,
+}
+
+impl StatsPublisher {
+    pub fn new(context: &Context) -> Result<StatsPublisher> {
+        let mut node = context
+            .new_node(
+                NodeName::new("/", "kilobot_ga_stats").map_err(ctx("node name"))?,
+                NodeOptions::new().enable_rosout(false).start_parameter_services(false),
+            )
+            .map_err(ctx("creating the GA statistics node"))?;
+        let t = node
+            .create_topic(
+                &Name::new("/ga", "generation").map_err(ctx("topic name"))?,
+                ros2_client::MessageTypeName::new("kilobot_msgs", "GenerationStats"),
+                &reliable(crate::qos::STREAM_DEPTH),
+            )
+            .map_err(ctx("generation topic"))?;
+        let publisher = node.create_publisher(&t, None).map_err(ctx("generation publisher"))?;
+        Ok(StatsPublisher { _node: node, publisher })
+    }
+
+    /// Publishes one generation's statistics.
+    pub fn publish(&self, stats: wire::GenerationStats) -> Result<()> {
+        self.publisher.publish(stats).map_err(ctx("publishing /ga/generation"))
+    }
+}

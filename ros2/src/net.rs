@@ -42,9 +42,14 @@ pub fn domain_id() -> Result<u16> {
     }
 }
 
-/// A ROS 2 context on a fresh DDS participant.
+/// A ROS 2 context on a fresh DDS participant, on the domain of `ROS_DOMAIN_ID`.
 pub fn context(reach: Reach) -> Result<Context> {
-    let mut b = DomainParticipantBuilder::new(domain_id()?);
+    context_on(reach, domain_id()?)
+}
+
+/// A ROS 2 context on a fresh DDS participant on `domain`.
+pub fn context_on(reach: Reach, domain: u16) -> Result<Context> {
+    let mut b = DomainParticipantBuilder::new(domain);
     if reach == Reach::Localhost {
         b = b.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]);
     }

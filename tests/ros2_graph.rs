@@ -1,0 +1,184 @@
+//! The ROS 2 graph as users run it, on loopback DDS, each test on a DDS
+//! domain of its own (tests run at the same time, and two graphs on one
+//! domain would hear each other): the same evolution
+//! through three transports gives byte-identical results; two robots driven
+//! by an external, non-LUT controller process; and every topic of the graph
+//! carries messages, seen from a separate process (this test's).
+
+use kilobot_msgs as wire;
+use ros2_client::qos::{Durability, History, WhenFull};
+use ros2_client::{MessageTypeName, Name, NodeName, NodeOptions, QosProfile, Subscription};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+/// The small config of the ROS 2 issue: 10 robots, 300 ticks, 3 generations, seed 7.
+const SMALL: [&str; 11] =
+    ["exp1a", "--setting", "N", "--trials", "1", "--generations", "3", "--ticks", "300", "--robots", "10"];
+
+fn bin_dir() -> PathBuf {
+    Path::new(env!("CARGO_BIN_EXE_kilobots")).parent().unwrap().to_path_buf()
+}
+
+fn run(mut cmd: impl std::borrow::BorrowMut<Command>) -> Output {
+    let cmd = cmd.borrow_mut();
+    let o = cmd.output().expect("the command runs");
+    assert!(o.status.success(), "{cmd:?} failed:\n{}", String::from_utf8_lossy(&o.stderr));
+    o
+}
+
+fn kilobots(domain: u16, extra: &[&str]) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_kilobots"));
+    c.arg("evolve").args(SMALL).args(["--seed", "7", "-q"]).args(extra).env("ROS_DOMAIN_ID", domain.to_string());
+    c
+}
+
+const DOMAIN_TRANSPORTS: u16 = 71;
+const DOMAIN_EXTERNAL: u16 = 72;
+const DOMAIN_TOPICS: u16 = 73;
+
+/// Kills the child when dropped, so that a failing test leaves no process behind.
+struct Killed(Child);
+impl Drop for Killed {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+#[test]
+fn three_transports_give_byte_identical_generations_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let (emb, ros, sh) = (dir.path().join("embedded"), dir.path().join("ros2"), dir.path().join("shell"));
+    run(kilobots(DOMAIN_TRANSPORTS, &["--out", emb.to_str().unwrap()]).arg("--jobs").arg("2"));
+    run(kilobots(DOMAIN_TRANSPORTS, &["--transport", "ros2", "--out", ros.to_str().unwrap()]));
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/launch_scripts/evolve.sh");
+    let o = run(Command::new("bash")
+        .arg(script)
+        .args(SMALL)
+        .args(["--seed", "7", "-q", "--out", sh.to_str().unwrap()])
+        .env("KILOBOTS_BIN", bin_dir())
+        .env("ROS_DOMAIN_ID", DOMAIN_TRANSPORTS.to_string()));
+    let read = |p: &Path| std::fs::read(p.join("generations.csv")).unwrap();
+    assert_eq!(read(&emb), read(&ros), "embedded and --transport ros2 differ");
+    assert_eq!(read(&emb), read(&sh), "embedded and launch_scripts/evolve.sh differ");
+    assert_eq!(String::from_utf8_lossy(&read(&emb)).lines().count(), 4);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!stderr.contains("lost"), "lockstep lost ticks: {stderr}");
+    // evolve.sh stopped every node it started.
+    let ps = Command::new("pgrep").args(["-f", &format!("{}/kilobot_sim_node", bin_dir().display())]).output().unwrap();
+    assert!(ps.stdout.is_empty(), "a simulator node outlived evolve.sh");
+}
+
+#[test]
+fn an_external_controller_drives_two_robots_in_lockstep() {
+    let dir = tempfile::tempdir().unwrap();
+    let _rule = Killed(
+        Command::new(bin_dir().join("kilobot_rule_controller"))
+            .args(["--robots", "3,7", "--robot-count", "10"])
+            .env("ROS_DOMAIN_ID", DOMAIN_EXTERNAL.to_string())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap(),
+    );
+    let outs: Vec<PathBuf> = (0..2).map(|k| dir.path().join(format!("ext{k}"))).collect();
+    for out in &outs {
+        let o = run(kilobots(DOMAIN_EXTERNAL, &["--transport", "ros2", "--external-robots", "3,7", "--out", out.to_str().unwrap()]));
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(!stderr.contains("lost"), "the external robots missed ticks: {stderr}");
+    }
+    let read = |p: &Path| std::fs::read_to_string(p.join("generations.csv")).unwrap();
+    assert_eq!(read(&outs[0]), read(&outs[1]), "an external controller in lockstep is deterministic too");
+    let lut_only = dir.path().join("lut");
+    run(kilobots(DOMAIN_EXTERNAL, &["--out", lut_only.to_str().unwrap()]));
+    assert_ne!(read(&outs[0]), read(&lut_only), "robots 3 and 7 ran the rule, not a LUT");
+}
+
+/// Reliable, deep enough to lose nothing; transient local only for the
+/// latched arena (a transient-local reader does not match a volatile writer).
+fn qos(latched: bool) -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability_reliable(WhenFull::DEFAULT)
+        .durability(if latched { Durability::TransientLocal } else { Durability::Volatile })
+        .history(History::KeepLast { depth: 1000 })
+}
+
+/// A subscription that counts what it receives.
+struct Counter {
+    name: &'static str,
+    take: Box<dyn FnMut() -> usize>,
+    count: usize,
+}
+
+fn counter<T: serde::de::DeserializeOwned + 'static>(
+    node: &mut ros2_client::Node,
+    ns: &str,
+    name: &'static str,
+    pkg: &str,
+    ty: &str,
+) -> Counter {
+    let q = qos(name == "arena");
+    let t = node.create_topic(&Name::new(ns, name).unwrap(), MessageTypeName::new(pkg, ty), &q).unwrap();
+    let sub: Subscription<T> = node.create_subscription(&t, None).unwrap();
+    Counter {
+        name,
+        take: Box::new(move || {
+            let mut n = 0;
+            while let Ok(Some(_)) = sub.take() {
+                n += 1;
+            }
+            n
+        }),
+        count: 0,
+    }
+}
+
+#[test]
+fn every_topic_carries_messages_seen_from_another_process() {
+    let ctx = kilobot_ros::net::context_on(kilobot_ros::net::Reach::Localhost, DOMAIN_TOPICS).unwrap();
+    let mut node = ctx.new_node(NodeName::new("/", "topic_probe").unwrap(), NodeOptions::new().enable_rosout(false)).unwrap();
+    let mut counters = vec![
+        counter::<wire::Clock>(&mut node, "/", "clock", "rosgraph_msgs", "Clock"),
+        counter::<wire::PoseArray>(&mut node, "/kilobots", "poses", "geometry_msgs", "PoseArray"),
+        counter::<wire::MarkerArray>(&mut node, "/kilobots", "markers", "visualization_msgs", "MarkerArray"),
+        counter::<wire::MarkerArray>(&mut node, "/kilobots", "arena", "visualization_msgs", "MarkerArray"),
+        counter::<wire::Lights>(&mut node, "/kilobots", "lights", "kilobot_msgs", "Lights"),
+        counter::<wire::Diagnostics>(&mut node, "/kilobots", "diagnostics", "kilobot_msgs", "Diagnostics"),
+        counter::<wire::GenerationStats>(&mut node, "/ga", "generation", "kilobot_msgs", "GenerationStats"),
+        counter::<wire::LightReading>(&mut node, "/kilobot_0", "light", "kilobot_msgs", "LightReading"),
+        counter::<wire::Neighbours>(&mut node, "/kilobot_9", "neighbours", "kilobot_msgs", "Neighbours"),
+        counter::<wire::MotorCommand>(&mut node, "/kilobot_5", "motor_cmd", "kilobot_msgs", "MotorCommand"),
+    ];
+    let dir = tempfile::tempdir().unwrap();
+    // Longer evaluations, so that the probe has matched well before the end.
+    let mut graph = Killed(
+        Command::new(env!("CARGO_BIN_EXE_kilobots"))
+            .arg("evolve")
+            .args(["exp1a", "--setting", "N", "--trials", "1", "--generations", "3", "--ticks", "1500", "--robots", "10", "-q"])
+            .args(["--transport", "ros2", "--out", dir.path().join("run").to_str().unwrap()])
+            .env("ROS_DOMAIN_ID", DOMAIN_TOPICS.to_string())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap(),
+    );
+    let deadline = Instant::now() + Duration::from_secs(120);
+    loop {
+        for c in &mut counters {
+            c.count += (c.take)();
+        }
+        let done = graph.0.try_wait().unwrap().is_some();
+        if done || Instant::now() > deadline {
+            std::thread::sleep(Duration::from_millis(300));
+            for c in &mut counters {
+                c.count += (c.take)();
+            }
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let report: Vec<(&str, usize)> = counters.iter().map(|c| (c.name, c.count)).collect();
+    eprintln!("messages seen: {report:?}");
+    for (name, count) in report {
+        assert!(count > 0, "no message on {name}");
+    }
+}
