@@ -36,6 +36,8 @@ fn kilobots(domain: u16, extra: &[&str]) -> Command {
 const DOMAIN_TRANSPORTS: u16 = 71;
 const DOMAIN_EXTERNAL: u16 = 72;
 const DOMAIN_TOPICS: u16 = 73;
+const DOMAIN_CLONAL: u16 = 74;
+const DOMAIN_REALTIME: u16 = 75;
 
 /// Kills the child when dropped, so that a failing test leaves no process behind.
 struct Killed(Child);
@@ -83,7 +85,10 @@ fn an_external_controller_drives_two_robots_in_lockstep() {
     );
     let outs: Vec<PathBuf> = (0..2).map(|k| dir.path().join(format!("ext{k}"))).collect();
     for out in &outs {
-        let o = run(kilobots(DOMAIN_EXTERNAL, &["--transport", "ros2", "--external-robots", "3,7", "--out", out.to_str().unwrap()]));
+        let o = run(kilobots(
+            DOMAIN_EXTERNAL,
+            &["--transport", "ros2", "--external-robots", "3,7", "--out", out.to_str().unwrap()],
+        ));
         let stderr = String::from_utf8_lossy(&o.stderr);
         assert!(!stderr.contains("lost"), "the external robots missed ticks: {stderr}");
     }
@@ -136,7 +141,8 @@ fn counter<T: serde::de::DeserializeOwned + 'static>(
 #[test]
 fn every_topic_carries_messages_seen_from_another_process() {
     let ctx = kilobot_ros::net::context_on(kilobot_ros::net::Reach::Localhost, DOMAIN_TOPICS).unwrap();
-    let mut node = ctx.new_node(NodeName::new("/", "topic_probe").unwrap(), NodeOptions::new().enable_rosout(false)).unwrap();
+    let mut node =
+        ctx.new_node(NodeName::new("/", "topic_probe").unwrap(), NodeOptions::new().enable_rosout(false)).unwrap();
     let mut counters = vec![
         counter::<wire::Clock>(&mut node, "/", "clock", "rosgraph_msgs", "Clock"),
         counter::<wire::PoseArray>(&mut node, "/kilobots", "poses", "geometry_msgs", "PoseArray"),
@@ -154,7 +160,20 @@ fn every_topic_carries_messages_seen_from_another_process() {
     let mut graph = Killed(
         Command::new(env!("CARGO_BIN_EXE_kilobots"))
             .arg("evolve")
-            .args(["exp1a", "--setting", "N", "--trials", "1", "--generations", "3", "--ticks", "1500", "--robots", "10", "-q"])
+            .args([
+                "exp1a",
+                "--setting",
+                "N",
+                "--trials",
+                "1",
+                "--generations",
+                "3",
+                "--ticks",
+                "1500",
+                "--robots",
+                "10",
+                "-q",
+            ])
             .args(["--transport", "ros2", "--out", dir.path().join("run").to_str().unwrap()])
             .env("ROS_DOMAIN_ID", DOMAIN_TOPICS.to_string())
             .stderr(Stdio::null())
@@ -181,4 +200,70 @@ fn every_topic_carries_messages_seen_from_another_process() {
     for (name, count) in report {
         assert!(count > 0, "no message on {name}");
     }
+}
+
+#[test]
+fn clonal_evaluation_over_the_graph_matches_the_embedded_run() {
+    // Clonal evaluation loads the same LUT on every robot before each evaluation.
+    let dir = tempfile::tempdir().unwrap();
+    let args = ["exp1a", "--setting", "NDM", "--trials", "1", "--generations", "2", "--ticks", "100", "--robots", "6"];
+    let extra = ["--seed", "3", "-q", "--evaluation", "clonal", "--evaluations-per-generation", "2"];
+    let (emb, ros) = (dir.path().join("emb"), dir.path().join("ros"));
+    let go = |out: &Path, transport: &str| {
+        run(Command::new(env!("CARGO_BIN_EXE_kilobots"))
+            .arg("evolve")
+            .args(args)
+            .args(extra)
+            .args(["--transport", transport, "--out", out.to_str().unwrap()])
+            .env("ROS_DOMAIN_ID", DOMAIN_CLONAL.to_string()));
+    };
+    go(&emb, "embedded");
+    go(&ros, "ros2");
+    let read = |p: &Path| std::fs::read(p.join("generations.csv")).unwrap();
+    assert_eq!(read(&emb), read(&ros));
+}
+
+#[test]
+fn realtime_mode_free_runs_and_reset_moves_the_light() {
+    let node = |bin: &str, extra: &[&str]| {
+        Killed(
+            Command::new(bin_dir().join(bin))
+                .args(["exp1a", "--setting", "N", "--robots", "4"])
+                .args(extra)
+                .env("ROS_DOMAIN_ID", DOMAIN_REALTIME.to_string())
+                .stderr(Stdio::null())
+                .spawn()
+                .unwrap(),
+        )
+    };
+    let _sim = node("kilobot_sim_node", &["--realtime", "--ticks", "100000"]);
+    let ctx = kilobot_ros::net::context_on(kilobot_ros::net::Reach::Localhost, DOMAIN_REALTIME).unwrap();
+    let mut probe =
+        ctx.new_node(NodeName::new("/", "realtime_probe").unwrap(), NodeOptions::new().enable_rosout(false)).unwrap();
+    let t = probe
+        .create_topic(
+            &Name::new("/kilobots", "lights").unwrap(),
+            MessageTypeName::new("kilobot_msgs", "Lights"),
+            &qos(false),
+        )
+        .unwrap();
+    let lights: Subscription<wire::Lights> = probe.create_subscription(&t, None).unwrap();
+    let client = kilobot_ros::client::GraphClient::new(&ctx, &[]).unwrap();
+    // No controller runs: in real time the robots simply stand still, and ticks go on.
+    client.reset(5, 0, "kind: centre\nlight: [0.3, -0.2]\n").unwrap();
+    let start = Instant::now();
+    let (mut ticks, mut moved, mut last_tick) = (0, false, None);
+    while start.elapsed() < Duration::from_secs(3) {
+        while let Ok(Some((m, _))) = lights.take() {
+            ticks += 1;
+            moved |= m.positions.first().is_some_and(|p| (p.x - 0.3).abs() < 1e-9 && (p.y + 0.2).abs() < 1e-9);
+            last_tick = Some(m.tick);
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    assert!(moved, "after the reset the light is at (0.3, -0.2); {ticks} messages, last tick {last_tick:?}");
+    // Wall-clock pacing, loosely: 3 s at 10 ticks per second, not thousands.
+    assert!((5..=60).contains(&ticks), "{ticks} ticks seen in 3 s (last {last_tick:?})");
+    let bad = client.reset(5, 0, "kind: centre\nlight: [3.0, 0.0]\n").unwrap_err();
+    assert!(bad.0.contains("inside the arena"), "{bad}");
 }

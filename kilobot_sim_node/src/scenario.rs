@@ -54,7 +54,8 @@ impl Scenario {
         }
     }
 
-    pub(crate) fn validate(&self, arena_m: f64, _ticks: u64) -> Result<(), ConfigError> {
+    /// Checks that every light lies inside an arena of side `arena_m`.
+    pub fn validate(&self, arena_m: f64, _ticks: u64) -> Result<(), ConfigError> {
         let inside = |p: &[f64; 2], field: &str| {
             let h = arena_m / 2.0;
             check(p.iter().all(|c| c.is_finite() && c.abs() <= h), field, || {

@@ -115,6 +115,16 @@ impl Simulation {
         &self.cfg
     }
 
+    /// Replaces the light scenario (validated like the config's); takes
+    /// effect now, and for every later evaluation.
+    pub fn set_scenario(&mut self, scenario: crate::Scenario) -> Result<(), ConfigError> {
+        scenario.validate(self.cfg.arena.size_m, self.cfg.ticks).map_err(|e| e.within("scenario"))?;
+        self.cfg.scenario = scenario;
+        self.lights = Vec::with_capacity(self.cfg.scenario.light_count());
+        self.update_lights();
+        Ok(())
+    }
+
     pub fn robot_count(&self) -> usize {
         self.poses.len()
     }

@@ -182,7 +182,11 @@ wire!(
 );
 wire!(
     /// kilobot_msgs/srv/Reset request.
-    ResetRequest = "kilobot_msgs/srv/Reset_Request" { trial_seed: u64 = "uint64", evaluation_index: u64 = "uint64" }
+    ResetRequest = "kilobot_msgs/srv/Reset_Request" {
+        trial_seed: u64 = "uint64",
+        evaluation_index: u64 = "uint64",
+        scenario: String = "string",
+    }
 );
 wire!(
     /// kilobot_msgs/srv/Reset response.

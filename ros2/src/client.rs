@@ -15,6 +15,7 @@ pub struct GraphClient {
     _node: Node,
     set_lut: Vec<(usize, Client<wire::SetLutRequest, wire::SetLutResponse>)>,
     evaluate: Client<wire::EvaluateRequest, wire::EvaluateResponse>,
+    reset: Client<wire::ResetRequest, wire::ResetResponse>,
     /// How long to wait for any answer before giving up (evaluations are long).
     pub call_timeout: Duration,
 }
@@ -78,7 +79,16 @@ impl GraphClient {
                 qos,
             )
             .map_err(ctx("evaluate client"))?;
-        Ok(GraphClient { _node: node, set_lut, evaluate, call_timeout: Duration::from_secs(600) })
+        let reset = node
+            .create_client(
+                ServiceMapping::Enhanced,
+                &Name::new("/kilobots", "reset").map_err(ctx("service name"))?,
+                &ServiceTypeName::new("kilobot_msgs", "Reset"),
+                reliable(LOCKSTEP_DEPTH),
+                reliable(LOCKSTEP_DEPTH),
+            )
+            .map_err(ctx("reset client"))?;
+        Ok(GraphClient { _node: node, set_lut, evaluate, reset, call_timeout: Duration::from_secs(600) })
     }
 
     /// Loads `genes` into robot `robot`'s controller.
@@ -102,6 +112,13 @@ impl GraphClient {
     /// The robots whose LUT this client sets.
     pub fn lut_robots(&self) -> Vec<usize> {
         self.set_lut.iter().map(|(i, _)| *i).collect()
+    }
+
+    /// Places the robots anew; `scenario` (YAML, may be empty) replaces the lights.
+    pub fn reset(&self, trial_seed: u64, evaluation_index: u64, scenario: &str) -> Result<()> {
+        let req = wire::ResetRequest { trial_seed, evaluation_index, scenario: scenario.to_string() };
+        let resp = call(&self.reset, req, Duration::from_millis(500), Duration::from_secs(60), "reset")?;
+        if resp.success { Ok(()) } else { Err(RosError(format!("reset refused: {}", resp.message))) }
     }
 
     /// Runs one evaluation on the simulator.

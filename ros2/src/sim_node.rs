@@ -200,6 +200,64 @@ impl SimNode {
         Ok(any)
     }
 
+    /// Reset: a new scenario if one is given, then a fresh placement.
+    fn reset_to(&mut self, req: &wire::ResetRequest) -> std::result::Result<(), String> {
+        if !req.scenario.trim().is_empty() {
+            let scenario: kilobot_sim_node::Scenario =
+                serde_yaml::from_str(&req.scenario).map_err(|e| format!("scenario: not a scenario: {e}"))?;
+            self.sim.set_scenario(scenario).map_err(|e| e.to_string())?;
+        }
+        self.last = None;
+        self.sim
+            .reset(EvaluationSeed { trial_seed: req.trial_seed, index: req.evaluation_index })
+            .map_err(|e| e.to_string())
+    }
+
+    /// Free-running demo mode: one tick per `tick_s` of wall-clock time,
+    /// each robot driving with the last command it sent (whatever its tick),
+    /// a new evaluation (next index) after the last tick; reset requests
+    /// are served in between. Runs until `stop` is set.
+    pub fn run_realtime(&mut self, trial_seed: u64, stop: &Arc<AtomicBool>) -> Result<()> {
+        let period = Duration::from_secs_f64(self.sim.config().tick_s);
+        let mut index = 0;
+        self.sim.reset(EvaluationSeed { trial_seed, index }).map_err(ctx("placing the robots"))?;
+        let mut next = Instant::now();
+        while !stop.load(Ordering::Relaxed) {
+            if self.sim.tick() >= self.sim.config().ticks {
+                index += 1;
+                self.sim.reset(EvaluationSeed { trial_seed, index }).map_err(ctx("placing the robots"))?;
+            }
+            if let Some((id, req)) = self.reset.receive_request().map_err(ctx("reading a reset request"))? {
+                let resp = match self.reset_to(&req) {
+                    Ok(()) => wire::ResetResponse { success: true, message: String::new() },
+                    Err(message) => wire::ResetResponse { success: false, message },
+                };
+                self.reset.send_response(id, resp).map_err(ctx("answering reset"))?;
+            }
+            self.publish_state()?;
+            self.publish_readings()?;
+            next += period;
+            let mut events = Events::with_capacity(64);
+            loop {
+                for (i, r) in self.robots.iter().enumerate() {
+                    while let Some((cmd, _)) = r.motor_cmd.take().map_err(ctx("reading motor_cmd"))? {
+                        self.commands[i] = MotorCommand { left: cmd.left, right: cmd.right };
+                    }
+                }
+                let now = Instant::now();
+                if now >= next {
+                    break;
+                }
+                self.poll.poll(&mut events, Some(next - now)).map_err(ctx("waiting for commands"))?;
+            }
+            let commands = std::mem::take(&mut self.commands);
+            self.sim.step(&commands);
+            self.commands = commands;
+            self.tick += 1;
+        }
+        Ok(())
+    }
+
     fn run_evaluation(&mut self, req: &wire::EvaluateRequest) -> wire::EvaluateResponse {
         let fail = |message: String| wire::EvaluateResponse { success: false, message, ..Default::default() };
         if let Err(e) = self.sim.reset(EvaluationSeed { trial_seed: req.trial_seed, index: req.evaluation_index }) {

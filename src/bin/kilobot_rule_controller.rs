@@ -10,8 +10,8 @@
 
 use clap::Parser;
 use kilobot_msgs::{LightReading, MotorCommand, Neighbours};
-use ros2_client::{Context, MessageTypeName, Name, NodeName, NodeOptions, Publisher, QosProfile, Subscription};
 use ros2_client::qos::{Durability, History, WhenFull};
+use ros2_client::{Context, MessageTypeName, Name, NodeName, NodeOptions, Publisher, QosProfile, Subscription};
 use std::process::ExitCode;
 use std::time::Duration;
 
@@ -61,16 +61,24 @@ fn main() -> ExitCode {
         }
     };
     let run = || -> Result<(), String> {
-        let ctx: Context = kilobot_ros::net::context(kilobot_ros::net::Reach::from_env(false)).map_err(|e| e.to_string())?;
+        let ctx: Context =
+            kilobot_ros::net::context(kilobot_ros::net::Reach::from_env(false)).map_err(|e| e.to_string())?;
         let mut node = ctx
-            .new_node(NodeName::new("/", "rule_controller").map_err(|e| e.to_string())?, NodeOptions::new().enable_rosout(false))
+            .new_node(
+                NodeName::new("/", "rule_controller").map_err(|e| e.to_string())?,
+                NodeOptions::new().enable_rosout(false),
+            )
             .map_err(|e| format!("{e:?}"))?;
         let mut all = Vec::new();
         for i in robots {
             let ns = format!("/kilobot_{i}");
             let topic = |node: &mut ros2_client::Node, name: &str, ty: &str| {
-                node.create_topic(&Name::new(&ns, name).expect("valid name"), MessageTypeName::new("kilobot_msgs", ty), &qos())
-                    .map_err(|e| format!("{e:?}"))
+                node.create_topic(
+                    &Name::new(&ns, name).expect("valid name"),
+                    MessageTypeName::new("kilobot_msgs", ty),
+                    &qos(),
+                )
+                .map_err(|e| format!("{e:?}"))
             };
             let t = topic(&mut node, "light", "LightReading")?;
             let light = node.create_subscription(&t, None).map_err(|e| format!("{e:?}"))?;

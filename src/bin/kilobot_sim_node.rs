@@ -17,6 +17,10 @@ struct Args {
     /// The setting whose situation index scores the fitness (default: the experiment's first).
     #[arg(long, short = 's')]
     setting: Option<String>,
+    /// Free-running demo mode: real time (one tick per 0.1 s), each robot
+    /// driving with its last command, evaluations one after the other.
+    #[arg(long)]
+    realtime: bool,
     /// Milliseconds to wait for a robot's command before its motors are zero for that tick.
     #[arg(long, default_value_t = 2000)]
     tick_timeout_ms: u64,
@@ -45,12 +49,17 @@ fn main() -> ExitCode {
     let run = || -> kilobot_ros::Result<()> {
         let ctx = kilobot_ros::net::context(args.graph.reach())?;
         let mut node = kilobot_ros::sim_node::SimNode::new(&ctx, sim, opts)?;
+        let stop = Arc::new(AtomicBool::new(false));
+        if args.realtime {
+            eprintln!("kilobot_sim_node: {} setting {setting}, {} robots, real time", cfg.name, node.robot_count());
+            return node.run_realtime(cfg.seed, &stop);
+        }
         eprintln!(
             "kilobot_sim_node: {} setting {setting}, {} robots; serving /kilobots/evaluate",
             cfg.name,
             node.robot_count()
         );
-        node.spin(&Arc::new(AtomicBool::new(false)))
+        node.spin(&stop)
     };
     match run() {
         Ok(()) => ExitCode::SUCCESS,
