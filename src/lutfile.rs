@@ -64,6 +64,15 @@ pub fn parse(text: &str, origin: &str) -> Result<LutSource, String> {
     }
 }
 
+/// The hand-made positive-phototaxis LUT of SPEC 10 (rows 1-5 stop, rows
+/// 6-10 drive in wide arcs), as shipped in `examples/luts/`.
+pub fn hand_made_phototaxis() -> Vec<f64> {
+    match parse(include_str!("../examples/luts/hand_made_phototaxis.yaml"), "hand_made_phototaxis.yaml") {
+        Ok(LutSource::Single(genes)) => genes,
+        other => unreachable!("the shipped file holds one valid LUT, not {other:?}"),
+    }
+}
+
 /// Reads and parses a LUT file.
 pub fn read(path: &str) -> Result<LutSource, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("--lut: cannot read {path}: {e}"))?;

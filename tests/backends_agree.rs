@@ -12,10 +12,6 @@ const SEEDS: u64 = 6;
 /// Largest allowed difference of the seed-averaged shares between backends.
 const TOLERANCE: f64 = 0.08;
 
-fn hand_made() -> Vec<f64> {
-    (0..GENOME_LEN / 2).flat_map(|row| if row < 5 { [0.0, 0.0] } else { [1.0, 0.9] }).collect()
-}
-
 fn run(backend: PhysicsBackend, luts: &[Vec<f64>], seed: u64) -> EvaluationMetrics {
     let mut cfg = ExperimentConfig::load("exp1a").unwrap();
     cfg.sim.physics.backend = backend;
@@ -49,7 +45,7 @@ fn compare(name: &str, luts_for: &dyn Fn(u64) -> Vec<Vec<f64>>) {
 
 #[test]
 fn hand_made_lut_behaves_the_same_under_both_backends() {
-    compare("hand-made", &|_| vec![hand_made(); 50]);
+    compare("hand-made", &|_| vec![kilobots::lutfile::hand_made_phototaxis(); 50]);
 }
 
 #[test]

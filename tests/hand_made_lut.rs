@@ -8,11 +8,6 @@ use kilobot_sim_node::{EvaluationSeed, PhysicsBackend, Simulation};
 use kilobots::{ExperimentConfig, Setting};
 use rand::{Rng, SeedableRng};
 
-/// Rows 1-5: (0, 0), stop; rows 6-10: (1.0, 0.9), drive in wide arcs.
-pub fn hand_made_genes() -> Vec<f64> {
-    (0..GENOME_LEN / 2).flat_map(|row| if row < 5 { [0.0, 0.0] } else { [1.0, 0.9] }).collect()
-}
-
 fn phototaxis_share(backend: PhysicsBackend, genes_for: impl Fn(usize) -> Vec<f64>, seed: u64) -> f64 {
     let mut cfg = ExperimentConfig::load("exp1a").unwrap();
     cfg.sim.physics.backend = backend;
@@ -36,7 +31,7 @@ fn check(backend: PhysicsBackend) {
     let mut hand = vec![];
     let mut random = vec![];
     for seed in 1..=4u64 {
-        hand.push(phototaxis_share(backend, |_| hand_made_genes(), seed));
+        hand.push(phototaxis_share(backend, |_| kilobots::lutfile::hand_made_phototaxis(), seed));
         let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
         let luts: Vec<Vec<f64>> = (0..50).map(|_| (0..GENOME_LEN).map(|_| rng.random::<f64>()).collect()).collect();
         random.push(phototaxis_share(backend, |i| luts[i].clone(), seed));
