@@ -13,6 +13,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/GenerationStats.msg"
   "msg/Diagnostics.msg"
   "msg/Lights.msg"
+  "msg/Population.msg"
   "srv/SetLut.srv"
   "srv/Reset.srv"
   "srv/Evaluate.srv"

@@ -117,6 +117,11 @@ pub struct EvolveArgs {
     pub transport: String,
     #[command(flatten)]
     pub graph: GraphArgs,
+    /// What goes into the rosbag2 bag OUT/bag: none, stats (GA statistics
+    /// and LUTs of every generation) or final (stats, plus the full traffic
+    /// of each trial's final generation).
+    #[arg(long, default_value = "final")]
+    pub record: crate::record::RecordMode,
     #[command(flatten)]
     pub common: CommonArgs,
 }
@@ -305,7 +310,20 @@ fn evolve(args: EvolveArgs) -> ExitCode {
     };
     match run_and_write(&cfg, &transport, args.common.quiet, &out) {
         Ok(results) => {
+            if let Err(e) = crate::record::record(&out, &cfg, &results, &args.record) {
+                eprintln!("error: writing the bag into {}/bag: {e}", out.display());
+                return ExitCode::FAILURE;
+            }
             if !args.common.quiet {
+                if args.record != crate::record::RecordMode::None {
+                    let size = std::fs::metadata(out.join("bag/bag_0.mcap")).map(|m| m.len()).unwrap_or(0);
+                    eprintln!(
+                        "recorded {}/bag ({:.1} MB, --record {:?})",
+                        out.display(),
+                        size as f64 / 1e6,
+                        args.record
+                    );
+                }
                 summary(&results);
             }
             ExitCode::SUCCESS

@@ -105,6 +105,10 @@ pub struct TrialResult {
     pub generations: Vec<GenerationRecord>,
     /// The last evaluated population, with the fitness it scored.
     pub final_population: Vec<Individual>,
+    /// Every generation's population and fitness, for recording; not
+    /// written to populations/ (empty when read back).
+    #[serde(skip)]
+    pub history: Vec<Vec<Individual>>,
 }
 
 /// One genome and the fitness it scored.
@@ -153,6 +157,21 @@ impl Evaluator {
         seed: EvaluationSeed,
         mut observe: impl FnMut(&Simulation),
     ) -> Result<EvaluationOutcome, EvolveError> {
+        let outcome = self.evaluate_traced(population, seed, |sim, _, _| observe(sim), |_| {})?;
+        observe(&self.sim);
+        Ok(outcome)
+    }
+
+    /// As [`Evaluator::evaluate`], calling `on_tick(sim, readings, commands)`
+    /// every tick, after the controllers answered and before the step, and
+    /// `on_end(sim)` after the last tick.
+    pub fn evaluate_traced(
+        &mut self,
+        population: &[Genome],
+        seed: EvaluationSeed,
+        mut on_tick: impl FnMut(&Simulation, &[kilobot_controller_node::Sensors], &[kilobot_controller_node::MotorCommand]),
+        mut on_end: impl FnMut(&Simulation),
+    ) -> Result<EvaluationOutcome, EvolveError> {
         use kilobot_controller_node::{Controller, MotorCommand};
         self.controllers.clear();
         for (index, genes) in population.iter().enumerate() {
@@ -161,15 +180,17 @@ impl Evaluator {
         }
         self.sim.reset(seed)?;
         let mut commands = vec![MotorCommand::STOP; population.len()];
+        let mut sensors = Vec::with_capacity(population.len());
         while self.sim.tick() < self.sim.config().ticks {
-            observe(&self.sim);
-            let sensors = self.sim.sense();
-            for ((c, s), cmd) in self.controllers.iter_mut().zip(sensors).zip(commands.iter_mut()) {
+            sensors.clear();
+            sensors.extend_from_slice(self.sim.sense());
+            for ((c, s), cmd) in self.controllers.iter_mut().zip(&sensors).zip(commands.iter_mut()) {
                 *cmd = c.step(s);
             }
+            on_tick(&self.sim, &sensors, &commands);
             self.sim.step(&commands);
         }
-        observe(&self.sim);
+        on_end(&self.sim);
         Ok(self.sim.outcome())
     }
 
@@ -336,6 +357,7 @@ fn run_trial_scored(
     let seed = trial_seed(cfg.seed, trial);
     let mut ga = Ga::new(cfg.ga_params(setting.mutation), stream_seed(seed, Stream::Ga, 0))?;
     let mut generations = Vec::with_capacity(cfg.generations);
+    let mut history = Vec::with_capacity(cfg.generations);
     let mut last_fitness = Vec::new();
     for generation in 0..cfg.generations {
         if generation > 0 {
@@ -359,6 +381,9 @@ fn run_trial_scored(
         };
         on_generation(&record);
         generations.push(record);
+        history.push(
+            population.iter().zip(&score.fitness).map(|(g, &f)| Individual { genes: g.clone(), fitness: f }).collect(),
+        );
         last_fitness = score.fitness;
     }
     let final_population = ga
@@ -367,7 +392,7 @@ fn run_trial_scored(
         .zip(&last_fitness)
         .map(|(genes, &fitness)| Individual { genes: genes.clone(), fitness })
         .collect();
-    Ok(TrialResult { setting: setting.to_string(), trial, trial_seed: seed, generations, final_population })
+    Ok(TrialResult { setting: setting.to_string(), trial, trial_seed: seed, generations, final_population, history })
 }
 
 /// Hears about progress while trials run on several threads.

@@ -4,6 +4,7 @@
 //! (`kilobot_controller_node`) and the simulation core (`kilobot_sim_node`)
 //! wired together in one process, plus the presets, the outputs and the CLI.
 
+pub mod bag;
 pub mod cli;
 pub mod compare;
 pub mod evolve;
@@ -11,6 +12,7 @@ pub mod experiment;
 pub mod lutfile;
 pub mod output;
 pub mod plot;
+pub mod record;
 pub mod report;
 pub mod ros;
 pub mod setting;

@@ -60,7 +60,7 @@ impl EvaluationBackend for RosBackend {
     }
 }
 
-fn generation_stats(g: &crate::evolve::GenerationRecord) -> kilobot_msgs::GenerationStats {
+pub fn generation_stats(g: &crate::evolve::GenerationRecord) -> kilobot_msgs::GenerationStats {
     kilobot_msgs::GenerationStats {
         setting: g.setting.clone(),
         trial: g.trial as u32,

@@ -31,6 +31,7 @@ fn kilobot_msgs_match_their_msg_and_srv_files() {
     check(GenerationStats::ROS_TYPE, GenerationStats::FIELDS, &ours("msg/GenerationStats.msg"));
     check(Diagnostics::ROS_TYPE, Diagnostics::FIELDS, &ours("msg/Diagnostics.msg"));
     check(Lights::ROS_TYPE, Lights::FIELDS, &ours("msg/Lights.msg"));
+    check(Population::ROS_TYPE, Population::FIELDS, &ours("msg/Population.msg"));
     let (req, resp) = srv("srv/SetLut.srv");
     check(SetLutRequest::ROS_TYPE, SetLutRequest::FIELDS, &req);
     check(SetLutResponse::ROS_TYPE, SetLutResponse::FIELDS, &resp);
@@ -85,4 +86,30 @@ fn sim_time_of_a_tick() {
     assert_eq!(Time::of_tick(0, 0.1), Time { sec: 0, nanosec: 0 });
     assert_eq!(Time::of_tick(25, 0.1), Time { sec: 2, nanosec: 500_000_000 });
     assert_eq!(Time::of_tick(50_000, 0.1), Time { sec: 5000, nanosec: 0 });
+}
+
+#[test]
+fn schemas_carry_every_dependency_once() {
+    use kilobot_msgs::definitions::ros2msg_schema;
+    let s = ros2msg_schema("visualization_msgs/msg/MarkerArray").unwrap();
+    for dep in [
+        "visualization_msgs/msg/Marker",
+        "std_msgs/msg/Header",
+        "builtin_interfaces/msg/Time",
+        "geometry_msgs/msg/Pose",
+        "geometry_msgs/msg/Point",
+        "geometry_msgs/msg/Quaternion",
+        "geometry_msgs/msg/Vector3",
+        "std_msgs/msg/ColorRGBA",
+        "builtin_interfaces/msg/Duration",
+        "sensor_msgs/msg/CompressedImage",
+        "visualization_msgs/msg/UVCoordinate",
+        "visualization_msgs/msg/MeshFile",
+    ] {
+        assert_eq!(s.matches(&format!("MSG: {dep}\n")).count(), 1, "{dep} in:\n{s}");
+    }
+    assert!(s.starts_with("Marker[] markers\n"));
+    let light = ros2msg_schema("kilobot_msgs/msg/LightReading").unwrap();
+    assert!(!light.contains("MSG:"), "primitives need no dependencies");
+    assert!(ros2msg_schema("rosgraph_msgs/msg/Clock").unwrap().contains("MSG: builtin_interfaces/msg/Time\nint32 sec"));
 }

@@ -26,6 +26,66 @@ pub const STANDARD: &[(&str, &str)] = &[
     ("visualization_msgs/msg/MarkerArray", "Marker[] markers\n"),
 ];
 
+/// Our own definitions, from this package's `msg/` folder.
+pub const OURS: &[(&str, &str)] = &[
+    ("kilobot_msgs/msg/LightReading", include_str!("../msg/LightReading.msg")),
+    ("kilobot_msgs/msg/Neighbours", include_str!("../msg/Neighbours.msg")),
+    ("kilobot_msgs/msg/MotorCommand", include_str!("../msg/MotorCommand.msg")),
+    ("kilobot_msgs/msg/GenerationStats", include_str!("../msg/GenerationStats.msg")),
+    ("kilobot_msgs/msg/Diagnostics", include_str!("../msg/Diagnostics.msg")),
+    ("kilobot_msgs/msg/Lights", include_str!("../msg/Lights.msg")),
+    ("kilobot_msgs/msg/Population", include_str!("../msg/Population.msg")),
+];
+
+const PRIMITIVES: [&str; 17] = [
+    "bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16", "int32", "uint32", "int64",
+    "uint64", "string", "wstring", "time", "duration",
+];
+
+/// The definition text of `ros_type` (`pkg/msg/Type`), ours or standard.
+pub fn text(ros_type: &str) -> Option<&'static str> {
+    OURS.iter().chain(STANDARD).find(|(n, _)| *n == ros_type).map(|(_, t)| *t)
+}
+
+/// `pkg/msg/Type` of a field type written inside package `pkg`
+/// (`Point`, `geometry_msgs/Point`, `Marker[]`), or None for a primitive.
+fn resolve(field_type: &str, pkg: &str) -> Option<String> {
+    let base = field_type.split('[').next().unwrap_or(field_type);
+    let base = base.split("<=").next().unwrap_or(base);
+    if PRIMITIVES.contains(&base) {
+        return None;
+    }
+    Some(match base.split_once('/') {
+        Some((p, t)) => format!("{p}/msg/{}", t.trim_start_matches("msg/")),
+        None => format!("{pkg}/msg/{base}"),
+    })
+}
+
+/// The `ros2msg` schema of `ros_type` as rosbag2 writes it: its own text,
+/// then every type it depends on, each after a line of 80 `=` and
+/// `MSG: pkg/msg/Type`. None if a definition is missing.
+pub fn ros2msg_schema(ros_type: &str) -> Option<String> {
+    let mut out = text(ros_type)?.trim_end().to_string();
+    out.push('\n');
+    let mut seen = vec![ros_type.to_string()];
+    let mut queue = vec![ros_type.to_string()];
+    while let Some(t) = queue.pop() {
+        let pkg = t.split('/').next().unwrap_or("").to_string();
+        for (_, ty) in fields(text(&t)?) {
+            if let Some(dep) = resolve(&ty, &pkg)
+                && !seen.contains(&dep)
+            {
+                let body = text(&dep)?;
+                out.push_str(&"=".repeat(80));
+                out.push_str(&format!("\nMSG: {dep}\n{}\n", body.trim_end()));
+                seen.push(dep.clone());
+                queue.push(dep);
+            }
+        }
+    }
+    Some(out)
+}
+
 /// The fields of a definition text: (name, type) per line, skipping
 /// comments, blank lines and constants (`TYPE NAME=VALUE`); a default value
 /// after the name (`float64 w 1`) is dropped.

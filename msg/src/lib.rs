@@ -173,6 +173,17 @@ wire!(
     Lights = "kilobot_msgs/msg/Lights" { tick: u64 = "uint64", positions: Vec<Point> = "geometry_msgs/Point[]", on: Vec<bool> = "bool[]" }
 );
 wire!(
+    /// kilobot_msgs/msg/Population, on /ga/population.
+    Population = "kilobot_msgs/msg/Population" {
+        setting: String = "string",
+        trial: u32 = "uint32",
+        generation: u32 = "uint32",
+        genome_len: u32 = "uint32",
+        genes: Vec<f64> = "float64[]",
+        fitness: Vec<f64> = "float64[]",
+    }
+);
+wire!(
     /// kilobot_msgs/srv/SetLut request.
     SetLutRequest = "kilobot_msgs/srv/SetLut_Request" { genes: Vec<f64> = "float64[]" }
 );

@@ -24,6 +24,7 @@ pub mod controller_node;
 pub mod net;
 pub mod qos;
 pub mod sim_node;
+pub mod state;
 
 /// Anything that went wrong talking ROS 2, as a sentence.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -2,10 +2,11 @@
 //! stepping in lockstep with the controllers.
 
 use crate::qos::{LOCKSTEP_DEPTH, STREAM_DEPTH, latched, reliable};
+use crate::state;
 use crate::{Result, RosError, ctx};
 use kilobot_controller_node::MotorCommand;
 use kilobot_msgs as wire;
-use kilobot_sim_node::{EvaluationSeed, Simulation, cluster_labels};
+use kilobot_sim_node::{EvaluationSeed, Simulation};
 use ros2_client::{
     Context, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher, Server, ServiceMapping, ServiceTypeName,
     Subscription,
@@ -142,7 +143,7 @@ impl SimNode {
             )
             .map_err(ctx("evaluate service"))?;
         let n = sim.robot_count();
-        arena.publish(arena_markers(sim.config().arena.size_m)).map_err(ctx("publishing the arena"))?;
+        arena.publish(state::arena(sim.config().arena.size_m)).map_err(ctx("publishing the arena"))?;
         Ok(SimNode {
             _arena: arena,
             _node: node,
@@ -304,21 +305,11 @@ impl SimNode {
         let tick_s = self.sim.config().tick_s;
         let stamp = wire::Time::of_tick(self.tick, tick_s);
         self.clock.publish(wire::Clock { clock: stamp.clone() }).map_err(ctx("publishing /clock"))?;
-        let header = wire::Header { stamp, frame_id: "arena".into() };
-        let poses = self.sim.poses().iter().map(|p| pose(p.x, p.y, 0.0, p.theta)).collect();
-        self.poses.publish(wire::PoseArray { header: header.clone(), poses }).map_err(ctx("publishing poses"))?;
-        let height = self.sim.config().light.height_m;
-        let lights = self.sim.lights();
-        self.lights
-            .publish(wire::Lights {
-                tick: self.tick,
-                positions: lights.iter().map(|l| wire::Point { x: l.x, y: l.y, z: height }).collect(),
-                on: lights.iter().map(|l| l.on).collect(),
-            })
-            .map_err(ctx("publishing lights"))?;
+        let header = state::header(stamp);
+        self.poses.publish(state::poses(&self.sim, &header)).map_err(ctx("publishing poses"))?;
+        self.lights.publish(state::lights(&self.sim, self.tick)).map_err(ctx("publishing lights"))?;
         if self.tick % self.opts.markers_every == 0 {
-            let m = self.robot_markers(&header);
-            self.markers.publish(m).map_err(ctx("publishing markers"))?;
+            self.markers.publish(state::markers(&self.sim, &header)).map_err(ctx("publishing markers"))?;
         }
         Ok(())
     }
@@ -376,88 +367,7 @@ impl SimNode {
         Ok(())
     }
 
-    fn robot_markers(&self, header: &wire::Header) -> wire::MarkerArray {
-        let cfg = self.sim.config();
-        let labels = cluster_labels(self.sim.poses(), 0.1, cfg.arena.size_m);
-        let mut markers: Vec<wire::Marker> = self
-            .sim
-            .poses()
-            .iter()
-            .zip(&labels)
-            .enumerate()
-            .map(|(i, (p, &c))| wire::Marker {
-                header: header.clone(),
-                ns: "robots".into(),
-                id: i as i32,
-                r#type: wire::Marker::CYLINDER,
-                action: wire::Marker::ADD,
-                pose: pose(p.x, p.y, 0.01, p.theta),
-                scale: wire::Vector3 { x: 2.0 * cfg.robots.radius_m, y: 2.0 * cfg.robots.radius_m, z: 0.02 },
-                color: palette(c),
-                ..Default::default()
-            })
-            .collect();
-        for (i, l) in self.sim.lights().iter().enumerate() {
-            markers.push(wire::Marker {
-                header: header.clone(),
-                ns: "lights".into(),
-                id: i as i32,
-                r#type: wire::Marker::SPHERE,
-                action: wire::Marker::ADD,
-                pose: pose(l.x, l.y, cfg.light.height_m, 0.0),
-                scale: wire::Vector3 { x: 0.04, y: 0.04, z: 0.04 },
-                color: if l.on {
-                    wire::ColorRGBA { r: 1.0, g: 0.8, b: 0.0, a: 1.0 }
-                } else {
-                    wire::ColorRGBA { r: 0.4, g: 0.4, b: 0.4, a: 1.0 }
-                },
-                ..Default::default()
-            });
-        }
-        wire::MarkerArray { markers }
-    }
-
     pub fn robot_count(&self) -> usize {
         self.robots.len()
     }
-}
-
-/// The walls as one closed line strip, for RViz and Foxglove.
-fn arena_markers(size_m: f64) -> wire::MarkerArray {
-    {
-        let h = size_m / 2.0;
-        let corner = |x: f64, y: f64| wire::Point { x, y, z: 0.0 };
-        wire::MarkerArray {
-            markers: vec![wire::Marker {
-                header: wire::Header { stamp: wire::Time::default(), frame_id: "arena".into() },
-                ns: "arena".into(),
-                id: 0,
-                r#type: wire::Marker::LINE_STRIP,
-                action: wire::Marker::ADD,
-                pose: pose(0.0, 0.0, 0.0, 0.0),
-                scale: wire::Vector3 { x: 0.01, y: 0.0, z: 0.0 },
-                color: wire::ColorRGBA { r: 0.2, g: 0.2, b: 0.2, a: 1.0 },
-                points: vec![corner(-h, -h), corner(h, -h), corner(h, h), corner(-h, h), corner(-h, -h)],
-                ..Default::default()
-            }],
-        }
-    }
-}
-
-fn pose(x: f64, y: f64, z: f64, theta: f64) -> wire::Pose {
-    let (s, c) = (theta / 2.0).sin_cos();
-    wire::Pose { position: wire::Point { x, y, z }, orientation: wire::Quaternion { x: 0.0, y: 0.0, z: s, w: c } }
-}
-
-fn palette(cluster: usize) -> wire::ColorRGBA {
-    const C: [(f32, f32, f32); 6] = [
-        (0.12, 0.47, 0.71),
-        (1.0, 0.5, 0.05),
-        (0.17, 0.63, 0.17),
-        (0.84, 0.15, 0.16),
-        (0.58, 0.4, 0.74),
-        (0.55, 0.34, 0.29),
-    ];
-    let (r, g, b) = C[cluster % C.len()];
-    wire::ColorRGBA { r, g, b, a: 1.0 }
 }

@@ -1,0 +1,133 @@
+//! Writing rosbag2 bags: `DIR/bag/metadata.yaml` (version 9) and
+//! `DIR/bag/bag_0.mcap` (profile `ros2`, `ros2msg` schemas with their
+//! dependencies appended as rosbag2 does, `cdr` messages, zstd chunks), so
+//! that `ros2 bag`, Foxglove, rosbags and the mcap readers open them.
+
+use kilobot_msgs::definitions::ros2msg_schema;
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::{self, BufWriter};
+use std::path::{Path, PathBuf};
+
+/// CDR encapsulation header: CDR, little endian, no options.
+const CDR_LE: [u8; 4] = [0, 1, 0, 0];
+
+fn err(e: impl std::fmt::Display) -> io::Error {
+    io::Error::other(e.to_string())
+}
+
+struct Channel {
+    id: u16,
+    ros_type: String,
+    count: u64,
+}
+
+/// An open bag. Write messages with [`Bag::write`], then [`Bag::finish`].
+pub struct Bag {
+    dir: PathBuf,
+    writer: mcap::Writer<BufWriter<File>>,
+    schemas: BTreeMap<String, u16>,
+    channels: BTreeMap<String, Channel>,
+    sequence: u32,
+    first_ns: Option<u64>,
+    last_ns: u64,
+}
+
+impl Bag {
+    /// Creates `dir` (the bag folder, e.g. `results/exp1a/bag`) and its MCAP
+    /// file; `config_yaml` goes into the file as metadata `kilobots_config`.
+    pub fn create(dir: &Path, config_yaml: &str) -> io::Result<Bag> {
+        std::fs::create_dir_all(dir)?;
+        let file = BufWriter::new(File::create(dir.join("bag_0.mcap"))?);
+        let opts = mcap::WriteOptions::new()
+            .profile("ros2")
+            .library("kilobots")
+            .compression(Some(mcap::Compression::Zstd))
+            .chunk_size(Some(1 << 20));
+        let mut writer = opts.create(file).map_err(err)?;
+        let metadata = mcap::records::Metadata {
+            name: "kilobots_config".into(),
+            metadata: BTreeMap::from([("config.yaml".to_string(), config_yaml.to_string())]),
+        };
+        writer.write_metadata(&metadata).map_err(err)?;
+        Ok(Bag {
+            dir: dir.to_path_buf(),
+            writer,
+            schemas: BTreeMap::new(),
+            channels: BTreeMap::new(),
+            sequence: 0,
+            first_ns: None,
+            last_ns: 0,
+        })
+    }
+
+    fn channel(&mut self, topic: &str, ros_type: &str) -> io::Result<u16> {
+        if let Some(c) = self.channels.get(topic) {
+            return Ok(c.id);
+        }
+        let schema = match self.schemas.get(ros_type) {
+            Some(&id) => id,
+            None => {
+                let text = ros2msg_schema(ros_type).ok_or_else(|| err(format!("no definition of {ros_type}")))?;
+                let id = self.writer.add_schema(ros_type, "ros2msg", text.as_bytes()).map_err(err)?;
+                self.schemas.insert(ros_type.to_string(), id);
+                id
+            }
+        };
+        let id = self.writer.add_channel(schema, topic, "cdr", &BTreeMap::new()).map_err(err)?;
+        self.channels.insert(topic.to_string(), Channel { id, ros_type: ros_type.to_string(), count: 0 });
+        Ok(id)
+    }
+
+    /// Writes `msg` (of ROS type `ros_type`, e.g. `rosgraph_msgs/msg/Clock`) on `topic` at `time_ns`.
+    pub fn write<T: Serialize>(&mut self, topic: &str, ros_type: &str, time_ns: u64, msg: &T) -> io::Result<()> {
+        let channel_id = self.channel(topic, ros_type)?;
+        let mut data = CDR_LE.to_vec();
+        data.extend(cdr_encoding::to_vec::<T, byteorder::LittleEndian>(msg).map_err(err)?);
+        let header = mcap::records::MessageHeader {
+            channel_id,
+            sequence: self.sequence,
+            log_time: time_ns,
+            publish_time: time_ns,
+        };
+        self.writer.write_to_known_channel(&header, &data).map_err(err)?;
+        self.sequence = self.sequence.wrapping_add(1);
+        self.first_ns = Some(self.first_ns.map_or(time_ns, |f| f.min(time_ns)));
+        self.last_ns = self.last_ns.max(time_ns);
+        if let Some(c) = self.channels.get_mut(topic) {
+            c.count += 1;
+        }
+        Ok(())
+    }
+
+    /// Messages written so far.
+    pub fn message_count(&self) -> u64 {
+        self.channels.values().map(|c| c.count).sum()
+    }
+
+    /// Writes the MCAP summary and `metadata.yaml`.
+    pub fn finish(mut self) -> io::Result<()> {
+        self.writer.finish().map_err(err)?;
+        let start = self.first_ns.unwrap_or(0);
+        let mut y = String::new();
+        y.push_str("rosbag2_bagfile_information:\n  version: 9\n  storage_identifier: mcap\n");
+        y.push_str(&format!("  duration:\n    nanoseconds: {}\n", self.last_ns.saturating_sub(start)));
+        y.push_str(&format!("  starting_time:\n    nanoseconds_since_epoch: {start}\n"));
+        y.push_str(&format!("  message_count: {}\n  topics_with_message_count:\n", self.message_count()));
+        for (topic, c) in &self.channels {
+            y.push_str(&format!(
+                "    - topic_metadata:\n        name: {topic}\n        type: {}\n        serialization_format: cdr\n        offered_qos_profiles: []\n        type_description_hash: \"\"\n      message_count: {}\n",
+                c.ros_type, c.count
+            ));
+        }
+        y.push_str("  compression_format: \"\"\n  compression_mode: \"\"\n  relative_file_paths:\n    - bag_0.mcap\n  files:\n    - path: bag_0.mcap\n");
+        y.push_str(&format!(
+            "      starting_time:\n        nanoseconds_since_epoch: {start}\n      duration:\n        nanoseconds: {}\n      message_count: {}\n",
+            self.last_ns.saturating_sub(start),
+            self.message_count()
+        ));
+        y.push_str("  custom_data: {}\n  ros_distro: jazzy\n");
+        std::fs::write(self.dir.join("metadata.yaml"), y)
+    }
+}

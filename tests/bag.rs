@@ -1,0 +1,71 @@
+//! Every run records a rosbag2 bag that ROS 2 tools read: the Python
+//! readers rosbags (AnyReader) and mcap-ros2-support decode every message of
+//! every topic from the definitions stored in the file alone, and the counts
+//! match metadata.yaml (tests/read_bag.py, installed by .ci/run). The bag is
+//! deterministic like the rest of the run, and `--record` chooses what goes in.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn evolve(out: &Path, record: &str) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_kilobots"))
+        .args(["evolve", "exp2a", "--setting", "NDM", "--trials", "2", "--generations", "2", "--ticks", "200"])
+        .args(["--robots", "10", "--seed", "4", "-q", "--record", record, "--out", out.to_str().unwrap()])
+        .output()
+        .expect("kilobots runs")
+}
+
+fn read_with_python(bag: &Path) -> serde_json::Value {
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/read_bag.py");
+    let o = Command::new("python3").arg(script).arg(bag).output().expect(
+        "python3 runs (the bag test needs python3 with rosbags, mcap and mcap-ros2-support: .ci/run installs them)",
+    );
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "the Python readers failed:\n{stdout}\n{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_str(&stdout).unwrap()
+}
+
+#[test]
+fn a_recorded_bag_is_read_whole_by_rosbags_and_mcap_ros2() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let o = evolve(&out, "final");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary = read_with_python(&out.join("bag"));
+    let stated = &summary["stated"];
+    // Full traffic of each trial's final generation: 200 ticks x 2 trials.
+    assert_eq!(stated["/clock"], 400);
+    assert_eq!(stated["/kilobot_9/motor_cmd"], 400);
+    assert_eq!(stated["/kilobots/markers"], 2 * 20);
+    // GA statistics and LUTs of every generation of every trial.
+    assert_eq!(stated["/ga/generation"], 4);
+    assert_eq!(stated["/ga/population"], 4);
+    assert_eq!(stated["/kilobots/arena"], 1);
+    assert_eq!(stated.as_object().unwrap().len(), 3 * 10 + 7, "per-robot topics plus 7 others");
+    assert_eq!(summary["rosbags"], summary["stated"]);
+    assert_eq!(summary["mcap_ros2"], summary["stated"]);
+    assert_eq!(summary["types"]["/kilobots/markers"], "visualization_msgs__msg__MarkerArray");
+
+    // The same run writes the same bag, byte for byte.
+    let again = dir.path().join("again");
+    assert!(evolve(&again, "final").status.success());
+    let read = |p: &Path| std::fs::read(p.join("bag/bag_0.mcap")).unwrap();
+    assert!(read(&out) == read(&again), "the bag of the same run differs");
+}
+
+#[test]
+fn record_modes_choose_what_goes_in() {
+    let dir = tempfile::tempdir().unwrap();
+    let none = dir.path().join("none");
+    assert!(evolve(&none, "none").status.success());
+    assert!(!none.join("bag").exists());
+    let stats = dir.path().join("stats");
+    assert!(evolve(&stats, "stats").status.success());
+    let summary = read_with_python(&stats.join("bag"));
+    let topics: Vec<&String> = summary["stated"].as_object().unwrap().keys().collect();
+    assert_eq!(topics, ["/ga/generation", "/ga/population", "/kilobots/arena"]);
+    let bad = evolve(&dir.path().join("bad"), "everything");
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("unknown record mode 'everything'"));
+    assert!(!dir.path().join("bad").exists());
+}
