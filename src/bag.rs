@@ -131,3 +131,47 @@ impl Bag {
         std::fs::write(self.dir.join("metadata.yaml"), y)
     }
 }
+
+/// What `kilobots inspect` shows of a bag.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BagInfo {
+    /// (topic, ROS type, message count), sorted by topic.
+    pub topics: Vec<(String, String, u64)>,
+    pub message_count: u64,
+    pub start_ns: u64,
+    pub end_ns: u64,
+    /// The resolved config stored in the bag, if any.
+    pub config: Option<String>,
+}
+
+/// Reads a bag's summary: a bag folder (with `bag_0.mcap`) or an `.mcap` file.
+pub fn inspect(path: &Path) -> Result<BagInfo, String> {
+    let file = if path.is_dir() { path.join("bag_0.mcap") } else { path.to_path_buf() };
+    let bytes = std::fs::read(&file).map_err(|e| format!("cannot read {}: {e}", file.display()))?;
+    let summary = mcap::Summary::read(&bytes)
+        .map_err(|e| format!("{}: not a readable MCAP file ({e}); it may have been cut short", file.display()))?
+        .ok_or_else(|| format!("{}: no summary section; the recording was cut short", file.display()))?;
+    let stats = summary.stats.clone().ok_or_else(|| format!("{}: no statistics record", file.display()))?;
+    let mut topics: Vec<(String, String, u64)> = summary
+        .channels
+        .values()
+        .map(|c| {
+            let ty = c.schema.as_ref().map_or(String::new(), |s| s.name.clone());
+            (c.topic.clone(), ty, stats.channel_message_counts.get(&c.id).copied().unwrap_or(0))
+        })
+        .collect();
+    topics.sort();
+    let config = summary
+        .metadata_indexes
+        .iter()
+        .filter(|m| m.name == "kilobots_config")
+        .find_map(|m| mcap::read::metadata(&bytes, m).ok())
+        .and_then(|m| m.metadata.get("config.yaml").cloned());
+    Ok(BagInfo {
+        topics,
+        message_count: stats.message_count,
+        start_ns: stats.message_start_time,
+        end_ns: stats.message_end_time,
+        config,
+    })
+}

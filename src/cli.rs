@@ -48,6 +48,14 @@ pub enum Command {
         #[arg(required = true)]
         runs: Vec<String>,
     },
+    /// Print a bag's topics, types, message counts, duration and config.
+    Inspect {
+        /// A bag folder (OUT/bag) or its .mcap file.
+        bag: PathBuf,
+        /// Also print the resolved config stored in the bag.
+        #[arg(long)]
+        config: bool,
+    },
     /// List the presets and the parameter settings.
     Presets,
 }
@@ -224,6 +232,7 @@ pub fn main() -> ExitCode {
         Command::Reproduce(args) => reproduce(args),
         Command::Plot { dir } => plot(&dir),
         Command::Evaluate(args) => evaluate(args),
+        Command::Inspect { bag, config } => inspect(&bag, config),
         Command::Compare { out, runs } => compare(&out, &runs),
     }
 }
@@ -564,6 +573,32 @@ fn compare(out: &Path, specs: &[String]) -> ExitCode {
         return ExitCode::FAILURE;
     }
     eprintln!("wrote {}/comparison.png, comparison.svg, compare.md", out.display());
+    ExitCode::SUCCESS
+}
+
+fn inspect(bag: &Path, show_config: bool) -> ExitCode {
+    let info = match crate::bag::inspect(bag) {
+        Ok(i) => i,
+        Err(e) => return fail(e),
+    };
+    let secs = info.end_ns.saturating_sub(info.start_ns) as f64 / 1e9;
+    println!("bag: {}", bag.display());
+    println!(
+        "messages: {}  topics: {}  sim time: {:.1} s to {:.1} s ({secs:.1} s)",
+        info.message_count,
+        info.topics.len(),
+        info.start_ns as f64 / 1e9,
+        info.end_ns as f64 / 1e9
+    );
+    let width = info.topics.iter().map(|t| t.0.len()).max().unwrap_or(5);
+    for (topic, ty, n) in &info.topics {
+        println!("  {topic:width$}  {n:>9}  {ty}");
+    }
+    match (&info.config, show_config) {
+        (Some(c), true) => println!("config:\n{c}"),
+        (Some(c), false) => println!("config: {} lines stored (--config prints it)", c.lines().count()),
+        (None, _) => println!("config: none stored"),
+    }
     ExitCode::SUCCESS
 }
 

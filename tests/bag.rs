@@ -69,3 +69,29 @@ fn record_modes_choose_what_goes_in() {
     assert!(String::from_utf8_lossy(&bad.stderr).contains("unknown record mode 'everything'"));
     assert!(!dir.path().join("bad").exists());
 }
+
+#[test]
+fn inspect_prints_topics_counts_duration_and_config() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    assert!(evolve(&out, "final").status.success());
+    let o = Command::new(env!("CARGO_BIN_EXE_kilobots"))
+        .args(["inspect", out.join("bag").to_str().unwrap(), "--config"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("topics: 37"), "{text}");
+    assert!(
+        text.lines().any(|l| l.contains("/clock") && l.contains("400") && l.contains("rosgraph_msgs/msg/Clock")),
+        "{text}"
+    );
+    assert!(text.contains("name: exp2a") && text.contains("kind: two_corners_one_off"), "the config is stored: {text}");
+    // A cut-short file is an error with a reason, not a panic.
+    let bytes = std::fs::read(out.join("bag/bag_0.mcap")).unwrap();
+    let cut = dir.path().join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_kilobots")).args(["inspect", cut.to_str().unwrap()]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("cut short"), "{}", String::from_utf8_lossy(&o.stderr));
+}
