@@ -175,3 +175,22 @@ pub fn inspect(path: &Path) -> Result<BagInfo, String> {
         config,
     })
 }
+
+/// Decodes a CDR message (with its 4-byte encapsulation header) of a bag.
+pub fn decode<T: serde::de::DeserializeOwned>(data: &[u8]) -> Result<T, String> {
+    if data.len() < 4 {
+        return Err("a CDR message needs its 4-byte header".into());
+    }
+    let (msg, _) = match data[1] {
+        1 => cdr_encoding::from_bytes::<T, byteorder::LittleEndian>(&data[4..]),
+        _ => cdr_encoding::from_bytes::<T, byteorder::BigEndian>(&data[4..]),
+    }
+    .map_err(|e| format!("undecodable CDR: {e}"))?;
+    Ok(msg)
+}
+
+/// Reads the `.mcap` file of a bag folder (or the file itself).
+pub fn read_mcap(path: &Path) -> Result<Vec<u8>, String> {
+    let file = if path.is_dir() { path.join("bag_0.mcap") } else { path.to_path_buf() };
+    std::fs::read(&file).map_err(|e| format!("cannot read {}: {e}", file.display()))
+}

@@ -56,6 +56,18 @@ pub enum Command {
         #[arg(long)]
         config: bool,
     },
+    /// Replay a recorded bag: `--render OUT.gif` draws the arena, robots,
+    /// headings and lights from the recorded poses.
+    Replay {
+        /// A bag folder (OUT/bag) or its .mcap file.
+        bag: PathBuf,
+        /// Write an animated GIF.
+        #[arg(long)]
+        render: PathBuf,
+        /// Draw every this many recorded ticks.
+        #[arg(long, default_value_t = 50)]
+        every: usize,
+    },
     /// List the presets and the parameter settings.
     Presets,
 }
@@ -233,6 +245,21 @@ pub fn main() -> ExitCode {
         Command::Plot { dir } => plot(&dir),
         Command::Evaluate(args) => evaluate(args),
         Command::Inspect { bag, config } => inspect(&bag, config),
+        Command::Replay { bag, render, every } => {
+            if render.extension().is_none_or(|e| e != "gif") {
+                return fail(format!("--render: {} must end in .gif", render.display()));
+            }
+            if every == 0 {
+                return fail("--every: must be at least 1");
+            }
+            match crate::replay::render(&bag, &render, every) {
+                Ok(n) => {
+                    eprintln!("wrote {} ({n} frames)", render.display());
+                    ExitCode::SUCCESS
+                }
+                Err(e) => fail(e),
+            }
+        }
         Command::Compare { out, runs } => compare(&out, &runs),
     }
 }

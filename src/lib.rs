@@ -13,6 +13,7 @@ pub mod lutfile;
 pub mod output;
 pub mod plot;
 pub mod record;
+pub mod replay;
 pub mod report;
 pub mod ros;
 pub mod setting;

@@ -95,3 +95,48 @@ fn inspect_prints_topics_counts_duration_and_config() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("cut short"), "{}", String::from_utf8_lossy(&o.stderr));
 }
+
+#[test]
+fn replay_renders_the_recorded_poses_which_are_the_simulated_ones() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let o = Command::new(env!("CARGO_BIN_EXE_kilobots"))
+        .args([
+            "evolve",
+            "exp2a",
+            "--setting",
+            "N",
+            "--trials",
+            "1",
+            "--generations",
+            "2",
+            "--ticks",
+            "2500",
+            "--robots",
+            "12",
+        ])
+        .args(["-q", "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (cfg, frames) = kilobots::replay::frames(&out.join("bag"), 1).unwrap();
+    assert_eq!(frames.len(), 2500, "poses of every tick of the final generation");
+    // The recorded swarm at tick 2000 of the final generation is the one the
+    // snapshot (an independent re-run from the seed) draws.
+    let (_, results) = kilobots::output::read_run(&out).unwrap();
+    let snaps = kilobots::snapshot::final_generation_frames(&cfg, &results[0]).unwrap();
+    let snap = snaps.iter().find(|f| f.tick == 2000).unwrap();
+    let recorded = frames.iter().find(|f| f.tick == 2500 + 2000).expect("global tick of generation 1, local 2000");
+    for (a, b) in recorded.poses.iter().zip(&snap.poses) {
+        assert_eq!((a.x, a.y), (b.x, b.y));
+        assert!((a.theta - b.theta).abs() < 1e-9);
+    }
+    assert_eq!(recorded.lights, snap.lights);
+    let gif = dir.path().join("replay.gif");
+    let o = Command::new(env!("CARGO_BIN_EXE_kilobots"))
+        .args(["replay", out.join("bag").to_str().unwrap(), "--render", gif.to_str().unwrap(), "--every", "250"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(&std::fs::read(&gif).unwrap()[..6], b"GIF89a");
+}
