@@ -1,7 +1,8 @@
 //! Every run records a rosbag2 bag that ROS 2 tools read: the Python
 //! readers rosbags (AnyReader) and mcap-ros2-support decode every message of
 //! every topic from the definitions stored in the file alone, and the counts
-//! match metadata.yaml (tests/read_bag.py, installed by .ci/run). The bag is
+//! match metadata.yaml (tests/read_bag.py; the readers are installed with
+//! pip when missing). The bag is
 //! deterministic like the rest of the run, and `--record` chooses what goes in.
 
 use std::path::Path;
@@ -15,7 +16,26 @@ fn evolve(out: &Path, record: &str) -> Output {
         .expect("kilobots runs")
 }
 
+/// Installs the Python readers once if they are missing (as a newcomer's
+/// machine may lack them); fails the test with pip's words if that fails.
+fn ensure_python_readers() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let check = "import rosbags.highlevel, mcap_ros2.reader, yaml";
+        let ok = Command::new("python3").args(["-c", check]).status().is_ok_and(|s| s.success());
+        if !ok {
+            let o = Command::new("python3")
+                .args(["-m", "pip", "install", "--quiet", "--disable-pip-version-check"])
+                .args(["rosbags", "mcap", "mcap-ros2-support", "pyyaml"])
+                .output()
+                .expect("python3 and pip run");
+            assert!(o.status.success(), "installing the Python readers failed:\n{}", String::from_utf8_lossy(&o.stderr));
+        }
+    });
+}
+
 fn read_with_python(bag: &Path) -> serde_json::Value {
+    ensure_python_readers();
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/read_bag.py");
     let o = Command::new("python3").arg(script).arg(bag).output().expect(
         "python3 runs (the bag test needs python3 with rosbags, mcap and mcap-ros2-support: .ci/run installs them)",
