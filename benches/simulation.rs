@@ -25,7 +25,7 @@ fn setup(backend: PhysicsBackend, robots: usize, ticks: u64) -> (Simulation, Vec
     cfg.sim.ticks = ticks;
     let setting: Setting = "NDM".parse().unwrap();
     let index = cfg.index(&setting);
-    let sim = Simulation::new(cfg.sim.clone(), cfg.metrics.clone(), index, cfg.fitness.clone()).unwrap();
+    let sim = cfg.simulation(&setting).unwrap();
     let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
     let controllers = (0..robots)
         .map(|_| {

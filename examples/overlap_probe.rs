@@ -4,7 +4,7 @@
 //!
 //!     cargo run --release --example overlap_probe -- ROBOTS SOLVER_ITERATIONS
 use kilobot_controller_node::{Lut, LutController};
-use kilobot_sim_node::{EvaluationSeed, Simulation};
+use kilobot_sim_node::EvaluationSeed;
 use kilobots::{ExperimentConfig, Setting};
 fn main() {
     let mut cfg = ExperimentConfig::load("exp1a").unwrap();
@@ -14,7 +14,7 @@ fn main() {
     cfg.sim.physics.solver_iterations = iters;
     let setting: Setting = "N".parse().unwrap();
     let index = cfg.index(&setting);
-    let mut sim = Simulation::new(cfg.sim.clone(), cfg.metrics.clone(), index, cfg.fitness.clone()).unwrap();
+    let mut sim = cfg.simulation(&setting).unwrap();
     let genes: Vec<f64> = (0..20).map(|i| if i % 2 == 0 { 1.0 } else { 0.97 }).collect();
     let mut c: Vec<LutController> =
         (0..n).map(|_| LutController::new(Lut::from_genes(&genes).unwrap(), index)).collect();

@@ -134,7 +134,7 @@ pub struct Evaluator {
 impl Evaluator {
     pub fn new(cfg: &ExperimentConfig, setting: &Setting) -> Result<Evaluator, ConfigError> {
         let index = cfg.index(setting);
-        let sim = Simulation::new(cfg.sim.clone(), cfg.metrics.clone(), index, cfg.fitness.clone())?;
+        let sim = cfg.simulation(setting)?;
         Ok(Evaluator { sim, index, controllers: Vec::new() })
     }
 

@@ -276,6 +276,16 @@ impl ExperimentConfig {
         SituationIndex { task: self.task, light: setting.light, distance, range_mm: self.sim.comm.range_mm }
     }
 
+    /// A simulation of this experiment whose fitness scores `setting`.
+    pub fn simulation(&self, setting: &Setting) -> Result<kilobot_sim_node::Simulation, ConfigError> {
+        kilobot_sim_node::Simulation::new(
+            self.sim.clone(),
+            self.metrics.clone(),
+            self.index(setting),
+            self.fitness.clone(),
+        )
+    }
+
     /// The GA's parameters; mutation only where the setting has M.
     pub fn ga_params(&self, mutation: bool) -> GaParams {
         GaParams {

@@ -79,7 +79,7 @@ pub fn generation_stats(g: &crate::evolve::GenerationRecord) -> kilobot_msgs::Ge
 
 /// The simulation a simulator node runs for `setting` of `cfg`.
 pub fn simulation(cfg: &ExperimentConfig, setting: &Setting) -> Result<Simulation, EvolveError> {
-    Ok(Simulation::new(cfg.sim.clone(), cfg.metrics.clone(), cfg.index(setting), cfg.fitness.clone())?)
+    Ok(cfg.simulation(setting)?)
 }
 
 /// Robots that get a LUT controller: all but `external`.

@@ -4,7 +4,7 @@
 //! averaged over several seeds. They need not agree tick by tick.
 
 use kilobot_controller_node::{GENOME_LEN, Lut, LutController};
-use kilobot_sim_node::{EvaluationMetrics, EvaluationSeed, PhysicsBackend, Simulation};
+use kilobot_sim_node::{EvaluationMetrics, EvaluationSeed, PhysicsBackend};
 use kilobots::{ExperimentConfig, Setting};
 use rand::{Rng, SeedableRng};
 
@@ -17,7 +17,7 @@ fn run(backend: PhysicsBackend, luts: &[Vec<f64>], seed: u64) -> EvaluationMetri
     cfg.sim.physics.backend = backend;
     let setting: Setting = "ND".parse().unwrap();
     let index = cfg.index(&setting);
-    let mut sim = Simulation::new(cfg.sim.clone(), cfg.metrics.clone(), index, cfg.fitness.clone()).unwrap();
+    let mut sim = cfg.simulation(&setting).unwrap();
     let mut controllers: Vec<LutController> =
         luts.iter().map(|g| LutController::new(Lut::from_genes(g).unwrap(), index)).collect();
     sim.reset(EvaluationSeed { trial_seed: seed, index: 0 }).unwrap();

@@ -29,7 +29,11 @@ fn ensure_python_readers() {
                 .args(["rosbags", "mcap", "mcap-ros2-support", "pyyaml"])
                 .output()
                 .expect("python3 and pip run");
-            assert!(o.status.success(), "installing the Python readers failed:\n{}", String::from_utf8_lossy(&o.stderr));
+            assert!(
+                o.status.success(),
+                "installing the Python readers failed:\n{}",
+                String::from_utf8_lossy(&o.stderr)
+            );
         }
     });
 }

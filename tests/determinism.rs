@@ -3,7 +3,7 @@
 //! readings, fitness, metrics) so that a failure names the part that moved.
 
 use kilobot_controller_node::{Controller, GENOME_LEN, Lut, LutController, MotorCommand};
-use kilobot_sim_node::{EvaluationSeed, Simulation};
+use kilobot_sim_node::EvaluationSeed;
 use kilobots::evolve::{Quiet, run_experiment};
 use kilobots::output::generations_csv;
 use kilobots::{ExperimentConfig, Overrides, Setting};
@@ -57,7 +57,7 @@ fn run_digests(seed: u64) -> Digests {
     let cfg = ExperimentConfig::load("exp1a").unwrap();
     let setting: Setting = "NDM".parse().unwrap();
     let index = cfg.index(&setting);
-    let mut sim = Simulation::new(cfg.sim.clone(), cfg.metrics.clone(), index, cfg.fitness.clone()).unwrap();
+    let mut sim = cfg.simulation(&setting).unwrap();
     let mut controllers: Vec<LutController> = (0..cfg.sim.robots.count)
         .map(|i| {
             let genes: Vec<f64> = (0..GENOME_LEN).map(|g| ((i * 31 + g * 7) % 100) as f64 / 100.0).collect();

@@ -4,7 +4,7 @@
 //! swarm within 0.2 m of the light; random LUTs do not.
 
 use kilobot_controller_node::{GENOME_LEN, Lut, LutController};
-use kilobot_sim_node::{EvaluationSeed, PhysicsBackend, Simulation};
+use kilobot_sim_node::{EvaluationSeed, PhysicsBackend};
 use kilobots::{ExperimentConfig, Setting};
 use rand::{Rng, SeedableRng};
 
@@ -13,7 +13,7 @@ fn phototaxis_share(backend: PhysicsBackend, genes_for: impl Fn(usize) -> Vec<f6
     cfg.sim.physics.backend = backend;
     let setting: Setting = "ND".parse().unwrap();
     let index = cfg.index(&setting);
-    let mut sim = Simulation::new(cfg.sim.clone(), cfg.metrics.clone(), index, cfg.fitness.clone()).unwrap();
+    let mut sim = cfg.simulation(&setting).unwrap();
     let mut controllers: Vec<LutController> =
         (0..cfg.sim.robots.count).map(|i| LutController::new(Lut::from_genes(&genes_for(i)).unwrap(), index)).collect();
     sim.reset(EvaluationSeed { trial_seed: seed, index: 0 }).unwrap();

@@ -5,7 +5,7 @@
 
 use ga_node::{Ga, GaParams};
 use kilobot_controller_node::{Controller, GENOME_LEN, Lut, LutController, MotorCommand};
-use kilobot_sim_node::{EvaluationSeed, PhysicsBackend, Scenario, Simulation};
+use kilobot_sim_node::{EvaluationSeed, PhysicsBackend, Scenario};
 use kilobots::{ExperimentConfig, Setting};
 use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
@@ -54,7 +54,7 @@ proptest! {
         let setting: Setting = setting.parse().unwrap();
         let index = cfg.index(&setting);
         let n = cfg.sim.robots.count;
-        let mut sim = Simulation::new(cfg.sim.clone(), cfg.metrics.clone(), index, cfg.fitness.clone()).unwrap();
+        let mut sim = cfg.simulation(&setting).unwrap();
         let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
         let mut controllers: Vec<LutController> = (0..n)
             .map(|_| {

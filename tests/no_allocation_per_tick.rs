@@ -39,7 +39,7 @@ fn allocations_per_1000_ticks(backend: PhysicsBackend) -> usize {
     cfg.sim.comm.drop_probability = 0.1;
     let setting: Setting = "NDM".parse().unwrap();
     let index = cfg.index(&setting);
-    let mut sim = Simulation::new(cfg.sim.clone(), cfg.metrics.clone(), index, cfg.fitness.clone()).unwrap();
+    let mut sim = cfg.simulation(&setting).unwrap();
     let mut controllers: Vec<LutController> = (0..cfg.sim.robots.count)
         .map(|i| {
             let genes: Vec<f64> = (0..GENOME_LEN).map(|g| ((i * 13 + g * 29) % 100) as f64 / 100.0).collect();
