@@ -138,8 +138,9 @@ pub struct EvolveArgs {
     #[command(flatten)]
     pub graph: GraphArgs,
     /// What goes into the rosbag2 bag OUT/bag: none, stats (GA statistics
-    /// and LUTs of every generation) or final (stats, plus the full traffic
-    /// of each trial's final generation).
+    /// and LUTs of every generation), final (stats, plus the full traffic
+    /// of each trial's final generation), all (every generation's traffic)
+    /// or gens=0,10,149.
     #[arg(long, default_value = "final")]
     pub record: crate::record::RecordMode,
     #[command(flatten)]

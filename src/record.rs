@@ -26,6 +26,22 @@ pub enum RecordMode {
     Stats,
     /// As `stats`, plus the full traffic of each trial's final generation (the default).
     Final,
+    /// As `stats`, plus the full traffic of every generation.
+    All,
+    /// As `stats`, plus the full traffic of the listed generations (0-based).
+    Gens(Vec<usize>),
+}
+
+impl RecordMode {
+    /// Whether generation `g` of `generations` has its traffic recorded.
+    pub fn traffic_of(&self, g: usize, generations: usize) -> bool {
+        match self {
+            RecordMode::None | RecordMode::Stats => false,
+            RecordMode::Final => g + 1 == generations,
+            RecordMode::All => true,
+            RecordMode::Gens(list) => list.contains(&g),
+        }
+    }
 }
 
 impl FromStr for RecordMode {
@@ -35,7 +51,15 @@ impl FromStr for RecordMode {
             "none" => Ok(RecordMode::None),
             "stats" => Ok(RecordMode::Stats),
             "final" => Ok(RecordMode::Final),
-            _ => Err(format!("unknown record mode '{s}': none, stats or final")),
+            "all" => Ok(RecordMode::All),
+            _ => match s.strip_prefix("gens=") {
+                Some(list) => list
+                    .split(',')
+                    .map(|g| g.trim().parse::<usize>().map_err(|_| format!("--record gens=LIST: '{g}' is not a generation number")))
+                    .collect::<Result<Vec<_>, _>>()
+                    .map(RecordMode::Gens),
+                None => Err(format!("unknown record mode '{s}': none, stats, final, all or gens=0,10,149")),
+            },
         }
     }
 }
@@ -67,8 +91,7 @@ pub fn record(dir: &Path, cfg: &ExperimentConfig, results: &[TrialResult], mode:
         let trial_start = k as u64 * cfg.generations as u64 * gen_ticks;
         for (g, rec) in r.generations.iter().enumerate() {
             let start = trial_start + g as u64 * gen_ticks;
-            let last = g + 1 == r.generations.len();
-            if last && *mode == RecordMode::Final {
+            if mode.traffic_of(g, r.generations.len()) {
                 let swarm = match r.history.get(g) {
                     Some(pop) => swarm_of(cfg, pop),
                     None => swarm_of(cfg, &r.final_population),

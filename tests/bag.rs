@@ -88,9 +88,19 @@ fn record_modes_choose_what_goes_in() {
     let summary = read_with_python(&stats.join("bag"));
     let topics: Vec<&String> = summary["stated"].as_object().unwrap().keys().collect();
     assert_eq!(topics, ["/ga/generation", "/ga/population", "/kilobots/arena"]);
+    let gens = dir.path().join("gens");
+    assert!(evolve(&gens, "gens=0").status.success());
+    let summary = read_with_python(&gens.join("bag"));
+    assert_eq!(summary["stated"]["/clock"], 400, "generation 0 of both trials");
+    let all = dir.path().join("all");
+    assert!(evolve(&all, "all").status.success());
+    let summary = read_with_python(&all.join("bag"));
+    assert_eq!(summary["stated"]["/clock"], 800, "both generations of both trials");
     let bad = evolve(&dir.path().join("bad"), "everything");
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("unknown record mode 'everything'"));
+    let bad = evolve(&dir.path().join("bad"), "gens=1,x");
+    assert_eq!(bad.status.code(), Some(2));
     assert!(!dir.path().join("bad").exists());
 }
 
