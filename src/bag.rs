@@ -82,16 +82,21 @@ impl Bag {
 
     /// Writes `msg` (of ROS type `ros_type`, e.g. `rosgraph_msgs/msg/Clock`) on `topic` at `time_ns`.
     pub fn write<T: Serialize>(&mut self, topic: &str, ros_type: &str, time_ns: u64, msg: &T) -> io::Result<()> {
-        let channel_id = self.channel(topic, ros_type)?;
         let mut data = CDR_LE.to_vec();
         data.extend(cdr_encoding::to_vec::<T, byteorder::LittleEndian>(msg).map_err(err)?);
+        self.write_cdr(topic, ros_type, time_ns, &data)
+    }
+
+    /// Writes an already serialised message (CDR with its 4-byte header).
+    pub fn write_cdr(&mut self, topic: &str, ros_type: &str, time_ns: u64, data: &[u8]) -> io::Result<()> {
+        let channel_id = self.channel(topic, ros_type)?;
         let header = mcap::records::MessageHeader {
             channel_id,
             sequence: self.sequence,
             log_time: time_ns,
             publish_time: time_ns,
         };
-        self.writer.write_to_known_channel(&header, &data).map_err(err)?;
+        self.writer.write_to_known_channel(&header, data).map_err(err)?;
         self.sequence = self.sequence.wrapping_add(1);
         self.first_ns = Some(self.first_ns.map_or(time_ns, |f| f.min(time_ns)));
         self.last_ns = self.last_ns.max(time_ns);

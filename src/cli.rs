@@ -61,9 +61,21 @@ pub enum Command {
     Replay {
         /// A bag folder (OUT/bag) or its .mcap file.
         bag: PathBuf,
-        /// Write an animated GIF.
+        /// Write an animated GIF of the recorded poses.
+        #[arg(long, required_unless_present = "publish")]
+        render: Option<PathBuf>,
+        /// Publish the bag's topics on ROS 2, with /clock.
         #[arg(long)]
-        render: PathBuf,
+        publish: bool,
+        /// Playback speed for --publish: 1 is real time (sim time), 0 as fast as possible.
+        #[arg(long, default_value_t = 1.0)]
+        rate: f64,
+        /// Milliseconds to wait after creating the publishers, so that subscribers match.
+        #[arg(long, default_value_t = 1500)]
+        settle_ms: u64,
+        /// Let DDS use every network interface (default: loopback only).
+        #[arg(long)]
+        lan: bool,
         /// Draw every this many recorded ticks.
         #[arg(long, default_value_t = 50)]
         every: usize,
@@ -246,20 +258,30 @@ pub fn main() -> ExitCode {
         Command::Plot { dir } => plot(&dir),
         Command::Evaluate(args) => evaluate(args),
         Command::Inspect { bag, config } => inspect(&bag, config),
-        Command::Replay { bag, render, every } => {
-            if render.extension().is_none_or(|e| e != "gif") {
-                return fail(format!("--render: {} must end in .gif", render.display()));
+        Command::Replay { bag, render, every, publish, rate, settle_ms, lan } => {
+            if !(rate.is_finite() && rate >= 0.0) {
+                return fail(format!("--rate: must be a number >= 0, got {rate}"));
             }
-            if every == 0 {
-                return fail("--every: must be at least 1");
-            }
-            match crate::replay::render(&bag, &render, every) {
-                Ok(n) => {
-                    eprintln!("wrote {} ({n} frames)", render.display());
-                    ExitCode::SUCCESS
+            if let Some(render) = &render {
+                if render.extension().is_none_or(|e| e != "gif") {
+                    return fail(format!("--render: {} must end in .gif", render.display()));
                 }
-                Err(e) => fail(e),
+                if every == 0 {
+                    return fail("--every: must be at least 1");
+                }
+                match crate::replay::render(&bag, render, every) {
+                    Ok(n) => eprintln!("wrote {} ({n} frames)", render.display()),
+                    Err(e) => return fail(e),
+                }
             }
+            if publish {
+                let reach = kilobot_ros::net::Reach::from_env(lan);
+                match crate::ros::publish_bag(&bag, rate, std::time::Duration::from_millis(settle_ms), reach) {
+                    Ok(n) => eprintln!("published {n} messages"),
+                    Err(e) => return fail(e),
+                }
+            }
+            ExitCode::SUCCESS
         }
         Command::Compare { out, runs } => compare(&out, &runs),
     }

@@ -55,7 +55,11 @@ impl FromStr for RecordMode {
             _ => match s.strip_prefix("gens=") {
                 Some(list) => list
                     .split(',')
-                    .map(|g| g.trim().parse::<usize>().map_err(|_| format!("--record gens=LIST: '{g}' is not a generation number")))
+                    .map(|g| {
+                        g.trim()
+                            .parse::<usize>()
+                            .map_err(|_| format!("--record gens=LIST: '{g}' is not a generation number"))
+                    })
                     .collect::<Result<Vec<_>, _>>()
                     .map(RecordMode::Gens),
                 None => Err(format!("unknown record mode '{s}': none, stats, final, all or gens=0,10,149")),

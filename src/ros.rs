@@ -181,3 +181,269 @@ pub fn run_experiment_in_process_graph(
     }
     Ok(all)
 }
+
+/// A message type we publish, record and replay, as a publisher that takes CDR bytes.
+trait CdrPublisher {
+    fn publish_cdr(&self, data: &[u8]) -> Result<(), String>;
+}
+
+struct Typed<T: serde::Serialize>(ros2_client::Publisher<T>);
+
+impl<T: serde::Serialize + serde::de::DeserializeOwned + std::fmt::Debug> CdrPublisher for Typed<T> {
+    fn publish_cdr(&self, data: &[u8]) -> Result<(), String> {
+        let msg: T = crate::bag::decode(data)?;
+        self.0.publish(msg).map_err(|e| format!("publishing: {e:?}"))
+    }
+}
+
+/// `pkg`, `Type` of `pkg/msg/Type`.
+fn split_type(ros_type: &str) -> Option<(&str, &str)> {
+    let (pkg, rest) = ros_type.split_once('/')?;
+    Some((pkg, rest.strip_prefix("msg/")?))
+}
+
+fn ros_name(topic: &str) -> Result<ros2_client::Name, String> {
+    let (ns, base) = topic.rsplit_once('/').ok_or_else(|| format!("topic '{topic}' has no '/'"))?;
+    ros2_client::Name::new(if ns.is_empty() { "/" } else { ns }, base).map_err(|e| format!("topic '{topic}': {e:?}"))
+}
+
+/// A publisher of `ros_type` on `topic`, for every type a bag of ours holds.
+fn cdr_publisher(
+    node: &mut ros2_client::Node,
+    topic: &str,
+    ros_type: &str,
+    latched: bool,
+) -> Result<Box<dyn CdrPublisher>, String> {
+    use kilobot_msgs as w;
+    let (pkg, ty) = split_type(ros_type).ok_or_else(|| format!("{topic}: type '{ros_type}' is not pkg/msg/Type"))?;
+    let qos = if latched {
+        kilobot_ros::qos::latched()
+    } else {
+        kilobot_ros::qos::reliable(kilobot_ros::qos::STREAM_DEPTH * 10)
+    };
+    let t = node
+        .create_topic(&ros_name(topic)?, ros2_client::MessageTypeName::new(pkg, ty), &qos)
+        .map_err(|e| format!("{topic}: {e:?}"))?;
+    macro_rules! typed {
+        ($t:ty) => {
+            Box::new(Typed::<$t>(node.create_publisher(&t, None).map_err(|e| format!("{topic}: {e:?}"))?))
+        };
+    }
+    Ok(match ros_type {
+        "rosgraph_msgs/msg/Clock" => typed!(w::Clock),
+        "geometry_msgs/msg/PoseArray" => typed!(w::PoseArray),
+        "visualization_msgs/msg/MarkerArray" => typed!(w::MarkerArray),
+        "kilobot_msgs/msg/LightReading" => typed!(w::LightReading),
+        "kilobot_msgs/msg/Neighbours" => typed!(w::Neighbours),
+        "kilobot_msgs/msg/MotorCommand" => typed!(w::MotorCommand),
+        "kilobot_msgs/msg/GenerationStats" => typed!(w::GenerationStats),
+        "kilobot_msgs/msg/Diagnostics" => typed!(w::Diagnostics),
+        "kilobot_msgs/msg/Lights" => typed!(w::Lights),
+        "kilobot_msgs/msg/Population" => typed!(w::Population),
+        other => return Err(format!("{topic}: cannot replay type {other}")),
+    })
+}
+
+/// `kilobots replay BAG --publish`: every message of the bag on its topic,
+/// paced by its log time divided by `rate` (0: as fast as possible), with
+/// /clock published from the log time when the bag has no /clock of its
+/// own, as `ros2 bag play --clock` does. Publishers are created first and
+/// given `settle` to match, since DDS drops what is published before.
+pub fn publish_bag(bag: &std::path::Path, rate: f64, settle: std::time::Duration, reach: Reach) -> Result<u64, String> {
+    let bytes = crate::bag::read_mcap(bag)?;
+    let info = crate::bag::inspect(bag)?;
+    let ctx = context(reach).map_err(|e| e.to_string())?;
+    let mut node = ctx
+        .new_node(
+            ros2_client::NodeName::new("/", "kilobots_replay").map_err(|e| format!("{e:?}"))?,
+            ros2_client::NodeOptions::new().enable_rosout(false),
+        )
+        .map_err(|e| format!("{e:?}"))?;
+    let mut pubs = std::collections::BTreeMap::new();
+    for (topic, ty, _) in &info.topics {
+        pubs.insert(topic.clone(), cdr_publisher(&mut node, topic, ty, topic == "/kilobots/arena")?);
+    }
+    let own_clock = pubs.contains_key("/clock");
+    let clock =
+        if own_clock { None } else { Some(cdr_publisher(&mut node, "/clock", "rosgraph_msgs/msg/Clock", false)?) };
+    std::thread::sleep(settle);
+    let start = std::time::Instant::now();
+    let mut sent = 0u64;
+    let mut last_clock = None;
+    for m in mcap::MessageStream::new(&bytes).map_err(|e| format!("not a readable MCAP file: {e}"))? {
+        let m = m.map_err(|e| format!("reading the bag: {e}"))?;
+        if rate > 0.0 {
+            let due = std::time::Duration::from_secs_f64((m.log_time - info.start_ns) as f64 / 1e9 / rate);
+            if let Some(wait) = due.checked_sub(start.elapsed()) {
+                std::thread::sleep(wait);
+            }
+        }
+        if let Some(c) = &clock
+            && last_clock != Some(m.log_time)
+        {
+            let t = kilobot_msgs::Clock {
+                clock: kilobot_msgs::Time {
+                    sec: (m.log_time / 1_000_000_000) as i32,
+                    nanosec: (m.log_time % 1_000_000_000) as u32,
+                },
+            };
+            let mut data = vec![0, 1, 0, 0];
+            data.extend(cdr_encoding::to_vec::<_, byteorder::LittleEndian>(&t).map_err(|e| e.to_string())?);
+            c.publish_cdr(&data)?;
+            last_clock = Some(m.log_time);
+        }
+        pubs[&m.channel.topic].publish_cdr(&m.data)?;
+        sent += 1;
+    }
+    // Give reliable readers a moment to fetch the last samples before the writers go.
+    std::thread::sleep(settle);
+    Ok(sent)
+}
+
+/// A subscription that hands over what it received as CDR bytes, with the
+/// message's own time when it carries one.
+trait CdrTake {
+    fn take_cdr(&self, tick_s: f64) -> Result<Option<(Vec<u8>, Option<u64>)>, String>;
+}
+
+struct TypedSub<T> {
+    sub: ros2_client::Subscription<T>,
+    time: fn(&T, f64) -> Option<u64>,
+}
+
+impl<T: serde::Serialize + serde::de::DeserializeOwned + 'static> CdrTake for TypedSub<T> {
+    fn take_cdr(&self, tick_s: f64) -> Result<Option<(Vec<u8>, Option<u64>)>, String> {
+        match self.sub.take().map_err(|e| format!("{e:?}"))? {
+            None => Ok(None),
+            Some((msg, _)) => {
+                let mut data = vec![0, 1, 0, 0];
+                data.extend(cdr_encoding::to_vec::<_, byteorder::LittleEndian>(&msg).map_err(|e| e.to_string())?);
+                Ok(Some((data, (self.time)(&msg, tick_s))))
+            }
+        }
+    }
+}
+
+fn tick_ns(tick: u64, tick_s: f64) -> Option<u64> {
+    Some((tick as f64 * tick_s * 1e9).round() as u64)
+}
+
+fn stamp_ns(t: &kilobot_msgs::Time) -> Option<u64> {
+    Some(t.sec as u64 * 1_000_000_000 + t.nanosec as u64)
+}
+
+fn cdr_subscription(node: &mut ros2_client::Node, topic: &str, ros_type: &str) -> Result<Box<dyn CdrTake>, String> {
+    use kilobot_msgs as w;
+    let (pkg, ty) = split_type(ros_type).ok_or_else(|| format!("{topic}: type '{ros_type}' is not pkg/msg/Type"))?;
+    // Deep enough that nothing is lost while the recorder drains (ROS2_NOTES:
+    // a reliable reader silently drops beyond its cache); the arena is latched.
+    let qos = if topic == "/kilobots/arena" {
+        kilobot_ros::qos::latched()
+    } else {
+        kilobot_ros::qos::reliable(kilobot_ros::qos::STREAM_DEPTH * 10)
+    };
+    let t = node
+        .create_topic(&ros_name(topic)?, ros2_client::MessageTypeName::new(pkg, ty), &qos)
+        .map_err(|e| format!("{topic}: {e:?}"))?;
+    macro_rules! typed {
+        ($t:ty, $time:expr) => {
+            Box::new(TypedSub::<$t> {
+                sub: node.create_subscription(&t, None).map_err(|e| format!("{topic}: {e:?}"))?,
+                time: $time,
+            })
+        };
+    }
+    Ok(match ros_type {
+        "rosgraph_msgs/msg/Clock" => typed!(w::Clock, |m, _| stamp_ns(&m.clock)),
+        "geometry_msgs/msg/PoseArray" => typed!(w::PoseArray, |m, _| stamp_ns(&m.header.stamp)),
+        "visualization_msgs/msg/MarkerArray" => {
+            typed!(w::MarkerArray, |m, _| m.markers.first().and_then(|k| stamp_ns(&k.header.stamp)))
+        }
+        "kilobot_msgs/msg/LightReading" => typed!(w::LightReading, |m, s| tick_ns(m.tick, s)),
+        "kilobot_msgs/msg/Neighbours" => typed!(w::Neighbours, |m, s| tick_ns(m.tick, s)),
+        "kilobot_msgs/msg/MotorCommand" => typed!(w::MotorCommand, |m, s| tick_ns(m.tick, s)),
+        "kilobot_msgs/msg/Lights" => typed!(w::Lights, |m, s| tick_ns(m.tick, s)),
+        "kilobot_msgs/msg/Diagnostics" => typed!(w::Diagnostics, |m, s| tick_ns(m.tick, s)),
+        "kilobot_msgs/msg/GenerationStats" => typed!(w::GenerationStats, |_, _| None),
+        "kilobot_msgs/msg/Population" => typed!(w::Population, |_, _| None),
+        other => return Err(format!("{topic}: cannot record type {other}")),
+    })
+}
+
+/// The topics of a graph of `robots` robots, with their types.
+pub fn graph_topics(robots: usize) -> Vec<(String, String)> {
+    let mut t: Vec<(String, String)> = [
+        ("/clock", "rosgraph_msgs/msg/Clock"),
+        ("/kilobots/poses", "geometry_msgs/msg/PoseArray"),
+        ("/kilobots/markers", "visualization_msgs/msg/MarkerArray"),
+        ("/kilobots/arena", "visualization_msgs/msg/MarkerArray"),
+        ("/kilobots/lights", "kilobot_msgs/msg/Lights"),
+        ("/kilobots/diagnostics", "kilobot_msgs/msg/Diagnostics"),
+        ("/ga/generation", "kilobot_msgs/msg/GenerationStats"),
+        ("/ga/population", "kilobot_msgs/msg/Population"),
+    ]
+    .iter()
+    .map(|(a, b)| (a.to_string(), b.to_string()))
+    .collect();
+    for i in 0..robots {
+        t.push((format!("/kilobot_{i}/light"), "kilobot_msgs/msg/LightReading".into()));
+        t.push((format!("/kilobot_{i}/neighbours"), "kilobot_msgs/msg/Neighbours".into()));
+        t.push((format!("/kilobot_{i}/motor_cmd"), "kilobot_msgs/msg/MotorCommand".into()));
+    }
+    t
+}
+
+/// Records what crosses DDS on `topics` into a bag: each message with its
+/// own sim time where it carries one (a tick or a stamp), else the last
+/// /clock seen. What a live graph or a replay publishes, as received.
+pub struct DdsRecorder {
+    _node: ros2_client::Node,
+    subs: Vec<(String, String, Box<dyn CdrTake>)>,
+    bag: crate::bag::Bag,
+    tick_s: f64,
+    clock_ns: u64,
+}
+
+impl DdsRecorder {
+    pub fn new(
+        ctx: &ros2_client::Context,
+        topics: &[(String, String)],
+        bag_dir: &std::path::Path,
+        config_yaml: &str,
+        tick_s: f64,
+    ) -> Result<DdsRecorder, String> {
+        let mut node = ctx
+            .new_node(
+                ros2_client::NodeName::new("/", "kilobots_recorder").map_err(|e| format!("{e:?}"))?,
+                ros2_client::NodeOptions::new().enable_rosout(false),
+            )
+            .map_err(|e| format!("{e:?}"))?;
+        let mut subs = Vec::new();
+        for (topic, ty) in topics {
+            subs.push((topic.clone(), ty.clone(), cdr_subscription(&mut node, topic, ty)?));
+        }
+        let bag = crate::bag::Bag::create(bag_dir, config_yaml).map_err(|e| e.to_string())?;
+        Ok(DdsRecorder { _node: node, subs, bag, tick_s, clock_ns: 0 })
+    }
+
+    /// Writes everything that has arrived; returns how many messages.
+    pub fn drain(&mut self) -> Result<usize, String> {
+        let mut n = 0;
+        for (topic, ty, sub) in &self.subs {
+            while let Some((data, time)) = sub.take_cdr(self.tick_s)? {
+                if ty == "rosgraph_msgs/msg/Clock" {
+                    self.clock_ns = time.unwrap_or(self.clock_ns);
+                }
+                self.bag.write_cdr(topic, ty, time.unwrap_or(self.clock_ns), &data).map_err(|e| e.to_string())?;
+                n += 1;
+            }
+        }
+        Ok(n)
+    }
+
+    /// Writes the summary and metadata.yaml.
+    pub fn finish(mut self) -> Result<(), String> {
+        self.drain()?;
+        self.bag.finish().map_err(|e| e.to_string())
+    }
+}

@@ -174,3 +174,68 @@ fn replay_renders_the_recorded_poses_which_are_the_simulated_ones() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(&std::fs::read(&gif).unwrap()[..6], b"GIF89a");
 }
+
+/// Every message of a bag, per topic in file order, as raw CDR.
+fn messages_by_topic(bag: &Path) -> std::collections::BTreeMap<String, Vec<Vec<u8>>> {
+    let bytes = kilobots::bag::read_mcap(bag).unwrap();
+    let mut out: std::collections::BTreeMap<String, Vec<Vec<u8>>> = Default::default();
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        out.entry(m.channel.topic.clone()).or_default().push(m.data.to_vec());
+    }
+    out
+}
+
+#[test]
+fn a_replayed_bag_published_and_recorded_again_holds_the_same_messages() {
+    const DOMAIN: u16 = 81;
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let o = Command::new(env!("CARGO_BIN_EXE_kilobots"))
+        .args([
+            "evolve",
+            "exp1a",
+            "--setting",
+            "N",
+            "--trials",
+            "1",
+            "--generations",
+            "2",
+            "--ticks",
+            "100",
+            "--robots",
+            "6",
+        ])
+        .args(["-q", "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let original = out.join("bag");
+    let info = kilobots::bag::inspect(&original).unwrap();
+    let topics: Vec<(String, String)> = info.topics.iter().map(|(t, ty, _)| (t.clone(), ty.clone())).collect();
+
+    // The recorder is this test's process; the player is another.
+    let ctx = kilobot_ros::net::context_on(kilobot_ros::net::Reach::Localhost, DOMAIN).unwrap();
+    let again = dir.path().join("again");
+    let mut recorder = kilobots::ros::DdsRecorder::new(&ctx, &topics, &again, "", 0.1).unwrap();
+    let mut player = Command::new(env!("CARGO_BIN_EXE_kilobots"))
+        .args(["replay", original.to_str().unwrap(), "--publish", "--rate", "200", "--settle-ms", "2000"])
+        .env("ROS_DOMAIN_ID", DOMAIN.to_string())
+        .spawn()
+        .unwrap();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    while player.try_wait().unwrap().is_none() && std::time::Instant::now() < deadline {
+        recorder.drain().unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    assert!(player.wait().unwrap().success(), "the player failed");
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    recorder.finish().unwrap();
+
+    let (a, b) = (messages_by_topic(&original), messages_by_topic(&again));
+    assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>(), "the same topics");
+    for (topic, msgs) in &a {
+        assert_eq!(msgs.len(), b[topic].len(), "{topic}: message count");
+        assert!(msgs == &b[topic], "{topic}: the messages differ");
+    }
+}
