@@ -367,9 +367,13 @@ fn evolve(args: EvolveArgs) -> ExitCode {
         Ok(p) => p,
         Err(e) => return fail(e),
     };
-    match run_and_write(&cfg, &transport, args.common.quiet, &out) {
+    match run_and_write(&cfg, &transport, &args.record, args.common.quiet, &out) {
         Ok(results) => {
-            if let Err(e) = crate::record::record(&out, &cfg, &results, &args.record) {
+            // The ROS 2 transport recorded what crossed DDS while it ran.
+            let embedded = matches!(transport, Transport::Embedded { .. });
+            if let Err(e) =
+                embedded.then(|| crate::record::record(&out, &cfg, &results, &args.record)).unwrap_or(Ok(()))
+            {
                 eprintln!("error: writing the bag into {}/bag: {e}", out.display());
                 return ExitCode::FAILURE;
             }
@@ -391,6 +395,24 @@ fn evolve(args: EvolveArgs) -> ExitCode {
     }
 }
 
+/// The in-process graph, recording what crosses DDS into `out/bag` as it runs.
+fn ros_with_recording(
+    cfg: &ExperimentConfig,
+    external: &[usize],
+    reach: kilobot_ros::net::Reach,
+    progress: &dyn evolve::Progress,
+    record: &crate::record::RecordMode,
+    out: &Path,
+) -> Result<Vec<TrialResult>, evolve::EvolveError> {
+    let t = |e: String| evolve::EvolveError::Transport(e);
+    let recording = crate::ros::LiveRecording::start(cfg, reach, record, &out.join("bag")).map_err(t)?;
+    let results = crate::ros::run_experiment_in_process_graph(cfg, external, reach, progress, recording.as_ref());
+    if let Some(r) = recording {
+        r.finish().map_err(t)?;
+    }
+    results
+}
+
 /// Where evaluations run.
 pub enum Transport {
     /// In this process, `jobs` threads.
@@ -403,6 +425,7 @@ pub enum Transport {
 fn run_and_write(
     cfg: &ExperimentConfig,
     transport: &Transport,
+    record: &crate::record::RecordMode,
     quiet: bool,
     out: &Path,
 ) -> Result<Vec<TrialResult>, ExitCode> {
@@ -434,9 +457,7 @@ fn run_and_write(
     let progress = Bars::new(total_trials, cfg.generations, quiet);
     let results = match transport {
         Transport::Embedded { jobs } => evolve::run_experiment(cfg, *jobs, &progress),
-        Transport::Ros2 { external, reach } => {
-            crate::ros::run_experiment_in_process_graph(cfg, external, *reach, &progress)
-        }
+        Transport::Ros2 { external, reach } => ros_with_recording(cfg, external, *reach, &progress, record, out),
     }
     .map_err(fail)?;
     progress.finish();
@@ -478,7 +499,13 @@ fn reproduce(args: ReproduceArgs) -> ExitCode {
     let started = Instant::now();
     let mut all = Vec::new();
     for cfg in &cfgs {
-        match run_and_write(cfg, &Transport::Embedded { jobs }, args.common.quiet, &args.out.join(&cfg.name)) {
+        match run_and_write(
+            cfg,
+            &Transport::Embedded { jobs },
+            &crate::record::RecordMode::None,
+            args.common.quiet,
+            &args.out.join(&cfg.name),
+        ) {
             Ok(results) => all.push((cfg.clone(), results)),
             Err(code) => return code,
         }

@@ -94,6 +94,7 @@ pub fn run_setting_on_graph(
     external: &[usize],
     reach: Reach,
     progress: &dyn Progress,
+    recording: Option<&LiveRecording>,
 ) -> Result<Vec<TrialResult>, EvolveError> {
     let ctx = context(reach).map_err(transport)?;
     let client = GraphClient::new(&ctx, &lut_robots(cfg, external)).map_err(transport)?;
@@ -101,16 +102,109 @@ pub fn run_setting_on_graph(
     let mut backend = RosBackend::new(client, cfg.sim.robots.count);
     let mut out = Vec::new();
     for trial in 0..cfg.trials {
+        if let Some(rec) = recording {
+            rec.before_generation(0, cfg.generations).map_err(transport)?;
+        }
         let r = run_trial_with(cfg, setting, trial, &mut backend, |g| {
             progress.generation_done(g);
             if let Err(e) = stats.publish(generation_stats(g)) {
                 eprintln!("warning: {e}");
             }
+            if let Some(rec) = recording
+                && let Err(e) = rec.before_generation(g.generation + 1, cfg.generations)
+            {
+                eprintln!("warning: recording: {e}");
+            }
         })?;
+        for (g, pop) in r.history.iter().enumerate() {
+            let msg = kilobot_msgs::Population {
+                setting: r.setting.clone(),
+                trial: r.trial as u32,
+                generation: g as u32,
+                genome_len: pop.first().map_or(0, |i| i.genes.len()) as u32,
+                genes: pop.iter().flat_map(|i| i.genes.iter().copied()).collect(),
+                fitness: pop.iter().map(|i| i.fitness).collect(),
+            };
+            if let Err(e) = stats.publish_population(msg) {
+                eprintln!("warning: {e}");
+            }
+        }
         progress.trial_done(&r);
         out.push(r);
     }
     Ok(out)
+}
+
+/// Records a running graph's traffic into a bag, as it crosses DDS: the GA
+/// statistics and LUTs always, the lockstep traffic only in the
+/// generations the record mode names (switched between generations).
+pub struct LiveRecording {
+    recorder: Arc<std::sync::Mutex<DdsRecorder>>,
+    traffic: Arc<AtomicBool>,
+    stop: Arc<AtomicBool>,
+    thread: Option<std::thread::JoinHandle<()>>,
+    mode: crate::record::RecordMode,
+}
+
+impl LiveRecording {
+    /// Starts recording into `bag_dir`; None when `mode` records nothing.
+    pub fn start(
+        cfg: &ExperimentConfig,
+        reach: Reach,
+        mode: &crate::record::RecordMode,
+        bag_dir: &std::path::Path,
+    ) -> Result<Option<LiveRecording>, String> {
+        if *mode == crate::record::RecordMode::None {
+            return Ok(None);
+        }
+        let ctx = context(reach).map_err(|e| e.to_string())?;
+        let mut rec =
+            DdsRecorder::new(&ctx, &graph_topics(cfg.sim.robots.count), bag_dir, &cfg.to_yaml(), cfg.sim.tick_s)?;
+        let traffic = Arc::new(AtomicBool::new(false));
+        rec.traffic = Some(traffic.clone());
+        let recorder = Arc::new(std::sync::Mutex::new(rec));
+        let stop = Arc::new(AtomicBool::new(false));
+        let (r, s) = (recorder.clone(), stop.clone());
+        let thread = std::thread::spawn(move || {
+            let _ctx = ctx;
+            while !s.load(Ordering::Relaxed) {
+                let n = r
+                    .lock()
+                    .map(|mut r| {
+                        r.drain().unwrap_or_else(|e| {
+                            eprintln!("warning: recording: {e}");
+                            0
+                        })
+                    })
+                    .unwrap_or(0);
+                if n == 0 {
+                    std::thread::sleep(std::time::Duration::from_millis(1));
+                }
+            }
+        });
+        Ok(Some(LiveRecording { recorder, traffic, stop, thread: Some(thread), mode: mode.clone() }))
+    }
+
+    /// Called before generation `g` starts: lets the previous generation's
+    /// last messages arrive and drains them, then switches traffic recording
+    /// on or off for generation g.
+    pub fn before_generation(&self, g: usize, generations: usize) -> Result<(), String> {
+        std::thread::sleep(std::time::Duration::from_millis(100));
+        self.recorder.lock().map_err(|_| "the recorder thread panicked".to_string())?.drain()?;
+        self.traffic.store(g < generations && self.mode.traffic_of(g, generations), Ordering::Relaxed);
+        Ok(())
+    }
+
+    /// Stops recording and writes the bag's summary and metadata.yaml.
+    pub fn finish(mut self) -> Result<(), String> {
+        std::thread::sleep(std::time::Duration::from_millis(200));
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(t) = self.thread.take() {
+            t.join().map_err(|_| "the recorder thread panicked".to_string())?;
+        }
+        let rec = Arc::try_unwrap(self.recorder).map_err(|_| "the recorder is still in use".to_string())?;
+        rec.into_inner().map_err(|_| "the recorder thread panicked".to_string())?.finish()
+    }
 }
 
 /// Stops the node threads when dropped.
@@ -171,11 +265,12 @@ pub fn run_experiment_in_process_graph(
     external: &[usize],
     reach: Reach,
     progress: &dyn Progress,
+    recording: Option<&LiveRecording>,
 ) -> Result<Vec<TrialResult>, EvolveError> {
     let mut all = Vec::new();
     for setting in cfg.parsed_settings() {
         let nodes = start_graph(cfg, &setting, external, reach)?;
-        let results = run_setting_on_graph(cfg, &setting, external, reach, progress);
+        let results = run_setting_on_graph(cfg, &setting, external, reach, progress, recording);
         nodes.finish()?;
         all.extend(results?);
     }
@@ -302,7 +397,7 @@ pub fn publish_bag(bag: &std::path::Path, rate: f64, settle: std::time::Duration
 
 /// A subscription that hands over what it received as CDR bytes, with the
 /// message's own time when it carries one.
-trait CdrTake {
+trait CdrTake: Send {
     fn take_cdr(&self, tick_s: f64) -> Result<Option<(Vec<u8>, Option<u64>)>, String>;
 }
 
@@ -311,7 +406,7 @@ struct TypedSub<T> {
     time: fn(&T, f64) -> Option<u64>,
 }
 
-impl<T: serde::Serialize + serde::de::DeserializeOwned + 'static> CdrTake for TypedSub<T> {
+impl<T: serde::Serialize + serde::de::DeserializeOwned + Send + 'static> CdrTake for TypedSub<T> {
     fn take_cdr(&self, tick_s: f64) -> Result<Option<(Vec<u8>, Option<u64>)>, String> {
         match self.sub.take().map_err(|e| format!("{e:?}"))? {
             None => Ok(None),
@@ -402,6 +497,9 @@ pub struct DdsRecorder {
     bag: crate::bag::Bag,
     tick_s: f64,
     clock_ns: u64,
+    /// When set and false, lockstep traffic (everything but /ga/*, the
+    /// arena and diagnostics) is read and dropped.
+    pub traffic: Option<Arc<AtomicBool>>,
 }
 
 impl DdsRecorder {
@@ -423,16 +521,20 @@ impl DdsRecorder {
             subs.push((topic.clone(), ty.clone(), cdr_subscription(&mut node, topic, ty)?));
         }
         let bag = crate::bag::Bag::create(bag_dir, config_yaml).map_err(|e| e.to_string())?;
-        Ok(DdsRecorder { _node: node, subs, bag, tick_s, clock_ns: 0 })
+        Ok(DdsRecorder { _node: node, subs, bag, tick_s, clock_ns: 0, traffic: None })
     }
 
     /// Writes everything that has arrived; returns how many messages.
     pub fn drain(&mut self) -> Result<usize, String> {
         let mut n = 0;
         for (topic, ty, sub) in &self.subs {
+            let always = topic.starts_with("/ga/") || topic == "/kilobots/arena" || topic == "/kilobots/diagnostics";
             while let Some((data, time)) = sub.take_cdr(self.tick_s)? {
                 if ty == "rosgraph_msgs/msg/Clock" {
                     self.clock_ns = time.unwrap_or(self.clock_ns);
+                }
+                if !always && self.traffic.as_ref().is_some_and(|t| !t.load(Ordering::Relaxed)) {
+                    continue;
                 }
                 self.bag.write_cdr(topic, ty, time.unwrap_or(self.clock_ns), &data).map_err(|e| e.to_string())?;
                 n += 1;

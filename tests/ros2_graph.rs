@@ -267,3 +267,40 @@ fn realtime_mode_free_runs_and_reset_moves_the_light() {
     let bad = client.reset(5, 0, "kind: centre\nlight: [3.0, 0.0]\n").unwrap_err();
     assert!(bad.0.contains("inside the arena"), "{bad}");
 }
+
+#[test]
+fn the_graph_records_what_crossed_dds_and_it_is_what_the_embedded_run_records() {
+    const DOMAIN: u16 = 76;
+    let dir = tempfile::tempdir().unwrap();
+    let (emb, ros) = (dir.path().join("emb"), dir.path().join("ros"));
+    run(kilobots(DOMAIN, &["--out", emb.to_str().unwrap()]));
+    run(kilobots(DOMAIN, &["--transport", "ros2", "--out", ros.to_str().unwrap()]));
+    let read = |p: &Path| {
+        let bytes = kilobots::bag::read_mcap(&p.join("bag")).unwrap();
+        let mut by: std::collections::BTreeMap<String, Vec<Vec<u8>>> = Default::default();
+        for m in mcap::MessageStream::new(&bytes).unwrap() {
+            let m = m.unwrap();
+            let v = by.entry(m.channel.topic.clone()).or_default();
+            // The handshake may re-send the first tick's readings: identical repeats.
+            if v.last().is_none_or(|l| l.as_slice() != &m.data[..]) {
+                v.push(m.data.to_vec());
+            }
+        }
+        by
+    };
+    let (e, r) = (read(&emb), read(&ros));
+    for topic in [
+        "/kilobot_0/light",
+        "/kilobot_9/neighbours",
+        "/kilobot_4/motor_cmd",
+        "/kilobots/poses",
+        "/kilobots/lights",
+        "/clock",
+    ] {
+        assert_eq!(e[topic].len(), 300, "{topic}: the final generation's 300 ticks");
+        assert!(e[topic] == r[topic], "{topic}: what crossed DDS differs from what the embedded run simulated");
+    }
+    assert_eq!(e["/ga/generation"].len(), 3);
+    assert_eq!(r["/ga/generation"].len(), 3);
+    assert_eq!(r["/kilobots/diagnostics"].len(), 3, "one per evaluation");
+}

@@ -133,6 +133,7 @@ impl GraphClient {
 pub struct StatsPublisher {
     _node: Node,
     publisher: ros2_client::Publisher<wire::GenerationStats>,
+    population: ros2_client::Publisher<wire::Population>,
 }
 
 impl StatsPublisher {
@@ -151,11 +152,24 @@ impl StatsPublisher {
             )
             .map_err(ctx("generation topic"))?;
         let publisher = node.create_publisher(&t, None).map_err(ctx("generation publisher"))?;
-        Ok(StatsPublisher { _node: node, publisher })
+        let t = node
+            .create_topic(
+                &Name::new("/ga", "population").map_err(ctx("topic name"))?,
+                ros2_client::MessageTypeName::new("kilobot_msgs", "Population"),
+                &reliable(crate::qos::STREAM_DEPTH),
+            )
+            .map_err(ctx("population topic"))?;
+        let population = node.create_publisher(&t, None).map_err(ctx("population publisher"))?;
+        Ok(StatsPublisher { _node: node, publisher, population })
     }
 
     /// Publishes one generation's statistics.
     pub fn publish(&self, stats: wire::GenerationStats) -> Result<()> {
         self.publisher.publish(stats).map_err(ctx("publishing /ga/generation"))
+    }
+
+    /// Publishes one generation's LUTs and fitness on /ga/population.
+    pub fn publish_population(&self, population: wire::Population) -> Result<()> {
+        self.population.publish(population).map_err(ctx("publishing /ga/population"))
     }
 }

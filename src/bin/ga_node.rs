@@ -22,6 +22,9 @@ struct Args {
     out: Option<PathBuf>,
     #[command(flatten)]
     graph: GraphArgs,
+    /// What goes into OUT/bag, as recorded from DDS: none, stats, final, all or gens=LIST.
+    #[arg(long, default_value = "final")]
+    record: kilobots::record::RecordMode,
     #[command(flatten)]
     common: CommonArgs,
 }
@@ -47,13 +50,36 @@ fn main() -> ExitCode {
     };
     let setting = cfg.parsed_settings()[0];
     let progress = Bars::new(cfg.trials, cfg.generations, args.common.quiet);
-    let results = match kilobots::ros::run_setting_on_graph(&cfg, &setting, &external, args.graph.reach(), &progress) {
+    let recording = match kilobots::ros::LiveRecording::start(&cfg, args.graph.reach(), &args.record, &out.join("bag"))
+    {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: starting the recorder: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    let results = kilobots::ros::run_setting_on_graph(
+        &cfg,
+        &setting,
+        &external,
+        args.graph.reach(),
+        &progress,
+        recording.as_ref(),
+    );
+    if let Some(r) = recording
+        && let Err(e) = r.finish()
+    {
+        eprintln!("error: writing the bag: {e}");
+        return ExitCode::FAILURE;
+    }
+    let results = match results {
         Ok(r) => r,
         Err(e) => {
             eprintln!("error: {e}");
             return ExitCode::FAILURE;
         }
     };
+
     progress.finish();
     if let Err(e) = kilobots::output::write_all(&out, &cfg, &results) {
         eprintln!("error: writing results into {}: {e}", out.display());
