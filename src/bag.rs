@@ -199,3 +199,44 @@ pub fn read_mcap(path: &Path) -> Result<Vec<u8>, String> {
     let file = if path.is_dir() { path.join("bag_0.mcap") } else { path.to_path_buf() };
     std::fs::read(&file).map_err(|e| format!("cannot read {}: {e}", file.display()))
 }
+
+/// Reads what a cut-short bag (a killed run) still holds: every message of
+/// every complete chunk, without the summary section.
+pub fn recover(path: &Path) -> Result<BagInfo, String> {
+    use mcap::records::Record;
+    let bytes = read_mcap(path)?;
+    let reader = mcap::read::ChunkFlattener::new_with_options(&bytes, mcap::read::Options::IgnoreEndMagic.into())
+        .map_err(|e| format!("not an MCAP file: {e}"))?;
+    let mut channels: BTreeMap<u16, (String, u16)> = BTreeMap::new();
+    let mut schemas: BTreeMap<u16, String> = BTreeMap::new();
+    let mut counts: BTreeMap<u16, u64> = BTreeMap::new();
+    let (mut start, mut end, mut config) = (u64::MAX, 0u64, None);
+    for record in reader {
+        // A cut-short file ends in a partial record: stop there.
+        let Ok(record) = record else { break };
+        match record {
+            Record::Schema { header, .. } => {
+                schemas.insert(header.id, header.name.clone());
+            }
+            Record::Channel(c) => {
+                channels.insert(c.id, (c.topic.clone(), c.schema_id));
+            }
+            Record::Message { header, .. } => {
+                *counts.entry(header.channel_id).or_default() += 1;
+                start = start.min(header.log_time);
+                end = end.max(header.log_time);
+            }
+            Record::Metadata(m) if m.name == "kilobots_config" => config = m.metadata.get("config.yaml").cloned(),
+            _ => {}
+        }
+    }
+    let mut topics: Vec<(String, String, u64)> = channels
+        .iter()
+        .map(|(id, (topic, schema))| {
+            (topic.clone(), schemas.get(schema).cloned().unwrap_or_default(), counts.get(id).copied().unwrap_or(0))
+        })
+        .collect();
+    topics.sort();
+    let message_count = counts.values().sum();
+    Ok(BagInfo { topics, message_count, start_ns: if message_count == 0 { 0 } else { start }, end_ns: end, config })
+}

@@ -55,6 +55,9 @@ pub enum Command {
         /// Also print the resolved config stored in the bag.
         #[arg(long)]
         config: bool,
+        /// Read a cut-short bag (a killed run) record by record, up to its last complete chunk.
+        #[arg(long)]
+        recover: bool,
     },
     /// Replay a recorded bag: `--render OUT.gif` draws the arena, robots,
     /// headings and lights from the recorded poses.
@@ -257,7 +260,7 @@ pub fn main() -> ExitCode {
         Command::Reproduce(args) => reproduce(args),
         Command::Plot { dir } => plot(&dir),
         Command::Evaluate(args) => evaluate(args),
-        Command::Inspect { bag, config } => inspect(&bag, config),
+        Command::Inspect { bag, config, recover } => inspect(&bag, config, recover),
         Command::Replay { bag, render, every, publish, rate, settle_ms, lan } => {
             if !(rate.is_finite() && rate >= 0.0) {
                 return fail(format!("--rate: must be a number >= 0, got {rate}"));
@@ -349,7 +352,24 @@ pub fn check_out(out: &Path) -> Result<(), String> {
     Ok(())
 }
 
+/// Exit code of a run stopped by Ctrl-C (128 + SIGINT), after writing what it had.
+const EXIT_INTERRUPTED: u8 = 130;
+
+/// First Ctrl-C: finish the current generations, write results and the bag,
+/// exit 130. A second Ctrl-C ends the process at once.
+fn catch_ctrl_c() {
+    let _ = ctrlc::set_handler(|| {
+        if evolve::INTERRUPTED.swap(true, std::sync::atomic::Ordering::SeqCst) {
+            std::process::exit(EXIT_INTERRUPTED as i32);
+        }
+        eprintln!(
+            "\ninterrupted: finishing the current generation, then writing the results and the bag (Ctrl-C again to quit now)"
+        );
+    });
+}
+
 fn evolve(args: EvolveArgs) -> ExitCode {
+    catch_ctrl_c();
     let prepared = (|| {
         let cfg = resolve(&args.experiment, &overrides(args.settings.clone(), &args.common))?;
         let jobs = jobs(&args.common)?;
@@ -376,6 +396,10 @@ fn evolve(args: EvolveArgs) -> ExitCode {
             {
                 eprintln!("error: writing the bag into {}/bag: {e}", out.display());
                 return ExitCode::FAILURE;
+            }
+            if evolve::INTERRUPTED.load(std::sync::atomic::Ordering::SeqCst) {
+                eprintln!("stopped by Ctrl-C; wrote what had run into {}", out.display());
+                return ExitCode::from(EXIT_INTERRUPTED);
             }
             if !args.common.quiet {
                 if args.record != crate::record::RecordMode::None {
@@ -653,8 +677,9 @@ fn compare(out: &Path, specs: &[String]) -> ExitCode {
     ExitCode::SUCCESS
 }
 
-fn inspect(bag: &Path, show_config: bool) -> ExitCode {
-    let info = match crate::bag::inspect(bag) {
+fn inspect(bag: &Path, show_config: bool, recover: bool) -> ExitCode {
+    let read = if recover { crate::bag::recover(bag) } else { crate::bag::inspect(bag) };
+    let info = match read.map_err(|e| if recover { e } else { format!("{e} (try --recover)") }) {
         Ok(i) => i,
         Err(e) => return fail(e),
     };

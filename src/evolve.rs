@@ -360,6 +360,9 @@ fn run_trial_scored(
     let mut history = Vec::with_capacity(cfg.generations);
     let mut last_fitness = Vec::new();
     for generation in 0..cfg.generations {
+        if interrupted() {
+            break;
+        }
         if generation > 0 {
             ga.tell(&last_fitness)?;
         }
@@ -395,6 +398,14 @@ fn run_trial_scored(
     Ok(TrialResult { setting: setting.to_string(), trial, trial_seed: seed, generations, final_population, history })
 }
 
+/// Set by Ctrl-C: every trial stops before its next generation, keeping
+/// what it has, so that the results and the bag are still written.
+pub static INTERRUPTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+fn interrupted() -> bool {
+    INTERRUPTED.load(std::sync::atomic::Ordering::Relaxed)
+}
+
 /// Hears about progress while trials run on several threads.
 pub trait Progress: Sync {
     fn generation_done(&self, _record: &GenerationRecord) {}
@@ -420,13 +431,17 @@ pub fn run_experiment(
         .num_threads(jobs.max(1))
         .build()
         .expect("a thread pool of a few threads can always be built");
-    pool.install(|| {
+    let all: Vec<TrialResult> = pool.install(|| {
         work.par_iter()
             .map(|(setting, trial)| {
                 let result = run_trial(cfg, setting, *trial, |r| progress.generation_done(r))?;
-                progress.trial_done(&result);
+                if !result.generations.is_empty() {
+                    progress.trial_done(&result);
+                }
                 Ok(result)
             })
-            .collect()
-    })
+            .collect::<Result<_, EvolveError>>()
+    })?;
+    // An interrupted run keeps the trials that ran at least one generation.
+    Ok(all.into_iter().filter(|r| !r.generations.is_empty()).collect())
 }

@@ -116,6 +116,9 @@ pub fn run_setting_on_graph(
                 eprintln!("warning: recording: {e}");
             }
         })?;
+        if r.generations.is_empty() {
+            break; // interrupted before this trial began
+        }
         for (g, pop) in r.history.iter().enumerate() {
             let msg = kilobot_msgs::Population {
                 setting: r.setting.clone(),
