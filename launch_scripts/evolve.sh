@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The evolution as a ROS 2 graph of separate processes: the simulator node,
-# one process hosting the LUT controller nodes, and the GA node, on DDS
-# (loopback unless --lan). Takes the flags of `kilobots evolve`, with one
+# one process hosting the LUT controller nodes, and the GA node (which also
+# records the bag, --record), on DDS (loopback unless --lan). Takes the flags of `kilobots evolve`, with one
 # --setting per graph (several: one graph after the other, each into
 # OUT/<setting>). Waits for the GA, and stops every process it started when
 # it ends or on Ctrl-C.
@@ -18,7 +18,7 @@ done
 
 [ $# -ge 1 ] || { echo "usage: $0 <preset|FILE> --setting S [kilobots evolve flags]" >&2; exit 2; }
 experiment=$1; shift
-settings=""; out=""; robots=""; external=""; lan=""; node_args=()
+settings=""; out=""; robots=""; external=""; lan=""; node_args=(); ga_args=()
 while [ $# -gt 0 ]; do
   case "$1" in
     -s|--setting) settings=$2; shift 2 ;;
@@ -27,6 +27,8 @@ while [ $# -gt 0 ]; do
     --out=*) out=${1#*=}; shift ;;
     --robots) robots=$2; node_args+=("$1" "$2"); shift 2 ;;
     --external-robots) external=$2; shift 2 ;;
+    --record) ga_args+=("$1" "$2"); shift 2 ;;
+    --record=*) ga_args+=("$1"); shift ;;
     --lan) lan=--lan; shift ;;
     --transport|--transport=*) echo "error: evolve.sh is the ros2 transport; drop $1" >&2; exit 2 ;;
     -q|--quiet) node_args+=("$1"); shift ;;
@@ -57,6 +59,6 @@ for s in "${setting_list[@]}"; do
   [ -n "$external" ] && ext_args=(--external-robots "$external")
   "$bin/kilobot_sim_node" "$experiment" --setting "$s" "${node_args[@]}" $lan & pids+=($!)
   "$bin/kilobot_controller_node" "$experiment" --setting "$s" "${count_args[@]}" ${external:+--except "$external"} $lan & pids+=($!)
-  "$bin/ga_node" "$experiment" --setting "$s" "${node_args[@]}" "${ext_args[@]}" $lan --out "$dir"
+  "$bin/ga_node" "$experiment" --setting "$s" "${node_args[@]}" "${ga_args[@]}" "${ext_args[@]}" $lan --out "$dir"
   cleanup
 done
