@@ -111,6 +111,12 @@ pub fn run_setting_on_graph(
                 eprintln!("warning: {e}");
             }
             if let Some(rec) = recording
+                && let Err(e) =
+                    rec.write_direct("/ga/generation", "kilobot_msgs/msg/GenerationStats", &generation_stats(g))
+            {
+                eprintln!("warning: recording: {e}");
+            }
+            if let Some(rec) = recording
                 && let Err(e) = rec.before_generation(g.generation + 1, cfg.generations)
             {
                 eprintln!("warning: recording: {e}");
@@ -128,6 +134,11 @@ pub fn run_setting_on_graph(
                 genes: pop.iter().flat_map(|i| i.genes.iter().copied()).collect(),
                 fitness: pop.iter().map(|i| i.fitness).collect(),
             };
+            if let Some(rec) = recording
+                && let Err(e) = rec.write_direct("/ga/population", "kilobot_msgs/msg/Population", &msg)
+            {
+                eprintln!("warning: recording: {e}");
+            }
             if let Err(e) = stats.publish_population(msg) {
                 eprintln!("warning: {e}");
             }
@@ -161,8 +172,12 @@ impl LiveRecording {
             return Ok(None);
         }
         let ctx = context(reach).map_err(|e| e.to_string())?;
-        let mut rec =
-            DdsRecorder::new(&ctx, &graph_topics(cfg.sim.robots.count), bag_dir, &cfg.to_yaml(), cfg.sim.tick_s)?;
+        let mut rec = {
+            // The GA's own topics are written directly (write_direct), not subscribed.
+            let topics: Vec<(String, String)> =
+                graph_topics(cfg.sim.robots.count).into_iter().filter(|(t, _)| !t.starts_with("/ga/")).collect();
+            DdsRecorder::new(&ctx, &topics, bag_dir, &cfg.to_yaml(), cfg.sim.tick_s)?
+        };
         let traffic = Arc::new(AtomicBool::new(false));
         rec.traffic = Some(traffic.clone());
         let recorder = Arc::new(std::sync::Mutex::new(rec));
@@ -196,6 +211,16 @@ impl LiveRecording {
         self.recorder.lock().map_err(|_| "the recorder thread panicked".to_string())?.drain()?;
         self.traffic.store(g < generations && self.mode.traffic_of(g, generations), Ordering::Relaxed);
         Ok(())
+    }
+
+    /// Writes a message this process publishes itself (the GA's statistics
+    /// and LUTs) straight into the bag, at the sim time last seen on /clock:
+    /// it cannot be lost to a subscription that has not matched yet.
+    pub fn write_direct<T: serde::Serialize>(&self, topic: &str, ros_type: &str, msg: &T) -> Result<(), String> {
+        let mut r = self.recorder.lock().map_err(|_| "the recorder thread panicked".to_string())?;
+        r.drain()?;
+        let t = r.clock_ns;
+        r.bag.write(topic, ros_type, t, msg).map_err(|e| e.to_string())
     }
 
     /// Stops recording and writes the bag's summary and metadata.yaml.
