@@ -24,7 +24,7 @@ pub struct Cli {
 #[derive(Subcommand, Debug)]
 pub enum Command {
     /// Run the GA on a preset or config file and write config.yaml,
-    /// generations.csv, populations/ and figures/ into the output folder.
+    /// generations.csv, populations/, figures/, report.md and bag/ into the output folder.
     Evolve(EvolveArgs),
     /// Run all six settings of one or all experiments of the paper, then
     /// draw the figures and write report.md (per experiment, and a summary for all).
@@ -59,8 +59,8 @@ pub enum Command {
         #[arg(long)]
         recover: bool,
     },
-    /// Replay a recorded bag: `--render OUT.gif` draws the arena, robots,
-    /// headings and lights from the recorded poses.
+    /// Replay a recorded bag: `--publish` plays it on ROS 2 with /clock,
+    /// `--render OUT.gif` draws the arena, robots, headings and lights.
     Replay {
         /// A bag folder (OUT/bag) or its .mcap file.
         bag: PathBuf,
@@ -138,7 +138,7 @@ pub struct ReproduceArgs {
 
 #[derive(clap::Args, Debug)]
 pub struct EvolveArgs {
-    /// A preset name (exp1a, exp1b, exp2a, exp2b) or a YAML config file.
+    /// A preset name (exp1a, exp1b, exp2a, exp2b, exp1a-clonal, exp1b-k5) or a YAML config file.
     pub experiment: String,
     /// Setting(s) to run, e.g. N or O,NDM (default: the preset's list).
     #[arg(long = "setting", short = 's', value_delimiter = ',')]
