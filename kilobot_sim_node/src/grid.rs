@@ -49,8 +49,12 @@ impl Grid {
             self.cell_of.push(c as u32);
             self.cell_start[c + 1] += 1;
         }
-        for c in 1..self.cell_start.len() {
-            self.cell_start[c] += self.cell_start[c - 1];
+        // Running sum without indexing: no bounds checks, no reload of the
+        // previous cell (the prefix sum was a quarter of a rebuild).
+        let mut acc = 0;
+        for c in self.cell_start.iter_mut() {
+            acc += *c;
+            *c = acc;
         }
         self.items.resize(n, 0);
         // Fill cells back to front so that items stay in robot order inside a cell.
