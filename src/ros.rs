@@ -22,6 +22,7 @@ fn transport(e: impl std::fmt::Display) -> EvolveError {
 /// they changed), then one `evaluate` call.
 pub struct RosBackend {
     client: GraphClient,
+    fingerprint: String,
     loaded: Vec<Option<Genome>>,
     /// Robots that lost ticks, summed over the run: a non-zero count means
     /// the run is not deterministic and says so.
@@ -29,8 +30,8 @@ pub struct RosBackend {
 }
 
 impl RosBackend {
-    pub fn new(client: GraphClient, robots: usize) -> RosBackend {
-        RosBackend { client, loaded: vec![None; robots], missed_ticks: 0 }
+    pub fn new(client: GraphClient, robots: usize, fingerprint: String) -> RosBackend {
+        RosBackend { client, fingerprint, loaded: vec![None; robots], missed_ticks: 0 }
     }
 }
 
@@ -42,7 +43,7 @@ impl EvaluationBackend for RosBackend {
                 self.loaded[i] = Some(swarm[i].clone());
             }
         }
-        let r = self.client.evaluate(seed.trial_seed, seed.index).map_err(transport)?;
+        let r = self.client.evaluate(seed.trial_seed, seed.index, &self.fingerprint).map_err(transport)?;
         let missed: u64 = r.missed_ticks.iter().map(|&m| m as u64).sum();
         if missed > 0 {
             eprintln!("warning: evaluation {} lost {missed} robot-ticks to the lockstep timeout", seed.index);
@@ -77,6 +78,25 @@ pub fn generation_stats(g: &crate::evolve::GenerationRecord) -> kilobot_msgs::Ge
     }
 }
 
+/// A digest of everything the simulator's evaluations depend on (the
+/// simulation, metrics and fitness config and the setting's situation
+/// index), so that a simulator and a GA started with different flags say so
+/// instead of silently disagreeing.
+pub fn fingerprint(cfg: &ExperimentConfig, setting: &Setting) -> String {
+    let text = format!(
+        "{}{}{}{}",
+        serde_yaml::to_string(&cfg.sim).unwrap_or_default(),
+        serde_yaml::to_string(&cfg.metrics).unwrap_or_default(),
+        serde_yaml::to_string(&cfg.fitness).unwrap_or_default(),
+        serde_yaml::to_string(&cfg.index(setting)).unwrap_or_default()
+    );
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in text.bytes() {
+        h = (h ^ b as u64).wrapping_mul(0x0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
 /// The simulation a simulator node runs for `setting` of `cfg`.
 pub fn simulation(cfg: &ExperimentConfig, setting: &Setting) -> Result<Simulation, EvolveError> {
     Ok(cfg.simulation(setting)?)
@@ -99,7 +119,7 @@ pub fn run_setting_on_graph(
     let ctx = context(reach).map_err(transport)?;
     let client = GraphClient::new(&ctx, &lut_robots(cfg, external)).map_err(transport)?;
     let stats = StatsPublisher::new(&ctx).map_err(transport)?;
-    let mut backend = RosBackend::new(client, cfg.sim.robots.count);
+    let mut backend = RosBackend::new(client, cfg.sim.robots.count, fingerprint(cfg, setting));
     let mut out = Vec::new();
     for trial in 0..cfg.trials {
         if let Some(rec) = recording {
@@ -270,10 +290,11 @@ fn start_graph(
 ) -> Result<Nodes, EvolveError> {
     let stop = Arc::new(AtomicBool::new(false));
     let sim = simulation(cfg, setting)?;
+    let opts = SimNodeOptions { fingerprint: fingerprint(cfg, setting), ..SimNodeOptions::default() };
     let (s1, s2) = (stop.clone(), stop.clone());
     let sim_thread = std::thread::spawn(move || -> Result<(), String> {
         let ctx = context(reach).map_err(|e| e.to_string())?;
-        let mut node = SimNode::new(&ctx, sim, SimNodeOptions::default()).map_err(|e| e.to_string())?;
+        let mut node = SimNode::new(&ctx, sim, opts).map_err(|e| e.to_string())?;
         node.spin(&s1).map_err(|e| e.to_string())
     });
     let robots = lut_robots(cfg, external);

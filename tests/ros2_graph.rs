@@ -304,3 +304,48 @@ fn the_graph_records_what_crossed_dds_and_it_is_what_the_embedded_run_records() 
     assert_eq!(r["/ga/generation"].len(), 3);
     assert_eq!(r["/kilobots/diagnostics"].len(), 3, "one per evaluation");
 }
+
+#[test]
+fn a_simulator_and_a_ga_started_with_different_flags_say_so() {
+    const DOMAIN: u16 = 77;
+    let _sim = Killed(
+        Command::new(bin_dir().join("kilobot_sim_node"))
+            .args(["exp1a", "--setting", "N", "--robots", "4", "--ticks", "1000"])
+            .env("ROS_DOMAIN_ID", DOMAIN.to_string())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap(),
+    );
+    let _ctl = Killed(
+        Command::new(bin_dir().join("kilobot_controller_node"))
+            .args(["exp1a", "--setting", "N", "--robot-count", "4"])
+            .env("ROS_DOMAIN_ID", DOMAIN.to_string())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap(),
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let o = Command::new(bin_dir().join("ga_node"))
+        .args([
+            "exp1a",
+            "--setting",
+            "N",
+            "--robots",
+            "4",
+            "--ticks",
+            "300",
+            "--trials",
+            "1",
+            "--generations",
+            "1",
+            "-q",
+        ])
+        .args(["--record", "none", "--out", dir.path().join("ga").to_str().unwrap()])
+        .env("ROS_DOMAIN_ID", DOMAIN.to_string())
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("the simulator runs another configuration"), "{err}");
+    assert!(!dir.path().join("ga/generations.csv").exists(), "nothing written from a mismatched graph");
+}

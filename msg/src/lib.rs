@@ -205,7 +205,11 @@ wire!(
 );
 wire!(
     /// kilobot_msgs/srv/Evaluate request.
-    EvaluateRequest = "kilobot_msgs/srv/Evaluate_Request" { trial_seed: u64 = "uint64", evaluation_index: u64 = "uint64" }
+    EvaluateRequest = "kilobot_msgs/srv/Evaluate_Request" {
+        trial_seed: u64 = "uint64",
+        evaluation_index: u64 = "uint64",
+        fingerprint: String = "string",
+    }
 );
 wire!(
     /// kilobot_msgs/srv/Evaluate response.

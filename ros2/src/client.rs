@@ -121,9 +121,15 @@ impl GraphClient {
         if resp.success { Ok(()) } else { Err(RosError(format!("reset refused: {}", resp.message))) }
     }
 
-    /// Runs one evaluation on the simulator.
-    pub fn evaluate(&self, trial_seed: u64, evaluation_index: u64) -> Result<wire::EvaluateResponse> {
-        let req = wire::EvaluateRequest { trial_seed, evaluation_index };
+    /// Runs one evaluation on the simulator, which checks that it runs the
+    /// configuration `fingerprint` names (empty: no check).
+    pub fn evaluate(
+        &self,
+        trial_seed: u64,
+        evaluation_index: u64,
+        fingerprint: &str,
+    ) -> Result<wire::EvaluateResponse> {
+        let req = wire::EvaluateRequest { trial_seed, evaluation_index, fingerprint: fingerprint.to_string() };
         let resp = call(&self.evaluate, req, Duration::from_secs(3), self.call_timeout, "evaluate")?;
         if resp.success { Ok(resp) } else { Err(RosError(format!("evaluate failed: {}", resp.message))) }
     }

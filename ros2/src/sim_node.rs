@@ -29,6 +29,9 @@ pub struct SimNodeOptions {
     pub handshake_timeout: Duration,
     /// Markers every this many ticks (poses and /clock go out every tick).
     pub markers_every: u64,
+    /// A digest of the simulation config this node runs; an evaluate
+    /// request that names another is refused (empty: no check).
+    pub fingerprint: String,
 }
 
 impl Default for SimNodeOptions {
@@ -38,6 +41,7 @@ impl Default for SimNodeOptions {
             handshake_resend: Duration::from_millis(100),
             handshake_timeout: Duration::from_secs(30),
             markers_every: 10,
+            fingerprint: String::new(),
         }
     }
 }
@@ -261,6 +265,13 @@ impl SimNode {
 
     fn run_evaluation(&mut self, req: &wire::EvaluateRequest) -> wire::EvaluateResponse {
         let fail = |message: String| wire::EvaluateResponse { success: false, message, ..Default::default() };
+        let mine = &self.opts.fingerprint;
+        if !req.fingerprint.is_empty() && !mine.is_empty() && req.fingerprint != *mine {
+            return fail(format!(
+                "the simulator runs another configuration (fingerprint {mine}) than the caller's ({}): start both with the same experiment, setting and flags",
+                req.fingerprint
+            ));
+        }
         if let Err(e) = self.sim.reset(EvaluationSeed { trial_seed: req.trial_seed, index: req.evaluation_index }) {
             return fail(e.to_string());
         }

@@ -44,6 +44,7 @@ fn main() -> ExitCode {
     };
     let opts = kilobot_ros::sim_node::SimNodeOptions {
         tick_timeout: std::time::Duration::from_millis(args.tick_timeout_ms),
+        fingerprint: kilobots::ros::fingerprint(&cfg, &setting),
         ..Default::default()
     };
     let run = || -> kilobot_ros::Result<()> {
