@@ -194,6 +194,17 @@ pub fn decode<T: serde::de::DeserializeOwned>(data: &[u8]) -> Result<T, String> 
     Ok(msg)
 }
 
+/// Every message of a bag, per topic in file order, as raw CDR.
+pub fn messages_by_topic(path: &Path) -> Result<BTreeMap<String, Vec<Vec<u8>>>, String> {
+    let bytes = read_mcap(path)?;
+    let mut out: BTreeMap<String, Vec<Vec<u8>>> = BTreeMap::new();
+    for m in mcap::MessageStream::new(&bytes).map_err(|e| format!("not a readable MCAP file: {e}"))? {
+        let m = m.map_err(|e| format!("reading the bag: {e}"))?;
+        out.entry(m.channel.topic.clone()).or_default().push(m.data.to_vec());
+    }
+    Ok(out)
+}
+
 /// Reads the `.mcap` file of a bag folder (or the file itself).
 pub fn read_mcap(path: &Path) -> Result<Vec<u8>, String> {
     let file = if path.is_dir() { path.join("bag_0.mcap") } else { path.to_path_buf() };

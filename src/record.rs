@@ -107,14 +107,7 @@ pub fn record(dir: &Path, cfg: &ExperimentConfig, results: &[TrialResult], mode:
             let end = ns(start + gen_ticks);
             bag.write("/ga/generation", "kilobot_msgs/msg/GenerationStats", end, &crate::ros::generation_stats(rec))?;
             let pop = r.history.get(g).unwrap_or(&r.final_population);
-            let population = wire::Population {
-                setting: r.setting.clone(),
-                trial: r.trial as u32,
-                generation: g as u32,
-                genome_len: pop.first().map_or(0, |i| i.genes.len()) as u32,
-                genes: pop.iter().flat_map(|i| i.genes.iter().copied()).collect(),
-                fitness: pop.iter().map(|i| i.fitness).collect(),
-            };
+            let population = crate::ros::population_msg(&r.setting, r.trial, g, pop);
             bag.write("/ga/population", "kilobot_msgs/msg/Population", end, &population)?;
         }
     }

@@ -78,6 +78,23 @@ pub fn generation_stats(g: &crate::evolve::GenerationRecord) -> kilobot_msgs::Ge
     }
 }
 
+/// One generation's LUTs and fitness as a /ga/population message.
+pub fn population_msg(
+    setting: &str,
+    trial: usize,
+    generation: usize,
+    pop: &[crate::evolve::Individual],
+) -> kilobot_msgs::Population {
+    kilobot_msgs::Population {
+        setting: setting.to_string(),
+        trial: trial as u32,
+        generation: generation as u32,
+        genome_len: pop.first().map_or(0, |i| i.genes.len()) as u32,
+        genes: pop.iter().flat_map(|i| i.genes.iter().copied()).collect(),
+        fitness: pop.iter().map(|i| i.fitness).collect(),
+    }
+}
+
 /// A digest of everything the simulator's evaluations depend on (the
 /// simulation, metrics and fitness config and the setting's situation
 /// index), so that a simulator and a GA started with different flags say so
@@ -146,14 +163,7 @@ pub fn run_setting_on_graph(
             break; // interrupted before this trial began
         }
         for (g, pop) in r.history.iter().enumerate() {
-            let msg = kilobot_msgs::Population {
-                setting: r.setting.clone(),
-                trial: r.trial as u32,
-                generation: g as u32,
-                genome_len: pop.first().map_or(0, |i| i.genes.len()) as u32,
-                genes: pop.iter().flat_map(|i| i.genes.iter().copied()).collect(),
-                fitness: pop.iter().map(|i| i.fitness).collect(),
-            };
+            let msg = population_msg(&r.setting, r.trial, g, pop);
             if let Some(rec) = recording
                 && let Err(e) = rec.write_direct("/ga/population", "kilobot_msgs/msg/Population", &msg)
             {

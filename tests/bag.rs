@@ -175,17 +175,6 @@ fn replay_renders_the_recorded_poses_which_are_the_simulated_ones() {
     assert_eq!(&std::fs::read(&gif).unwrap()[..6], b"GIF89a");
 }
 
-/// Every message of a bag, per topic in file order, as raw CDR.
-fn messages_by_topic(bag: &Path) -> std::collections::BTreeMap<String, Vec<Vec<u8>>> {
-    let bytes = kilobots::bag::read_mcap(bag).unwrap();
-    let mut out: std::collections::BTreeMap<String, Vec<Vec<u8>>> = Default::default();
-    for m in mcap::MessageStream::new(&bytes).unwrap() {
-        let m = m.unwrap();
-        out.entry(m.channel.topic.clone()).or_default().push(m.data.to_vec());
-    }
-    out
-}
-
 #[test]
 fn a_replayed_bag_published_and_recorded_again_holds_the_same_messages() {
     const DOMAIN: u16 = 81;
@@ -232,7 +221,8 @@ fn a_replayed_bag_published_and_recorded_again_holds_the_same_messages() {
     std::thread::sleep(std::time::Duration::from_millis(300));
     recorder.finish().unwrap();
 
-    let (a, b) = (messages_by_topic(&original), messages_by_topic(&again));
+    let (a, b) =
+        (kilobots::bag::messages_by_topic(&original).unwrap(), kilobots::bag::messages_by_topic(&again).unwrap());
     assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>(), "the same topics");
     for (topic, msgs) in &a {
         assert_eq!(msgs.len(), b[topic].len(), "{topic}: message count");

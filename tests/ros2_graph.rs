@@ -276,16 +276,9 @@ fn the_graph_records_what_crossed_dds_and_it_is_what_the_embedded_run_records() 
     run(kilobots(DOMAIN, &["--out", emb.to_str().unwrap()]));
     run(kilobots(DOMAIN, &["--transport", "ros2", "--out", ros.to_str().unwrap()]));
     let read = |p: &Path| {
-        let bytes = kilobots::bag::read_mcap(&p.join("bag")).unwrap();
-        let mut by: std::collections::BTreeMap<String, Vec<Vec<u8>>> = Default::default();
-        for m in mcap::MessageStream::new(&bytes).unwrap() {
-            let m = m.unwrap();
-            let v = by.entry(m.channel.topic.clone()).or_default();
-            // The handshake may re-send the first tick's readings: identical repeats.
-            if v.last().is_none_or(|l| l.as_slice() != &m.data[..]) {
-                v.push(m.data.to_vec());
-            }
-        }
+        let mut by = kilobots::bag::messages_by_topic(&p.join("bag")).unwrap();
+        // The handshake may re-send the first tick's readings: identical repeats.
+        by.values_mut().for_each(|v| v.dedup());
         by
     };
     let (e, r) = (read(&emb), read(&ros));
