@@ -361,23 +361,28 @@ fn ros_name(topic: &str) -> Result<ros2_client::Name, String> {
     ros2_client::Name::new(if ns.is_empty() { "/" } else { ns }, base).map_err(|e| format!("topic '{topic}': {e:?}"))
 }
 
-/// A publisher of `ros_type` on `topic`, for every type a bag of ours holds.
-fn cdr_publisher(
+/// The DDS topic of one of our bag topics: latched for the arena, else
+/// reliable and deep enough that nothing is lost while a recorder drains
+/// (ROS2_NOTES: a reliable reader silently drops beyond its cache).
+fn bag_topic(
     node: &mut ros2_client::Node,
     topic: &str,
     ros_type: &str,
-    latched: bool,
-) -> Result<Box<dyn CdrPublisher>, String> {
-    use kilobot_msgs as w;
+) -> Result<ros2_client::dds::rustdds::Topic, String> {
     let (pkg, ty) = split_type(ros_type).ok_or_else(|| format!("{topic}: type '{ros_type}' is not pkg/msg/Type"))?;
-    let qos = if latched {
+    let qos = if topic == "/kilobots/arena" {
         kilobot_ros::qos::latched()
     } else {
         kilobot_ros::qos::reliable(kilobot_ros::qos::STREAM_DEPTH * 10)
     };
-    let t = node
-        .create_topic(&ros_name(topic)?, ros2_client::MessageTypeName::new(pkg, ty), &qos)
-        .map_err(|e| format!("{topic}: {e:?}"))?;
+    node.create_topic(&ros_name(topic)?, ros2_client::MessageTypeName::new(pkg, ty), &qos)
+        .map_err(|e| format!("{topic}: {e:?}"))
+}
+
+/// A publisher of `ros_type` on `topic`, for every type a bag of ours holds.
+fn cdr_publisher(node: &mut ros2_client::Node, topic: &str, ros_type: &str) -> Result<Box<dyn CdrPublisher>, String> {
+    use kilobot_msgs as w;
+    let t = bag_topic(node, topic, ros_type)?;
     macro_rules! typed {
         ($t:ty) => {
             Box::new(Typed::<$t>(node.create_publisher(&t, None).map_err(|e| format!("{topic}: {e:?}"))?))
@@ -415,11 +420,10 @@ pub fn publish_bag(bag: &std::path::Path, rate: f64, settle: std::time::Duration
         .map_err(|e| format!("{e:?}"))?;
     let mut pubs = std::collections::BTreeMap::new();
     for (topic, ty, _) in &info.topics {
-        pubs.insert(topic.clone(), cdr_publisher(&mut node, topic, ty, topic == "/kilobots/arena")?);
+        pubs.insert(topic.clone(), cdr_publisher(&mut node, topic, ty)?);
     }
     let own_clock = pubs.contains_key("/clock");
-    let clock =
-        if own_clock { None } else { Some(cdr_publisher(&mut node, "/clock", "rosgraph_msgs/msg/Clock", false)?) };
+    let clock = if own_clock { None } else { Some(cdr_publisher(&mut node, "/clock", "rosgraph_msgs/msg/Clock")?) };
     std::thread::sleep(settle);
     let start = std::time::Instant::now();
     let mut sent = 0u64;
@@ -488,17 +492,7 @@ fn stamp_ns(t: &kilobot_msgs::Time) -> Option<u64> {
 
 fn cdr_subscription(node: &mut ros2_client::Node, topic: &str, ros_type: &str) -> Result<Box<dyn CdrTake>, String> {
     use kilobot_msgs as w;
-    let (pkg, ty) = split_type(ros_type).ok_or_else(|| format!("{topic}: type '{ros_type}' is not pkg/msg/Type"))?;
-    // Deep enough that nothing is lost while the recorder drains (ROS2_NOTES:
-    // a reliable reader silently drops beyond its cache); the arena is latched.
-    let qos = if topic == "/kilobots/arena" {
-        kilobot_ros::qos::latched()
-    } else {
-        kilobot_ros::qos::reliable(kilobot_ros::qos::STREAM_DEPTH * 10)
-    };
-    let t = node
-        .create_topic(&ros_name(topic)?, ros2_client::MessageTypeName::new(pkg, ty), &qos)
-        .map_err(|e| format!("{topic}: {e:?}"))?;
+    let t = bag_topic(node, topic, ros_type)?;
     macro_rules! typed {
         ($t:ty, $time:expr) => {
             Box::new(TypedSub::<$t> {
