@@ -14,6 +14,7 @@ mod config;
 mod grid;
 mod light;
 mod metrics;
+mod neighbours;
 mod physics;
 mod rng;
 mod scenario;

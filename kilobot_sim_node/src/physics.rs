@@ -5,7 +5,7 @@
 //! backend.
 
 use crate::config::{PhysicsBackend, SimConfig};
-use crate::grid::Grid;
+use crate::neighbours::NeighbourList;
 use kilobot_controller_node::MotorCommand;
 use rapier2d::prelude::*;
 
@@ -136,15 +136,19 @@ impl Physics for RapierPhysics {
 /// A kinematic backend in the manner of Kilombo and ARGoS's point-mass
 /// engine: the differential drive moves each robot exactly, then a few
 /// Gauss-Seidel passes push overlapping pairs apart along their centre line
-/// (each by half the overlap) and clamp robots inside the walls. Pairs come
-/// from a uniform grid with cells one diameter wide, so the cost is linear in
-/// the number of robots. Deterministic: robots and pairs are visited in index order.
+/// (each by half the overlap) and clamp robots inside the walls.
+///
+/// Deterministic, and independent of how pairs are found: a pass visits the
+/// pairs (i, j), i < j, in ascending order of i, then j, exactly as an
+/// all-pairs loop would. The candidates come from a Verlet list
+/// ([`NeighbourList`]) that a grid rebuilds only after some robot has moved
+/// half a robot radius, so the cost is linear in the number of robots.
 pub struct KinematicPhysics {
     poses: Vec<Pose>,
     /// (cos, sin) of each heading, kept beside theta so that a step needs no
     /// trigonometric call (they were 13% of a tick).
     headings: Vec<(f64, f64)>,
-    grid: Grid,
+    contacts: NeighbourList,
     half: f64,
     radius: f64,
     wheelbase: f64,
@@ -154,14 +158,13 @@ pub struct KinematicPhysics {
     passes: usize,
 }
 
-/// About 4 cells per robot (measured best of 0.5 to 100 at 50 robots), but
-/// none narrower than a diameter, so that the 3x3 cells around a robot hold
-/// every robot touching it.
-fn kinematic_grid(cfg: &SimConfig) -> Grid {
-    let cells_per_robot = 4.0;
-    let by_count = (cells_per_robot * cfg.robots.count as f64).sqrt().ceil() as usize;
-    let by_size = (cfg.arena.size_m / (2.0 * cfg.robots.radius_m)).floor() as usize;
-    Grid::with_dim(cfg.arena.size_m, by_count.min(by_size))
+/// The contact candidates: pairs within a diameter plus a skin of one
+/// radius (a robot crosses that in about eight ticks at full speed), found
+/// on a grid of about 4 cells per robot.
+fn contact_list(cfg: &SimConfig) -> NeighbourList {
+    let r = cfg.robots.radius_m;
+    let cells = (4.0 * cfg.robots.count as f64).sqrt().ceil() as usize;
+    NeighbourList::new(cfg.arena.size_m, 2.0 * r, r, cells)
 }
 
 impl KinematicPhysics {
@@ -170,7 +173,7 @@ impl KinematicPhysics {
         KinematicPhysics {
             poses: Vec::new(),
             headings: Vec::new(),
-            grid: kinematic_grid(cfg),
+            contacts: contact_list(cfg),
             half: cfg.arena.size_m / 2.0,
             radius: r,
             wheelbase: cfg.robots.wheelbase_m,
@@ -183,33 +186,8 @@ impl KinematicPhysics {
 
     /// One push-apart pass; returns whether any pair overlapped.
     fn separate(&mut self) -> bool {
-        let mut any = false;
-        let KinematicPhysics { poses, grid, radius, half, .. } = self;
-        let min = 2.0 * *radius;
-        let min2 = min * min;
-        grid.rebuild(poses.iter().map(|p| (p.x, p.y)));
-        for i in 0..poses.len() {
-            let (xi, yi) = (poses[i].x, poses[i].y);
-            grid.for_each_near(xi, yi, |j| {
-                if j <= i {
-                    return;
-                }
-                let (dx, dy) = (poses[j].x - poses[i].x, poses[j].y - poses[i].y);
-                let d2 = dx * dx + dy * dy;
-                if d2 >= min2 {
-                    return;
-                }
-                any = true;
-                let d = d2.sqrt();
-                // Coincident centres: push apart along x, lower index to the left.
-                let (ux, uy) = if d > 1e-12 { (dx / d, dy / d) } else { (1.0, 0.0) };
-                let push = 0.5 * (min - d);
-                poses[i].x -= push * ux;
-                poses[i].y -= push * uy;
-                poses[j].x += push * ux;
-                poses[j].y += push * uy;
-            });
-        }
+        let KinematicPhysics { poses, contacts, radius, half, .. } = self;
+        let any = push_apart(poses, 2.0 * *radius, contacts);
         let lim = *half - *radius;
         for p in poses.iter_mut() {
             p.x = p.x.clamp(-lim, lim);
@@ -219,12 +197,51 @@ impl KinematicPhysics {
     }
 }
 
+/// Pushes every pair (i, j), i < j, closer than `min` apart, visiting i
+/// ascending and, for each i, j ascending; returns whether any pair
+/// overlapped. The candidates come from `list`, which is kept valid
+/// throughout: a push that carries a robot beyond the list's slack rebuilds
+/// it on the spot and the pass goes on after j, so the pass equals an
+/// all-pairs loop however far the pushes carry the robots.
+fn push_apart(poses: &mut [Pose], min: f64, list: &mut NeighbourList) -> bool {
+    let min2 = min * min;
+    let mut any = false;
+    list.update(poses);
+    for i in 0..poses.len() {
+        let mut k = list.above_start(i);
+        while k < list.end(i) {
+            let j = list.item(k);
+            k += 1;
+            let (dx, dy) = (poses[j].x - poses[i].x, poses[j].y - poses[i].y);
+            let d2 = dx * dx + dy * dy;
+            if d2 >= min2 {
+                continue;
+            }
+            any = true;
+            let d = d2.sqrt();
+            // Coincident centres: push apart along x, lower index to the left.
+            let (ux, uy) = if d > 1e-12 { (dx / d, dy / d) } else { (1.0, 0.0) };
+            let push = 0.5 * (min - d);
+            poses[i].x -= push * ux;
+            poses[i].y -= push * uy;
+            poses[j].x += push * ux;
+            poses[j].y += push * uy;
+            if list.moved_too_far(i, &poses[i]) || list.moved_too_far(j, &poses[j]) {
+                list.rebuild(poses);
+                k = list.above_start(i) + list.above(i).partition_point(|&m| m as usize <= j);
+            }
+        }
+    }
+    any
+}
+
 impl Physics for KinematicPhysics {
     fn reset(&mut self, poses: &[Pose]) {
         self.poses.clear();
         self.poses.extend_from_slice(poses);
         self.headings.clear();
         self.headings.extend(poses.iter().map(|p| (p.theta.cos(), p.theta.sin())));
+        self.contacts.invalidate();
     }
 
     fn step(&mut self, commands: &[MotorCommand], poses: &mut [Pose]) {
@@ -275,6 +292,51 @@ fn small_angle_cos_sin(a: f64) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The Verlet list changes speed, never results: a crowd pushed around
+    /// for many ticks ends bit for bit where an all-pairs loop puts it.
+    #[test]
+    fn kinematic_contacts_equal_an_all_pairs_loop() {
+        use rand::{Rng, SeedableRng};
+        use crate::config::*;
+        let cfg = SimConfig {
+            arena: ArenaConfig { size_m: 1.0 },
+            robots: RobotConfig { count: 120, radius_m: 0.0165, mass_kg: 0.01, wheelbase_m: 0.025, max_speed_m_s: 0.01 },
+            tick_s: 0.1,
+            ticks: 3000,
+            light: LightConfig { height_m: 0.1, intensity: 1.0, orientation_factor: false, sensor_angle_deg: 100.0 },
+            scenario: crate::Scenario::Centre { light: [0.0, 0.0] },
+            noise: NoiseConfig { light_probability: 0.2, light_amplitude: 1.0, distance_sigma_mm: 1.0 },
+            comm: CommConfig { range_mm: 100.0, max_messages: 4, conflicts: false, drop_probability: 0.0 },
+            physics: PhysicsConfig { backend: PhysicsBackend::Kinematic, substeps: 1, solver_iterations: 2 },
+        };
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(9);
+        // A dense blob in one corner, so that contacts are many.
+        let start: Vec<Pose> = (0..cfg.robots.count)
+            .map(|_| Pose {
+                x: rng.random_range(-0.45..-0.1),
+                y: rng.random_range(-0.45..-0.1),
+                theta: rng.random_range(-3.0..3.0),
+            })
+            .collect();
+        let commands: Vec<MotorCommand> =
+            (0..cfg.robots.count).map(|_| MotorCommand { left: rng.random(), right: rng.random() }).collect();
+        let mut fast = KinematicPhysics::new(&cfg);
+        let mut all_pairs = KinematicPhysics::new(&cfg);
+        // A skin wider than the arena: every pair listed, never rebuilt.
+        all_pairs.contacts = NeighbourList::new(1.0, 2.0 * cfg.robots.radius_m, 10.0, 1);
+        fast.reset(&start);
+        all_pairs.reset(&start);
+        let (mut a, mut b) = (start.clone(), start.clone());
+        for _ in 0..3000 {
+            fast.step(&commands, &mut a);
+            all_pairs.step(&commands, &mut b);
+            assert_eq!(a, b);
+        }
+        let builds = fast.contacts.builds;
+        assert!(builds > 5 && builds < 1000, "the test must cross list rebuilds, and not rebuild every tick ({builds})");
+        assert_eq!(all_pairs.contacts.builds, 1);
+    }
 
     #[test]
     fn small_angle_series_matches_libm() {

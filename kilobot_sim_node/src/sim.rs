@@ -1,7 +1,7 @@
 //! The stepper: one evaluation of a swarm, tick by tick.
 
 use crate::config::{ConfigError, FitnessConfig, SimConfig};
-use crate::grid::Grid;
+use crate::neighbours::NeighbourList;
 use crate::light::{Light, light_reading};
 use crate::metrics::{EvaluationMetrics, MetricsConfig};
 use crate::physics::{self, Physics, Pose};
@@ -56,7 +56,8 @@ pub struct Simulation {
     /// P(k) for k = 1..=10, at `performance[k]`.
     performance: [f64; LUT_ROWS + 1],
     physics: Box<dyn Physics>,
-    grid: Grid,
+    /// Who may hear whom: every pair within the radio range, ascending.
+    radio: NeighbourList,
     poses: Vec<Pose>,
     sensors: Vec<Sensors>,
     rows: Vec<u8>,
@@ -88,10 +89,10 @@ impl Simulation {
             *p = local_performance(k, &fitness);
         }
         let n = cfg.robots.count;
-        let cell = (cfg.comm.range_mm / 1000.0).max(2.0 * cfg.robots.radius_m);
+        let range_m = cfg.comm.range_mm / 1000.0;
         Ok(Simulation {
             physics: physics::backend(&cfg),
-            grid: Grid::new(cfg.arena.size_m, cell),
+            radio: NeighbourList::new(cfg.arena.size_m, range_m, RADIO_SKIN * range_m, usize::MAX),
             poses: vec![Pose::default(); n],
             sensors: vec![Sensors::alone(0.0); n],
             rows: vec![LUT_ROWS as u8; n],
@@ -135,6 +136,7 @@ impl Simulation {
         let mut rng = Pcg64Mcg::seed_from_u64(seed.stream(Stream::Placement));
         place(&mut self.poses, self.cfg.arena.size_m, self.cfg.robots.radius_m, &mut rng)?;
         self.physics.reset(&self.poses);
+        self.radio.invalidate();
         self.light_rng = Pcg64Mcg::seed_from_u64(seed.stream(Stream::LightNoise));
         self.distance_rng = Pcg64Mcg::seed_from_u64(seed.stream(Stream::DistanceNoise));
         self.comm_rng = Pcg64Mcg::seed_from_u64(seed.stream(Stream::Comm));
@@ -223,18 +225,15 @@ impl Simulation {
     }
 
     fn compute_sensors(&mut self) {
-        let Simulation { cfg, grid, poses, sensors, rows, fitness, transmitters, lights, index, performance, .. } =
+        let Simulation { cfg, radio, poses, sensors, rows, fitness, transmitters, lights, index, performance, .. } =
             self;
         let range_m = cfg.comm.range_mm / 1000.0;
         let range2 = range_m * range_m;
-        grid.rebuild(poses.iter().map(|p| (p.x, p.y)));
+        radio.update(poses);
         if cfg.comm.conflicts {
             for (i, p) in poses.iter().enumerate() {
-                let mut k = 0;
-                grid.for_each_near(p.x, p.y, |j| {
-                    k += u32::from(j != i && dist2(p, &poses[j]) <= range2);
-                });
-                transmitters[i] = k;
+                transmitters[i] =
+                    radio.of(i).iter().map(|&j| u32::from(dist2(p, &poses[j as usize]) <= range2)).sum();
             }
         }
         let noise = &cfg.noise;
@@ -246,24 +245,23 @@ impl Simulation {
                 let a = noise.light_amplitude;
                 light = (light + self.light_rng.random_range(-a..=a)).clamp(0.0, 1.0);
             }
-            // The nearest `cap` messages that get through, kept sorted by distance.
+            // The nearest `cap` messages that get through, kept sorted by
+            // distance; senders are considered in ascending index order.
             let mut heard = [f64::INFINITY; MAX_MESSAGES];
             let comm_rng = &mut self.comm_rng;
-            grid.for_each_near(p.x, p.y, |j| {
-                if j == i {
-                    return;
-                }
+            for &j in radio.of(i) {
+                let j = j as usize;
                 let d2 = dist2(&p, &poses[j]);
                 if d2 > range2 || d2 >= heard[cap - 1] {
                     // Out of range, or farther than all `cap` already heard: it
                     // would not be among the nearest whether or not it got through.
-                    return;
+                    continue;
                 }
                 if drop_p > 0.0 && comm_rng.random_bool(drop_p) {
-                    return;
+                    continue;
                 }
                 if conflicts && !comm_rng.random_bool(1.0 / (transmitters[j] as f64 + 1.0)) {
-                    return;
+                    continue;
                 }
                 let mut slot = cap - 1;
                 while slot > 0 && heard[slot - 1] > d2 {
@@ -271,7 +269,7 @@ impl Simulation {
                     slot -= 1;
                 }
                 heard[slot] = d2;
-            });
+            }
             let mut s = Sensors::alone(light);
             for &d2 in heard[..cap].iter().take_while(|d| d.is_finite()) {
                 let noise_mm: f64 = self.distance_rng.sample(StandardNormal);
@@ -286,6 +284,11 @@ impl Simulation {
         }
     }
 }
+
+/// The radio list's skin as a share of the range: candidates out to 1.2
+/// ranges, rebuilt after a robot moves a tenth of a range (10 mm, about ten
+/// ticks at full speed, at the paper's 100 mm).
+const RADIO_SKIN: f64 = 0.2;
 
 fn dist2(a: &Pose, b: &Pose) -> f64 {
     let (dx, dy) = (a.x - b.x, a.y - b.y);

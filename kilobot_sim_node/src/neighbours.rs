@@ -1,0 +1,191 @@
+//! Verlet neighbour lists: for each robot, the robots that were within
+//! `cutoff + skin` of it when the list was last built, in ascending index
+//! order. The list stays a superset of the robots within `cutoff` until some
+//! robot has moved more than `skin / 2` since that build (two robots then
+//! closed in by at most `skin`), and [`NeighbourList::update`] rebuilds it
+//! only then. Robots move about a millimetre a tick, so a list serves many
+//! ticks and most ticks need no grid at all.
+//!
+//! Callers filter the candidates by the exact distance and visit them in the
+//! list's ascending order, so what they compute equals an all-pairs loop in
+//! index order, whatever the skin, the grid or the moment of the last
+//! rebuild: the list changes the speed, never the result.
+
+use crate::grid::Grid;
+use crate::physics::Pose;
+
+#[derive(Clone, Debug)]
+pub(crate) struct NeighbourList {
+    /// (cutoff + skin)^2: who is listed at a build.
+    listed2: f64,
+    /// (skin / 2)^2: how far a robot may move before the list must be rebuilt.
+    slack2: f64,
+    grid: Grid,
+    /// Robot i's neighbours are `items[start[i]..start[i + 1]]`, ascending.
+    start: Vec<u32>,
+    items: Vec<u32>,
+    /// `items[above[i]..start[i + 1]]` are the neighbours with a higher index than i.
+    above: Vec<u32>,
+    /// Positions at the last build.
+    built_at: Vec<(f64, f64)>,
+    valid: bool,
+    /// How many times the list was built (for tests and tuning).
+    pub(crate) builds: u64,
+}
+
+impl NeighbourList {
+    /// A list for a square arena of side `arena_m` that finds every pair
+    /// within `cutoff_m`, rebuilt after a robot moves `skin_m / 2`.
+    /// `cells` caps the build grid's cells per side (it never gets cells
+    /// narrower than `cutoff + skin`).
+    pub(crate) fn new(arena_m: f64, cutoff_m: f64, skin_m: f64, cells: usize) -> NeighbourList {
+        let listed = cutoff_m + skin_m;
+        let by_size = (arena_m / listed).floor() as usize;
+        NeighbourList {
+            listed2: listed * listed,
+            slack2: (skin_m / 2.0) * (skin_m / 2.0),
+            grid: Grid::with_dim(arena_m, cells.min(by_size)),
+            start: Vec::new(),
+            items: Vec::new(),
+            above: Vec::new(),
+            built_at: Vec::new(),
+            valid: false,
+            builds: 0,
+        }
+    }
+
+    /// Forgets the list: the next [`NeighbourList::update`] rebuilds it (robots were placed anew).
+    pub(crate) fn invalidate(&mut self) {
+        self.valid = false;
+    }
+
+    /// Makes the list hold, for every robot, every robot now within the
+    /// cutoff of it; rebuilds only if needed. Returns whether it rebuilt.
+    pub(crate) fn update(&mut self, poses: &[Pose]) -> bool {
+        if self.valid && self.built_at.len() == poses.len() && !self.any_moved_too_far(poses) {
+            return false;
+        }
+        self.rebuild(poses);
+        true
+    }
+
+    fn any_moved_too_far(&self, poses: &[Pose]) -> bool {
+        // No early exit: a branch-free maximum is faster than stopping at
+        // the first robot for the few dozen robots of a typical swarm.
+        let mut worst: f64 = 0.0;
+        for (p, &(x, y)) in poses.iter().zip(&self.built_at) {
+            let (dx, dy) = (p.x - x, p.y - y);
+            worst = worst.max(dx * dx + dy * dy);
+        }
+        // NaN positions (never produced by the physics) would compare false: rebuild then too.
+        !(worst <= self.slack2)
+    }
+
+    /// Whether robot i, now at `pose`, has moved so far since the last build
+    /// that the list may miss a pair with it.
+    pub(crate) fn moved_too_far(&self, i: usize, pose: &Pose) -> bool {
+        let (x, y) = self.built_at[i];
+        let (dx, dy) = (pose.x - x, pose.y - y);
+        !(dx * dx + dy * dy <= self.slack2)
+    }
+
+    /// Builds the list afresh from `poses`.
+    pub(crate) fn rebuild(&mut self, poses: &[Pose]) {
+        let n = poses.len();
+        self.grid.rebuild(poses.iter().map(|p| (p.x, p.y)));
+        self.built_at.clear();
+        self.built_at.extend(poses.iter().map(|p| (p.x, p.y)));
+        self.start.clear();
+        self.above.clear();
+        self.items.clear();
+        let NeighbourList { grid, start, items, above, listed2, .. } = self;
+        for (i, p) in poses.iter().enumerate() {
+            let first = items.len();
+            start.push(first as u32);
+            grid.for_each_near(p.x, p.y, |j| {
+                let (dx, dy) = (poses[j].x - p.x, poses[j].y - p.y);
+                if j != i && dx * dx + dy * dy <= *listed2 {
+                    items.push(j as u32);
+                }
+            });
+            // A handful of entries in grid order: insertion sort, no allocation.
+            let own = &mut items[first..];
+            own.sort_unstable();
+            above.push((first + own.partition_point(|&j| (j as usize) < i)) as u32);
+        }
+        start.push(items.len() as u32);
+        debug_assert_eq!(start.len(), n + 1);
+        self.valid = true;
+        self.builds += 1;
+    }
+
+    /// Every robot within the cutoff of robot i (and maybe some farther), ascending.
+    pub(crate) fn of(&self, i: usize) -> &[u32] {
+        &self.items[self.start[i] as usize..self.start[i + 1] as usize]
+    }
+
+    /// The robots of [`NeighbourList::of`] with an index above i, ascending.
+    pub(crate) fn above(&self, i: usize) -> &[u32] {
+        &self.items[self.above[i] as usize..self.start[i + 1] as usize]
+    }
+
+    /// Where [`NeighbourList::above`] of robot i starts, as a position for [`NeighbourList::item`].
+    pub(crate) fn above_start(&self, i: usize) -> usize {
+        self.above[i] as usize
+    }
+
+    /// Where robot i's neighbours end, as a position for [`NeighbourList::item`].
+    pub(crate) fn end(&self, i: usize) -> usize {
+        self.start[i + 1] as usize
+    }
+
+    /// The robot at position `k` of the list (positions as [`NeighbourList::above_start`] gives them).
+    pub(crate) fn item(&self, k: usize) -> usize {
+        self.items[k] as usize
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    fn brute(poses: &[Pose], i: usize, cutoff: f64) -> Vec<u32> {
+        (0..poses.len())
+            .filter(|&j| j != i && (poses[j].x - poses[i].x).hypot(poses[j].y - poses[i].y) <= cutoff)
+            .map(|j| j as u32)
+            .collect()
+    }
+
+    #[test]
+    fn always_a_sorted_superset_of_the_robots_within_the_cutoff() {
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(3);
+        let mut poses: Vec<Pose> = (0..300)
+            .map(|_| Pose { x: rng.random_range(-0.49..0.49), y: rng.random_range(-0.49..0.49), theta: 0.0 })
+            .collect();
+        let (cutoff, skin) = (0.05, 0.02);
+        let mut list = NeighbourList::new(1.0, cutoff, skin, 1000);
+        let mut rebuilds = 0;
+        for _ in 0..200 {
+            for p in poses.iter_mut() {
+                p.x = (p.x + rng.random_range(-0.002..0.002)).clamp(-0.5, 0.5);
+                p.y = (p.y + rng.random_range(-0.002..0.002)).clamp(-0.5, 0.5);
+            }
+            rebuilds += usize::from(list.update(&poses));
+            for i in 0..poses.len() {
+                let of = list.of(i);
+                assert!(of.windows(2).all(|w| w[0] < w[1]), "robot {i}: not ascending");
+                let within: Vec<u32> = of
+                    .iter()
+                    .copied()
+                    .filter(|&j| (poses[j as usize].x - poses[i].x).hypot(poses[j as usize].y - poses[i].y) <= cutoff)
+                    .collect();
+                assert_eq!(within, brute(&poses, i, cutoff), "robot {i}");
+                assert!(list.above(i).iter().all(|&j| j as usize > i));
+                assert_eq!(list.above(i).len(), of.iter().filter(|&&j| j as usize > i).count());
+            }
+        }
+        // Each robot drifts ~1.6 mm a step; the list must have been reused most of the time.
+        assert!(rebuilds > 1 && rebuilds < 100, "{rebuilds} rebuilds in 200 steps");
+    }
+}
