@@ -220,6 +220,31 @@ impl SimConfig {
     }
 }
 
+impl SimConfig {
+    /// The paper's world (presets/exp1a.yaml's sim section) for unit tests
+    /// inside this crate; the presets themselves live in the root package.
+    #[cfg(test)]
+    pub(crate) fn paper_for_tests(robots: usize) -> SimConfig {
+        SimConfig {
+            arena: ArenaConfig { size_m: 1.0 },
+            robots: RobotConfig {
+                count: robots,
+                radius_m: 0.0165,
+                mass_kg: 0.01,
+                wheelbase_m: 0.025,
+                max_speed_m_s: 0.01,
+            },
+            tick_s: 0.1,
+            ticks: 5000,
+            light: LightConfig { height_m: 0.1, intensity: 1.0, orientation_factor: false, sensor_angle_deg: 100.0 },
+            scenario: crate::Scenario::Centre { light: [0.0, 0.0] },
+            noise: NoiseConfig { light_probability: 0.2, light_amplitude: 1.0, distance_sigma_mm: 1.0 },
+            comm: CommConfig { range_mm: 100.0, max_messages: 4, conflicts: false, drop_probability: 0.0 },
+            physics: PhysicsConfig { backend: PhysicsBackend::Kinematic, substeps: 1, solver_iterations: 2 },
+        }
+    }
+}
+
 impl FitnessConfig {
     pub fn validate(&self) -> Result<(), ConfigError> {
         positive(self.max_k, "max_k")?;

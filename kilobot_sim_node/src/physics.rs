@@ -298,18 +298,7 @@ mod tests {
     #[test]
     fn kinematic_contacts_equal_an_all_pairs_loop() {
         use rand::{Rng, SeedableRng};
-        use crate::config::*;
-        let cfg = SimConfig {
-            arena: ArenaConfig { size_m: 1.0 },
-            robots: RobotConfig { count: 120, radius_m: 0.0165, mass_kg: 0.01, wheelbase_m: 0.025, max_speed_m_s: 0.01 },
-            tick_s: 0.1,
-            ticks: 3000,
-            light: LightConfig { height_m: 0.1, intensity: 1.0, orientation_factor: false, sensor_angle_deg: 100.0 },
-            scenario: crate::Scenario::Centre { light: [0.0, 0.0] },
-            noise: NoiseConfig { light_probability: 0.2, light_amplitude: 1.0, distance_sigma_mm: 1.0 },
-            comm: CommConfig { range_mm: 100.0, max_messages: 4, conflicts: false, drop_probability: 0.0 },
-            physics: PhysicsConfig { backend: PhysicsBackend::Kinematic, substeps: 1, solver_iterations: 2 },
-        };
+        let cfg = SimConfig::paper_for_tests(120);
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(9);
         // A dense blob in one corner, so that contacts are many.
         let start: Vec<Pose> = (0..cfg.robots.count)
@@ -334,7 +323,10 @@ mod tests {
             assert_eq!(a, b);
         }
         let builds = fast.contacts.builds;
-        assert!(builds > 5 && builds < 1000, "the test must cross list rebuilds, and not rebuild every tick ({builds})");
+        assert!(
+            builds > 5 && builds < 1000,
+            "the test must cross list rebuilds, and not rebuild every tick ({builds})"
+        );
         assert_eq!(all_pairs.contacts.builds, 1);
     }
 

@@ -1,9 +1,9 @@
 //! The stepper: one evaluation of a swarm, tick by tick.
 
 use crate::config::{ConfigError, FitnessConfig, SimConfig};
-use crate::neighbours::NeighbourList;
 use crate::light::{Light, light_reading};
 use crate::metrics::{EvaluationMetrics, MetricsConfig};
+use crate::neighbours::NeighbourList;
 use crate::physics::{self, Physics, Pose};
 use crate::rng::{EvaluationSeed, Stream};
 use kilobot_controller_node::{Controller, LUT_ROWS, MAX_MESSAGES, MotorCommand, Sensors, SituationIndex};
@@ -232,8 +232,7 @@ impl Simulation {
         radio.update(poses);
         if cfg.comm.conflicts {
             for (i, p) in poses.iter().enumerate() {
-                transmitters[i] =
-                    radio.of(i).iter().map(|&j| u32::from(dist2(p, &poses[j as usize]) <= range2)).sum();
+                transmitters[i] = radio.of(i).iter().map(|&j| u32::from(dist2(p, &poses[j as usize]) <= range2)).sum();
             }
         }
         let noise = &cfg.noise;
@@ -337,6 +336,56 @@ fn place(poses: &mut [Pose], arena_m: f64, radius: f64, rng: &mut Pcg64Mcg) -> R
 #[cfg(test)]
 mod tests {
     use super::*;
+    use kilobot_controller_node::{DistanceAggregate, GENOME_LEN, LightTerm, Lut, LutController, Task};
+
+    /// The radio's neighbour list changes speed, never results: readings,
+    /// rows and fitness equal those of an all-pairs radio bit for bit, with
+    /// the conflict model and message loss drawing from the radio stream.
+    #[test]
+    fn radio_list_equals_an_all_pairs_radio() {
+        let mut cfg = SimConfig::paper_for_tests(80);
+        cfg.ticks = 1500;
+        cfg.comm.conflicts = true;
+        cfg.comm.drop_probability = 0.1;
+        let index = SituationIndex {
+            task: Task::Positive,
+            light: LightTerm::Normalised,
+            distance: DistanceAggregate::Mean,
+            range_mm: cfg.comm.range_mm,
+        };
+        let fitness = FitnessConfig { max_k: 20.0, alpha: 3.0 };
+        let metrics = MetricsConfig { near_light_m: 0.2, far_light_m: 0.4, cluster_link_m: 0.1 };
+        let build = || Simulation::new(cfg.clone(), metrics.clone(), index, fitness.clone()).unwrap();
+        let (mut fast, mut all_pairs) = (build(), build());
+        // A skin wider than the arena: every pair listed, never rebuilt.
+        all_pairs.radio = NeighbourList::new(1.0, cfg.comm.range_mm / 1000.0, 10.0, 1);
+        let seed = EvaluationSeed { trial_seed: 4, index: 2 };
+        fast.reset(seed).unwrap();
+        all_pairs.reset(seed).unwrap();
+        let mut rng = Pcg64Mcg::seed_from_u64(5);
+        let mut controllers: Vec<LutController> = (0..cfg.robots.count)
+            .map(|_| {
+                let genes: Vec<f64> = (0..GENOME_LEN).map(|_| rng.random()).collect();
+                LutController::new(Lut::from_genes(&genes).unwrap(), index)
+            })
+            .collect();
+        let mut commands = vec![MotorCommand::STOP; cfg.robots.count];
+        let mut heard = 0;
+        while fast.tick() < cfg.ticks {
+            let tick = fast.tick();
+            assert_eq!(fast.sense(), all_pairs.sense(), "tick {tick}");
+            heard += fast.sense().iter().map(|s| s.distances().len()).sum::<usize>();
+            for ((c, s), cmd) in controllers.iter_mut().zip(fast.sense()).zip(commands.iter_mut()) {
+                *cmd = c.step(s);
+            }
+            fast.step(&commands);
+            all_pairs.step(&commands);
+        }
+        assert_eq!(fast.fitness(), all_pairs.fitness());
+        assert!(heard > 10 * cfg.ticks as usize, "the robots must hear each other ({heard} messages)");
+        let builds = fast.radio.builds;
+        assert!(builds > 3 && builds < cfg.ticks / 2, "the list must be rebuilt, but not every tick ({builds})");
+    }
 
     #[test]
     fn local_performance_is_the_power_law() {
