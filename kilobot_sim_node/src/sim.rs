@@ -1,7 +1,7 @@
 //! The stepper: one evaluation of a swarm, tick by tick.
 
 use crate::config::{ConfigError, FitnessConfig, SimConfig};
-use crate::light::{Light, light_readings};
+use crate::light::{Light, light_reading};
 use crate::metrics::{EvaluationMetrics, MetricsConfig};
 use crate::neighbours::NeighbourList;
 use crate::physics::{self, Physics, Pose};
@@ -60,8 +60,6 @@ pub struct Simulation {
     radio: NeighbourList,
     poses: Vec<Pose>,
     sensors: Vec<Sensors>,
-    /// Noiseless light readings of this tick.
-    light_raw: Vec<f64>,
     rows: Vec<u8>,
     fitness: Vec<f64>,
     commands: Vec<MotorCommand>,
@@ -97,7 +95,6 @@ impl Simulation {
             radio: NeighbourList::new(cfg.arena.size_m, range_m, RADIO_SKIN * range_m, usize::MAX),
             poses: vec![Pose::default(); n],
             sensors: vec![Sensors::alone(0.0); n],
-            light_raw: vec![0.0; n],
             rows: vec![LUT_ROWS as u8; n],
             fitness: vec![0.0; n],
             commands: vec![MotorCommand::STOP; n],
@@ -228,24 +225,11 @@ impl Simulation {
     }
 
     fn compute_sensors(&mut self) {
-        let Simulation {
-            cfg,
-            radio,
-            poses,
-            sensors,
-            light_raw,
-            rows,
-            fitness,
-            transmitters,
-            lights,
-            index,
-            performance,
-            ..
-        } = self;
+        let Simulation { cfg, radio, poses, sensors, rows, fitness, transmitters, lights, index, performance, .. } =
+            self;
         let range_m = cfg.comm.range_mm / 1000.0;
         let range2 = range_m * range_m;
         radio.update(poses);
-        light_readings(poses, lights, &cfg.light, light_raw);
         if cfg.comm.conflicts {
             for (i, p) in poses.iter().enumerate() {
                 transmitters[i] = radio.of(i).iter().map(|&j| u32::from(dist2(p, &poses[j as usize]) <= range2)).sum();
@@ -255,7 +239,7 @@ impl Simulation {
         let (drop_p, conflicts, cap) = (cfg.comm.drop_probability, cfg.comm.conflicts, cfg.comm.max_messages);
         for i in 0..poses.len() {
             let p = poses[i];
-            let mut light = light_raw[i];
+            let mut light = light_reading(&p, lights, &cfg.light);
             if self.light_rng.random_bool(noise.light_probability) {
                 let a = noise.light_amplitude;
                 light = (light + self.light_rng.random_range(-a..=a)).clamp(0.0, 1.0);
