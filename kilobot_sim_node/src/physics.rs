@@ -35,9 +35,23 @@ pub fn backend(cfg: &SimConfig) -> Box<dyn Physics> {
 }
 
 /// Body velocity from wheel speeds: v along the heading, w counter-clockwise.
-pub(crate) fn drive(cmd: &MotorCommand, max_speed: f64, wheelbase: f64) -> (f64, f64) {
-    let (vl, vr) = (cmd.left * max_speed, cmd.right * max_speed);
-    ((vl + vr) / 2.0, (vr - vl) / wheelbase)
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Drive {
+    max_speed: f64,
+    /// 1 / wheelbase: a multiplication per robot instead of a division.
+    inv_wheelbase: f64,
+}
+
+impl Drive {
+    pub(crate) fn new(cfg: &SimConfig) -> Drive {
+        Drive { max_speed: cfg.robots.max_speed_m_s, inv_wheelbase: 1.0 / cfg.robots.wheelbase_m }
+    }
+
+    /// (v, w) of a robot whose wheels run at `cmd` of the maximum speed.
+    pub(crate) fn velocities(&self, cmd: &MotorCommand) -> (f64, f64) {
+        let (vl, vr) = (cmd.left * self.max_speed, cmd.right * self.max_speed);
+        (0.5 * (vl + vr), (vr - vl) * self.inv_wheelbase)
+    }
 }
 
 /// rapier2d: each robot a dynamic ball, the walls four fixed cuboids, no gravity
@@ -49,8 +63,7 @@ pub struct RapierPhysics {
     arena_m: f64,
     radius_m: f64,
     mass_kg: f64,
-    wheelbase_m: f64,
-    max_speed: f64,
+    drive: Drive,
     substeps: usize,
     params: IntegrationParameters,
 }
@@ -74,8 +87,7 @@ impl RapierPhysics {
             arena_m: cfg.arena.size_m,
             radius_m: cfg.robots.radius_m,
             mass_kg: cfg.robots.mass_kg,
-            wheelbase_m: cfg.robots.wheelbase_m,
-            max_speed: cfg.robots.max_speed_m_s,
+            drive: Drive::new(cfg),
             substeps: cfg.physics.substeps,
             params,
         }
@@ -117,7 +129,7 @@ impl Physics for RapierPhysics {
         for _ in 0..self.substeps {
             for (cmd, &handle) in commands.iter().zip(&self.bodies) {
                 let body = &mut self.world.bodies[handle];
-                let (v, w) = drive(cmd, self.max_speed, self.wheelbase_m);
+                let (v, w) = self.drive.velocities(cmd);
                 let rot = body.rotation();
                 let (c, s) = (rot.cos(), rot.sin());
                 body.set_linvel(Vector::new(c * v as Real, s * v as Real), true);
@@ -151,8 +163,7 @@ pub struct KinematicPhysics {
     contacts: NeighbourList,
     half: f64,
     radius: f64,
-    wheelbase: f64,
-    max_speed: f64,
+    drive: Drive,
     dt: f64,
     substeps: usize,
     passes: usize,
@@ -176,8 +187,7 @@ impl KinematicPhysics {
             contacts: contact_list(cfg),
             half: cfg.arena.size_m / 2.0,
             radius: r,
-            wheelbase: cfg.robots.wheelbase_m,
-            max_speed: cfg.robots.max_speed_m_s,
+            drive: Drive::new(cfg),
             dt: cfg.tick_s / cfg.physics.substeps as f64,
             substeps: cfg.physics.substeps,
             passes: cfg.physics.solver_iterations,
@@ -248,7 +258,7 @@ impl Physics for KinematicPhysics {
         use std::f64::consts::PI;
         for _ in 0..self.substeps {
             for ((p, h), cmd) in self.poses.iter_mut().zip(self.headings.iter_mut()).zip(commands) {
-                let (v, w) = drive(cmd, self.max_speed, self.wheelbase);
+                let (v, w) = self.drive.velocities(cmd);
                 // Midpoint rule: translate along the heading turned by half
                 // this step's rotation, then turn the rest of the way.
                 let (c, s) = small_angle_cos_sin(0.5 * w * self.dt);
@@ -283,9 +293,12 @@ fn small_angle_cos_sin(a: f64) -> (f64, f64) {
     if a.abs() > 0.1 {
         return (a.cos(), a.sin());
     }
+    // Multiplications by the reciprocals: divisions by constants stay
+    // divisions in IEEE arithmetic, and eight of them were a tenth of a step.
     let a2 = a * a;
-    let cos = 1.0 - a2 / 2.0 * (1.0 - a2 / 12.0 * (1.0 - a2 / 30.0 * (1.0 - a2 / 56.0)));
-    let sin = a * (1.0 - a2 / 6.0 * (1.0 - a2 / 20.0 * (1.0 - a2 / 42.0 * (1.0 - a2 / 72.0))));
+    let cos = 1.0 - a2 * 0.5 * (1.0 - a2 * (1.0 / 12.0) * (1.0 - a2 * (1.0 / 30.0) * (1.0 - a2 * (1.0 / 56.0))));
+    let sin = a
+        * (1.0 - a2 * (1.0 / 6.0) * (1.0 - a2 * (1.0 / 20.0) * (1.0 - a2 * (1.0 / 42.0) * (1.0 - a2 * (1.0 / 72.0)))));
     (cos, sin)
 }
 
