@@ -291,7 +291,7 @@ impl Physics for KinematicPhysics {
 /// turns (|a| <= 0.1 rad: error below 1e-14), by libm otherwise.
 fn small_angle_cos_sin(a: f64) -> (f64, f64) {
     if a.abs() > 0.1 {
-        return (a.cos(), a.sin());
+        return cos_sin_libm(a);
     }
     // Multiplications by the reciprocals: divisions by constants stay
     // divisions in IEEE arithmetic, and eight of them were a tenth of a step.
@@ -300,6 +300,15 @@ fn small_angle_cos_sin(a: f64) -> (f64, f64) {
     let sin = a
         * (1.0 - a2 * (1.0 / 6.0) * (1.0 - a2 * (1.0 / 20.0) * (1.0 - a2 * (1.0 / 42.0) * (1.0 - a2 * (1.0 / 72.0)))));
     (cos, sin)
+}
+
+/// The rare large turn. Out of line on purpose: LLVM treats `cos` and `sin`
+/// as side-effect free and, inlined, computed them for every robot and
+/// threw the result away (a measured 12% of a run).
+#[cold]
+#[inline(never)]
+fn cos_sin_libm(a: f64) -> (f64, f64) {
+    (a.cos(), a.sin())
 }
 
 #[cfg(test)]
