@@ -49,6 +49,7 @@ pub struct SituationIndex {
 const NEG_LIGHT_FLOOR: f64 = 0.01;
 
 impl SituationIndex {
+    #[inline]
     fn light_term(&self, light_reading: f64) -> f64 {
         let deficit = 1.0 - light_reading;
         match self.light {
@@ -58,6 +59,7 @@ impl SituationIndex {
         }
     }
 
+    #[inline]
     fn distance_term(&self, sensors: &Sensors) -> f64 {
         let d = sensors.distances();
         if d.is_empty() {
@@ -71,6 +73,7 @@ impl SituationIndex {
     }
 
     /// The situation value p: posP or negP of SPEC 5.
+    #[inline]
     pub fn value(&self, sensors: &Sensors) -> f64 {
         let dist = self.distance_term(sensors);
         let light = match (self.task, self.light) {
@@ -82,6 +85,7 @@ impl SituationIndex {
     }
 
     /// The largest value p can take under this setting (the top of bin 10).
+    #[inline]
     pub fn max_value(&self) -> f64 {
         let dist_max = match self.distance {
             DistanceAggregate::Sum => self.range_mm * MAX_MESSAGES as f64,
@@ -98,6 +102,7 @@ impl SituationIndex {
 
     /// getIndex: the 1-based LUT row, `clamp(floor(10 p / p_max) + 1, 1, 10)`.
     /// A NaN value maps to row 10 (the worst situation).
+    #[inline]
     pub fn row(&self, sensors: &Sensors) -> usize {
         let bin = LUT_ROWS as f64 * self.value(sensors) / self.max_value();
         if bin.is_nan() {

@@ -53,6 +53,7 @@ impl Sensors {
     }
 
     /// Adds one neighbour distance; returns false (and changes nothing) when full.
+    #[inline]
     pub fn push_distance(&mut self, mm: f64) -> bool {
         if (self.count as usize) < MAX_MESSAGES {
             self.distances[self.count as usize] = mm;
@@ -64,6 +65,7 @@ impl Sensors {
     }
 
     /// The perceived neighbour distances in millimetres.
+    #[inline]
     pub fn distances(&self) -> &[f64] {
         &self.distances[..self.count as usize]
     }
@@ -81,6 +83,7 @@ impl MotorCommand {
 
     /// Clamps both speeds into `[0, 1]`; NaN becomes 0 (a robot with a broken
     /// command stands still rather than poisoning the physics).
+    #[inline]
     pub fn sanitized(self) -> Self {
         let fix = |v: f64| if v.is_nan() { 0.0 } else { v.clamp(0.0, 1.0) };
         MotorCommand { left: fix(self.left), right: fix(self.right) }

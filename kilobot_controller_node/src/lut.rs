@@ -38,6 +38,7 @@ impl Lut {
     }
 
     /// The motor command stored in 1-based `row`.
+    #[inline]
     pub fn row(&self, row: usize) -> MotorCommand {
         let i = 2 * (row - 1);
         MotorCommand { left: self.genes[i], right: self.genes[i + 1] }
@@ -62,6 +63,7 @@ impl LutController {
 }
 
 impl Controller for LutController {
+    #[inline]
     fn step(&mut self, sensors: &Sensors) -> MotorCommand {
         self.lut.row(self.index.row(sensors))
     }
