@@ -269,15 +269,17 @@ impl Simulation {
                 }
                 heard[slot] = d2;
             }
-            let mut s = Sensors::alone(light);
+            // Written in place: a reading built on the stack and copied whole
+            // stalled on store forwarding (its count is a byte).
+            let s = &mut sensors[i];
+            *s = Sensors::alone(light);
             for &d2 in heard[..cap].iter().take_while(|d| d.is_finite()) {
                 let noise_mm: f64 = self.distance_rng.sample(StandardNormal);
                 s.push_distance(
                     (d2.sqrt() * 1000.0 + noise.distance_sigma_mm * noise_mm).clamp(0.0, cfg.comm.range_mm),
                 );
             }
-            sensors[i] = s;
-            let row = index.row(&s);
+            let row = index.row(s);
             rows[i] = row as u8;
             fitness[i] += performance[row];
         }
