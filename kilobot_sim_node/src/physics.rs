@@ -154,7 +154,7 @@ impl Physics for RapierPhysics {
 /// pairs (i, j), i < j, in ascending order of i, then j, exactly as an
 /// all-pairs loop would. The candidates come from a Verlet list
 /// ([`NeighbourList`]) that a grid rebuilds only after some robot has moved
-/// half a robot radius, so the cost is linear in the number of robots.
+/// a robot radius, so the cost is linear in the number of robots.
 pub struct KinematicPhysics {
     poses: Vec<Pose>,
     /// (cos, sin) of each heading, kept beside theta so that a step needs no
@@ -169,13 +169,14 @@ pub struct KinematicPhysics {
     passes: usize,
 }
 
-/// The contact candidates: pairs within a diameter plus a skin of one
-/// radius (a robot crosses that in about eight ticks at full speed), found
-/// on a grid of about 4 cells per robot.
+/// The contact candidates: pairs within a diameter plus a skin of another
+/// diameter (rebuilt after a robot moves a radius, some sixteen ticks at
+/// full speed; a skin of one radius or of two diameters was 1.5% slower),
+/// found on a grid of about 4 cells per robot.
 fn contact_list(cfg: &SimConfig) -> NeighbourList {
     let r = cfg.robots.radius_m;
     let cells = (4.0 * cfg.robots.count as f64).sqrt().ceil() as usize;
-    NeighbourList::new(cfg.arena.size_m, 2.0 * r, r, cells)
+    NeighbourList::new(cfg.arena.size_m, 2.0 * r, 2.0 * r, cells)
 }
 
 impl KinematicPhysics {

@@ -286,10 +286,11 @@ impl Simulation {
     }
 }
 
-/// The radio list's skin as a share of the range: candidates out to 1.2
-/// ranges, rebuilt after a robot moves a tenth of a range (10 mm, about ten
-/// ticks at full speed, at the paper's 100 mm).
-const RADIO_SKIN: f64 = 0.2;
+/// The radio list's skin as a share of the range: candidates out to 1.4
+/// ranges, rebuilt after a robot moves a fifth of a range (20 mm, twenty
+/// ticks at full speed, at the paper's 100 mm). Measured at 50 robots: 0.4
+/// beat 0.2 by 1% and 0.8 by 1% (interleaved runs).
+const RADIO_SKIN: f64 = 0.4;
 
 fn dist2(a: &Pose, b: &Pose) -> f64 {
     let (dx, dy) = (a.x - b.x, a.y - b.y);
