@@ -20,6 +20,8 @@ pub(crate) struct NeighbourList {
     listed2: f64,
     /// (skin / 2)^2: how far a robot may move before the list must be rebuilt.
     slack2: f64,
+    /// Room reserved per robot (an upper bound on its neighbours).
+    per_robot: usize,
     grid: Grid,
     /// Robot i's neighbours are `items[start[i]..start[i + 1]]`, ascending.
     start: Vec<u32>,
@@ -35,13 +37,19 @@ pub(crate) struct NeighbourList {
 
 impl NeighbourList {
     /// A list for a square arena of side `arena_m` that finds every pair
-    /// within `cutoff_m`, rebuilt after a robot moves `skin_m / 2`.
-    /// `cells` caps the build grid's cells per side (it never gets cells
-    /// narrower than `cutoff + skin`).
-    pub(crate) fn new(arena_m: f64, cutoff_m: f64, skin_m: f64, cells: usize) -> NeighbourList {
+    /// of robots of radius `radius_m` within `cutoff_m`, rebuilt after a
+    /// robot moves `skin_m / 2`. `cells` caps the build grid's cells per side
+    /// (it never gets cells narrower than `cutoff + skin`).
+    pub(crate) fn new(arena_m: f64, cutoff_m: f64, skin_m: f64, radius_m: f64, cells: usize) -> NeighbourList {
         let listed = cutoff_m + skin_m;
         let by_size = (arena_m / listed).floor() as usize;
+        // Discs that do not overlap and whose centres lie within `listed` of
+        // a centre all fit inside a circle of radius listed + r: at most
+        // ((listed + r) / r)^2 of them. Twice that leaves room for the
+        // slight overlaps of a crowd, so that the list never reallocates.
+        let packing = ((listed + radius_m) / radius_m).powi(2);
         NeighbourList {
+            per_robot: (2.0 * packing).min(1e6) as usize,
             listed2: listed * listed,
             slack2: (skin_m / 2.0) * (skin_m / 2.0),
             grid: Grid::with_dim(arena_m, cells.min(by_size)),
@@ -98,6 +106,7 @@ impl NeighbourList {
         self.start.clear();
         self.above.clear();
         self.items.clear();
+        self.items.reserve(n * self.per_robot.min(n.saturating_sub(1)));
         let NeighbourList { grid, start, items, above, listed2, .. } = self;
         for (i, p) in poses.iter().enumerate() {
             let first = items.len();
@@ -164,7 +173,7 @@ mod tests {
             .map(|_| Pose { x: rng.random_range(-0.49..0.49), y: rng.random_range(-0.49..0.49), theta: 0.0 })
             .collect();
         let (cutoff, skin) = (0.05, 0.02);
-        let mut list = NeighbourList::new(1.0, cutoff, skin, 1000);
+        let mut list = NeighbourList::new(1.0, cutoff, skin, 0.01, 1000);
         let mut rebuilds = 0;
         for _ in 0..200 {
             for p in poses.iter_mut() {

@@ -176,7 +176,7 @@ pub struct KinematicPhysics {
 fn contact_list(cfg: &SimConfig) -> NeighbourList {
     let r = cfg.robots.radius_m;
     let cells = (4.0 * cfg.robots.count as f64).sqrt().ceil() as usize;
-    NeighbourList::new(cfg.arena.size_m, 2.0 * r, 2.0 * r, cells)
+    NeighbourList::new(cfg.arena.size_m, 2.0 * r, 2.0 * r, r, cells)
 }
 
 impl KinematicPhysics {
@@ -336,7 +336,7 @@ mod tests {
         let mut fast = KinematicPhysics::new(&cfg);
         let mut all_pairs = KinematicPhysics::new(&cfg);
         // A skin wider than the arena: every pair listed, never rebuilt.
-        all_pairs.contacts = NeighbourList::new(1.0, 2.0 * cfg.robots.radius_m, 10.0, 1);
+        all_pairs.contacts = NeighbourList::new(1.0, 2.0 * cfg.robots.radius_m, 10.0, cfg.robots.radius_m, 1);
         fast.reset(&start);
         all_pairs.reset(&start);
         let (mut a, mut b) = (start.clone(), start.clone());

@@ -92,7 +92,7 @@ impl Simulation {
         let range_m = cfg.comm.range_mm / 1000.0;
         Ok(Simulation {
             physics: physics::backend(&cfg),
-            radio: NeighbourList::new(cfg.arena.size_m, range_m, RADIO_SKIN * range_m, usize::MAX),
+            radio: NeighbourList::new(cfg.arena.size_m, range_m, RADIO_SKIN * range_m, cfg.robots.radius_m, usize::MAX),
             poses: vec![Pose::default(); n],
             sensors: vec![Sensors::alone(0.0); n],
             rows: vec![LUT_ROWS as u8; n],
@@ -361,7 +361,7 @@ mod tests {
         let build = || Simulation::new(cfg.clone(), metrics.clone(), index, fitness.clone()).unwrap();
         let (mut fast, mut all_pairs) = (build(), build());
         // A skin wider than the arena: every pair listed, never rebuilt.
-        all_pairs.radio = NeighbourList::new(1.0, cfg.comm.range_mm / 1000.0, 10.0, 1);
+        all_pairs.radio = NeighbourList::new(1.0, cfg.comm.range_mm / 1000.0, 10.0, cfg.robots.radius_m, 1);
         let seed = EvaluationSeed { trial_seed: 4, index: 2 };
         fast.reset(seed).unwrap();
         all_pairs.reset(seed).unwrap();
