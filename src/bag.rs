@@ -23,6 +23,15 @@ struct Channel {
     count: u64,
 }
 
+/// Chunk size for a bag of `topics` topics: 1 MiB, or 512 bytes per topic
+/// when that is more (at most 8 MiB). The writer keeps, for every chunk
+/// until the end, an index entry per topic in it; with 15 000 per-robot
+/// topics (5000 robots) and 1 MiB chunks those entries took 165 MB of
+/// memory for a 200-tick generation.
+fn chunk_bytes(topics: usize) -> u64 {
+    (topics as u64 * 512).clamp(1 << 20, 8 << 20)
+}
+
 /// An open bag. Write messages with [`Bag::write`], then [`Bag::finish`].
 pub struct Bag {
     dir: PathBuf,
@@ -37,14 +46,15 @@ pub struct Bag {
 impl Bag {
     /// Creates `dir` (the bag folder, e.g. `results/exp1a/bag`) and its MCAP
     /// file; `config_yaml` goes into the file as metadata `kilobots_config`.
-    pub fn create(dir: &Path, config_yaml: &str) -> io::Result<Bag> {
+    /// `topics` is about how many topics the bag will hold: it sizes the chunks.
+    pub fn create(dir: &Path, config_yaml: &str, topics: usize) -> io::Result<Bag> {
         std::fs::create_dir_all(dir)?;
         let file = BufWriter::new(File::create(dir.join("bag_0.mcap"))?);
         let opts = mcap::WriteOptions::new()
             .profile("ros2")
             .library("kilobots")
             .compression(Some(mcap::Compression::Zstd))
-            .chunk_size(Some(1 << 20));
+            .chunk_size(Some(chunk_bytes(topics)));
         let mut writer = opts.create(file).map_err(err)?;
         let metadata = mcap::records::Metadata {
             name: "kilobots_config".into(),

@@ -573,7 +573,7 @@ impl DdsRecorder {
         for (topic, ty) in topics {
             subs.push((topic.clone(), ty.clone(), cdr_subscription(&mut node, topic, ty)?));
         }
-        let bag = crate::bag::Bag::create(bag_dir, config_yaml).map_err(|e| e.to_string())?;
+        let bag = crate::bag::Bag::create(bag_dir, config_yaml, topics.len()).map_err(|e| e.to_string())?;
         Ok(DdsRecorder { _node: node, subs, bag, tick_s, clock_ns: 0, traffic: None })
     }
 

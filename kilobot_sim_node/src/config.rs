@@ -118,7 +118,7 @@ pub struct CommConfig {
 pub enum PhysicsBackend {
     /// rapier2d rigid bodies with contacts.
     Rapier2d,
-    /// Exact differential drive plus push-apart passes over a grid (Kilombo-style).
+    /// Exact differential drive plus push-apart passes (Kilombo-style), pairs from a neighbour list.
     Kinematic,
 }
 
