@@ -1,9 +1,10 @@
 //! The Kilobot swarm simulation core (SPEC sections 2 to 4, 6 and 8).
 //!
-//! [`Simulation`] owns the arena, the robot bodies (rapier2d discs with
-//! differential drive), the lights of a [`Scenario`], the sensor and radio
-//! models with their noise, and the fitness bookkeeping. It takes a seed and
-//! motor commands and returns sensor readings, poses, fitness and metrics.
+//! [`Simulation`] owns the arena, the robot bodies (differential-drive
+//! discs, moved by the kinematic backend or by rapier2d), the lights of a
+//! [`Scenario`], the sensor and radio models with their noise, and the
+//! fitness bookkeeping. It takes a seed and motor commands and returns
+//! sensor readings, poses, fitness and metrics.
 //!
 //! Architecture invariant: this crate never does I/O. No files, no clocks, no
 //! threads, no DDS, no MCAP: the ROS 2 node and the in-process evaluator both
