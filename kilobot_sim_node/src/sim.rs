@@ -90,9 +90,12 @@ impl Simulation {
         }
         let n = cfg.robots.count;
         let range_m = cfg.comm.range_mm / 1000.0;
+        // At most about 4 cells per robot: a tiny radio range must not ask
+        // for a huge grid (cells are never narrower than range + skin).
+        let cells = (4.0 * n as f64).sqrt().ceil() as usize;
         Ok(Simulation {
             physics: physics::backend(&cfg),
-            radio: NeighbourList::new(cfg.arena.size_m, range_m, RADIO_SKIN * range_m, cfg.robots.radius_m, usize::MAX),
+            radio: NeighbourList::new(cfg.arena.size_m, range_m, RADIO_SKIN * range_m, cfg.robots.radius_m, cells),
             poses: vec![Pose::default(); n],
             sensors: vec![Sensors::alone(0.0); n],
             rows: vec![LUT_ROWS as u8; n],
