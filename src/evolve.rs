@@ -140,12 +140,7 @@ impl Evaluator {
 
     /// Evaluates `population` (one genome per robot) in the evaluation seeded `seed`.
     pub fn evaluate(&mut self, population: &[Genome], seed: EvaluationSeed) -> Result<EvaluationOutcome, EvolveError> {
-        self.controllers.clear();
-        for (index, genes) in population.iter().enumerate() {
-            let lut = Lut::from_genes(genes).map_err(|source| EvolveError::Genome { index, source })?;
-            self.controllers.push(LutController::new(lut, self.index));
-        }
-        self.sim.reset(seed)?;
+        self.load(population, seed)?;
         Ok(self.sim.run(&mut self.controllers))
     }
 
@@ -173,12 +168,7 @@ impl Evaluator {
         mut on_end: impl FnMut(&Simulation),
     ) -> Result<EvaluationOutcome, EvolveError> {
         use kilobot_controller_node::{Controller, MotorCommand};
-        self.controllers.clear();
-        for (index, genes) in population.iter().enumerate() {
-            let lut = Lut::from_genes(genes).map_err(|source| EvolveError::Genome { index, source })?;
-            self.controllers.push(LutController::new(lut, self.index));
-        }
-        self.sim.reset(seed)?;
+        self.load(population, seed)?;
         let mut commands = vec![MotorCommand::STOP; population.len()];
         let mut sensors = Vec::with_capacity(population.len());
         while self.sim.tick() < self.sim.config().ticks {
@@ -196,6 +186,17 @@ impl Evaluator {
 
     pub fn simulation(&self) -> &Simulation {
         &self.sim
+    }
+
+    /// One LUT controller per genome, and the swarm placed for `seed`.
+    fn load(&mut self, population: &[Genome], seed: EvaluationSeed) -> Result<(), EvolveError> {
+        self.controllers.clear();
+        for (index, genes) in population.iter().enumerate() {
+            let lut = Lut::from_genes(genes).map_err(|source| EvolveError::Genome { index, source })?;
+            self.controllers.push(LutController::new(lut, self.index));
+        }
+        self.sim.reset(seed)?;
+        Ok(())
     }
 }
 

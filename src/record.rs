@@ -86,8 +86,8 @@ pub fn record(dir: &Path, cfg: &ExperimentConfig, results: &[TrialResult], mode:
     if *mode == RecordMode::None {
         return Ok(());
     }
-    // Three topics per robot and a handful for the swarm and the GA.
-    let mut bag = Bag::create(&dir.join("bag"), &cfg.to_yaml(), 3 * cfg.sim.robots.count + 10)?;
+    let topics = crate::ros::graph_topics(cfg.sim.robots.count).len();
+    let mut bag = Bag::create(&dir.join("bag"), &cfg.to_yaml(), topics)?;
     let tick_s = cfg.sim.tick_s;
     let ns = |tick: u64| (tick as f64 * tick_s * 1e9).round() as u64;
     let gen_ticks = cfg.sim.ticks * evaluations_per_generation(cfg);

@@ -3,25 +3,22 @@
 //! phototaxis share and largest-cluster share within a stated tolerance,
 //! averaged over several seeds. They need not agree tick by tick.
 
-use kilobot_controller_node::{GENOME_LEN, Lut, LutController};
+use kilobot_controller_node::GENOME_LEN;
 use kilobot_sim_node::{EvaluationMetrics, EvaluationSeed, PhysicsBackend};
-use kilobots::{ExperimentConfig, Setting};
+use kilobots::ExperimentConfig;
+use kilobots::evolve::Evaluator;
 use rand::{Rng, SeedableRng};
 
 const SEEDS: u64 = 6;
 /// Largest allowed difference of the seed-averaged shares between backends.
 const TOLERANCE: f64 = 0.08;
 
+/// One exp1a evaluation in setting ND, robot i running `luts[i]`.
 fn run(backend: PhysicsBackend, luts: &[Vec<f64>], seed: u64) -> EvaluationMetrics {
     let mut cfg = ExperimentConfig::load("exp1a").unwrap();
     cfg.sim.physics.backend = backend;
-    let setting: Setting = "ND".parse().unwrap();
-    let index = cfg.index(&setting);
-    let mut sim = cfg.simulation(&setting).unwrap();
-    let mut controllers: Vec<LutController> =
-        luts.iter().map(|g| LutController::new(Lut::from_genes(g).unwrap(), index)).collect();
-    sim.reset(EvaluationSeed { trial_seed: seed, index: 0 }).unwrap();
-    sim.run(&mut controllers).metrics
+    let mut evaluator = Evaluator::new(&cfg, &"ND".parse().unwrap()).unwrap();
+    evaluator.evaluate(luts, EvaluationSeed { trial_seed: seed, index: 0 }).unwrap().metrics
 }
 
 /// Seed-averaged (phototaxis share, largest cluster share).

@@ -3,21 +3,20 @@
 //! every robot in exp1a with setting ND, gathers a clear majority of the
 //! swarm within 0.2 m of the light; random LUTs do not.
 
-use kilobot_controller_node::{GENOME_LEN, Lut, LutController};
+use kilobot_controller_node::GENOME_LEN;
 use kilobot_sim_node::{EvaluationSeed, PhysicsBackend};
-use kilobots::{ExperimentConfig, Setting};
+use kilobots::ExperimentConfig;
+use kilobots::evolve::Evaluator;
 use rand::{Rng, SeedableRng};
 
+/// Share of robots near the light after one exp1a evaluation in setting ND,
+/// robot i running `genes_for(i)`.
 fn phototaxis_share(backend: PhysicsBackend, genes_for: impl Fn(usize) -> Vec<f64>, seed: u64) -> f64 {
     let mut cfg = ExperimentConfig::load("exp1a").unwrap();
     cfg.sim.physics.backend = backend;
-    let setting: Setting = "ND".parse().unwrap();
-    let index = cfg.index(&setting);
-    let mut sim = cfg.simulation(&setting).unwrap();
-    let mut controllers: Vec<LutController> =
-        (0..cfg.sim.robots.count).map(|i| LutController::new(Lut::from_genes(&genes_for(i)).unwrap(), index)).collect();
-    sim.reset(EvaluationSeed { trial_seed: seed, index: 0 }).unwrap();
-    sim.run(&mut controllers).metrics.phototaxis_fraction
+    let swarm: Vec<Vec<f64>> = (0..cfg.sim.robots.count).map(genes_for).collect();
+    let mut evaluator = Evaluator::new(&cfg, &"ND".parse().unwrap()).unwrap();
+    evaluator.evaluate(&swarm, EvaluationSeed { trial_seed: seed, index: 0 }).unwrap().metrics.phototaxis_fraction
 }
 
 #[test]
