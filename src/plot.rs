@@ -96,6 +96,11 @@ struct Curves<'a> {
     y_range: Option<(f64, f64)>,
 }
 
+/// A panel of a share of robots, on a fixed 0-to-1 axis.
+fn share(title: String, data: &Summary) -> Curves<'_> {
+    Curves { title, y_label: "share of robots", data, y_range: Some((0.0, 1.0)) }
+}
+
 impl Curves<'_> {
     fn draw_on<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
         let gens = self.data.values().map(|v| v.len()).max().unwrap_or(1).max(2);
@@ -272,18 +277,8 @@ pub fn draw_curves(dir: &Path, title: &str, results: &[TrialResult]) -> Result<(
     save(
         &dir.join("behaviour"),
         &Panels(vec![
-            Curves {
-                title: "phototaxis fraction".into(),
-                y_label: "share of robots",
-                data: &photo,
-                y_range: Some((0.0, 1.0)),
-            },
-            Curves {
-                title: "largest cluster".into(),
-                y_label: "share of robots",
-                data: &cluster,
-                y_range: Some((0.0, 1.0)),
-            },
+            share("phototaxis fraction".into(), &photo),
+            share("largest cluster".into(), &cluster),
             Curves { title: "distance to the light".into(), y_label: "m", data: &dist, y_range: None },
         ]),
     )
@@ -321,18 +316,8 @@ pub fn draw_comparison(dir: &Path, title: &str, results: &[TrialResult]) -> Resu
     save(
         &dir.join("comparison"),
         &Panels(vec![
-            Curves {
-                title: format!("{title}: phototaxis fraction"),
-                y_label: "share of robots",
-                data: &photo,
-                y_range: Some((0.0, 1.0)),
-            },
-            Curves {
-                title: "largest cluster".into(),
-                y_label: "share of robots",
-                data: &cluster,
-                y_range: Some((0.0, 1.0)),
-            },
+            share(format!("{title}: phototaxis fraction"), &photo),
+            share("largest cluster".into(), &cluster),
             Curves { title: "mean individual fitness".into(), y_label: "fitness", data: &group, y_range: None },
         ]),
     )
