@@ -16,6 +16,16 @@ fn evolve(out: &Path, record: &str) -> Output {
         .expect("kilobots runs")
 }
 
+/// `kilobots evolve EXP --setting N`, one trial of two generations of
+/// `ticks` ticks with `robots` robots, default recording, into `out`.
+fn evolve_n(out: &Path, exp: &str, ticks: u64, robots: usize) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_kilobots"))
+        .args(["evolve", exp, "--setting", "N", "--trials", "1", "--generations", "2"])
+        .args(["--ticks", &ticks.to_string(), "--robots", &robots.to_string(), "-q", "--out", out.to_str().unwrap()])
+        .output()
+        .expect("kilobots runs")
+}
+
 /// Installs the Python readers once if they are missing (as a newcomer's
 /// machine may lack them); fails the test with pip's words if that fails.
 fn ensure_python_readers() {
@@ -134,24 +144,7 @@ fn inspect_prints_topics_counts_duration_and_config() {
 fn replay_renders_the_recorded_poses_which_are_the_simulated_ones() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
-    let o = Command::new(env!("CARGO_BIN_EXE_kilobots"))
-        .args([
-            "evolve",
-            "exp2a",
-            "--setting",
-            "N",
-            "--trials",
-            "1",
-            "--generations",
-            "2",
-            "--ticks",
-            "2500",
-            "--robots",
-            "12",
-        ])
-        .args(["-q", "--out", out.to_str().unwrap()])
-        .output()
-        .unwrap();
+    let o = evolve_n(&out, "exp2a", 2500, 12);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let (cfg, frames) = kilobots::replay::frames(&out.join("bag"), 1).unwrap();
     assert_eq!(frames.len(), 2500, "poses of every tick of the final generation");
@@ -180,24 +173,7 @@ fn a_replayed_bag_published_and_recorded_again_holds_the_same_messages() {
     const DOMAIN: u16 = 81;
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
-    let o = Command::new(env!("CARGO_BIN_EXE_kilobots"))
-        .args([
-            "evolve",
-            "exp1a",
-            "--setting",
-            "N",
-            "--trials",
-            "1",
-            "--generations",
-            "2",
-            "--ticks",
-            "100",
-            "--robots",
-            "6",
-        ])
-        .args(["-q", "--out", out.to_str().unwrap()])
-        .output()
-        .unwrap();
+    let o = evolve_n(&out, "exp1a", 100, 6);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let original = out.join("bag");
     let info = kilobots::bag::inspect(&original).unwrap();
