@@ -36,13 +36,17 @@ pub(crate) struct NeighbourList {
 }
 
 impl NeighbourList {
-    /// A list for a square arena of side `arena_m` that finds every pair
-    /// of robots of radius `radius_m` within `cutoff_m`, rebuilt after a
-    /// robot moves `skin_m / 2`. `cells` caps the build grid's cells per side
-    /// (it never gets cells narrower than `cutoff + skin`).
-    pub(crate) fn new(arena_m: f64, cutoff_m: f64, skin_m: f64, radius_m: f64, cells: usize) -> NeighbourList {
+    /// A list for `robots` robots of radius `radius_m` in a square arena of
+    /// side `arena_m` that finds every pair within `cutoff_m`, rebuilt after
+    /// a robot moves `skin_m / 2`.
+    pub(crate) fn new(arena_m: f64, cutoff_m: f64, skin_m: f64, radius_m: f64, robots: usize) -> NeighbourList {
         let listed = cutoff_m + skin_m;
+        // The build grid: cells never narrower than cutoff + skin, so that
+        // the 3x3 cells around a robot hold all it lists, and about 4 cells
+        // per robot at most (measured best for the old per-tick grid; it
+        // also keeps a tiny cutoff from asking for a huge grid).
         let by_size = (arena_m / listed).floor() as usize;
+        let by_count = (4.0 * robots as f64).sqrt().ceil() as usize;
         // Discs that do not overlap and whose centres lie within `listed` of
         // a centre all fit inside a circle of radius listed + r: at most
         // ((listed + r) / r)^2 of them. Twice that leaves room for the
@@ -52,7 +56,7 @@ impl NeighbourList {
             per_robot: (2.0 * packing).min(1e6) as usize,
             listed2: listed * listed,
             slack2: (skin_m / 2.0) * (skin_m / 2.0),
-            grid: Grid::with_dim(arena_m, cells.min(by_size)),
+            grid: Grid::with_dim(arena_m, by_count.min(by_size)),
             start: Vec::new(),
             items: Vec::new(),
             above: Vec::new(),
@@ -173,7 +177,7 @@ mod tests {
             .map(|_| Pose { x: rng.random_range(-0.49..0.49), y: rng.random_range(-0.49..0.49), theta: 0.0 })
             .collect();
         let (cutoff, skin) = (0.05, 0.02);
-        let mut list = NeighbourList::new(1.0, cutoff, skin, 0.01, 1000);
+        let mut list = NeighbourList::new(1.0, cutoff, skin, 0.01, poses.len());
         let mut rebuilds = 0;
         for _ in 0..200 {
             for p in poses.iter_mut() {

@@ -171,12 +171,10 @@ pub struct KinematicPhysics {
 
 /// The contact candidates: pairs within a diameter plus a skin of another
 /// diameter (rebuilt after a robot moves a radius, some sixteen ticks at
-/// full speed; a skin of one radius or of two diameters was 1.5% slower),
-/// found on a grid of about 4 cells per robot.
+/// full speed; a skin of one radius or of two diameters was 1.5% slower).
 fn contact_list(cfg: &SimConfig) -> NeighbourList {
     let r = cfg.robots.radius_m;
-    let cells = (4.0 * cfg.robots.count as f64).sqrt().ceil() as usize;
-    NeighbourList::new(cfg.arena.size_m, 2.0 * r, 2.0 * r, r, cells)
+    NeighbourList::new(cfg.arena.size_m, 2.0 * r, 2.0 * r, r, cfg.robots.count)
 }
 
 impl KinematicPhysics {
@@ -336,7 +334,8 @@ mod tests {
         let mut fast = KinematicPhysics::new(&cfg);
         let mut all_pairs = KinematicPhysics::new(&cfg);
         // A skin wider than the arena: every pair listed, never rebuilt.
-        all_pairs.contacts = NeighbourList::new(1.0, 2.0 * cfg.robots.radius_m, 10.0, cfg.robots.radius_m, 1);
+        all_pairs.contacts =
+            NeighbourList::new(1.0, 2.0 * cfg.robots.radius_m, 10.0, cfg.robots.radius_m, cfg.robots.count);
         fast.reset(&start);
         all_pairs.reset(&start);
         let (mut a, mut b) = (start.clone(), start.clone());

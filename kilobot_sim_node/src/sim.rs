@@ -90,12 +90,9 @@ impl Simulation {
         }
         let n = cfg.robots.count;
         let range_m = cfg.comm.range_mm / 1000.0;
-        // At most about 4 cells per robot: a tiny radio range must not ask
-        // for a huge grid (cells are never narrower than range + skin).
-        let cells = (4.0 * n as f64).sqrt().ceil() as usize;
         Ok(Simulation {
             physics: physics::backend(&cfg),
-            radio: NeighbourList::new(cfg.arena.size_m, range_m, RADIO_SKIN * range_m, cfg.robots.radius_m, cells),
+            radio: NeighbourList::new(cfg.arena.size_m, range_m, RADIO_SKIN * range_m, cfg.robots.radius_m, n),
             poses: vec![Pose::default(); n],
             sensors: vec![Sensors::alone(0.0); n],
             rows: vec![LUT_ROWS as u8; n],
@@ -364,7 +361,8 @@ mod tests {
         let build = || Simulation::new(cfg.clone(), metrics.clone(), index, fitness.clone()).unwrap();
         let (mut fast, mut all_pairs) = (build(), build());
         // A skin wider than the arena: every pair listed, never rebuilt.
-        all_pairs.radio = NeighbourList::new(1.0, cfg.comm.range_mm / 1000.0, 10.0, cfg.robots.radius_m, 1);
+        all_pairs.radio =
+            NeighbourList::new(1.0, cfg.comm.range_mm / 1000.0, 10.0, cfg.robots.radius_m, cfg.robots.count);
         let seed = EvaluationSeed { trial_seed: 4, index: 2 };
         fast.reset(seed).unwrap();
         all_pairs.reset(seed).unwrap();
