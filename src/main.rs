@@ -1,3 +1,9 @@
+//! `kilobots`: evolve look-up-table controllers for a simulated Kilobot
+//! swarm, embedded or over the ROS 2 graph; reproduce the paper, plot,
+//! evaluate, compare, inspect and replay. One module per command in `cli/`.
+
+mod cli;
+
 fn main() -> std::process::ExitCode {
     // Exit quietly when stdout is closed early (`kilobots inspect BAG | head`),
     // as command-line tools do, instead of panicking on the broken pipe.
@@ -5,5 +11,5 @@ fn main() -> std::process::ExitCode {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
-    kilobots::cli::main()
+    cli::main()
 }

@@ -11,9 +11,47 @@
 //! LUTs) live in the controller and simulation crates; nodes convert at the
 //! edge.
 
+pub mod cdr;
+pub mod topics;
 pub mod definitions;
 
 use serde::{Deserialize, Serialize};
+
+/// A wire type: its ROS 2 type name and its fields in wire order.
+pub trait WireType: Serialize + serde::de::DeserializeOwned + Clone + std::fmt::Debug + Send + Sync + 'static {
+    /// The ROS 2 type, `package/msg/Type` (or `package/srv/Type_Request` ...).
+    const ROS_TYPE: &'static str;
+    /// Fields in wire order, each with its ROS 2 type as written in the `.msg`.
+    const FIELDS: &'static [(&'static str, &'static str)];
+}
+
+/// `("pkg", "Type")` of a ROS 2 type name `pkg/msg/Type` or `pkg/srv/Type`;
+/// None for anything else.
+pub fn package_and_name(ros_type: &str) -> Option<(&str, &str)> {
+    let (pkg, rest) = ros_type.split_once('/')?;
+    let name = rest.strip_prefix("msg/").or_else(|| rest.strip_prefix("srv/"))?;
+    (!pkg.is_empty() && !name.is_empty() && !name.contains('/')).then_some((pkg, name))
+}
+
+/// A service of this package: its ROS 2 type and its request and response types.
+pub trait Service {
+    /// `kilobot_msgs/srv/Name`.
+    const ROS_TYPE: &'static str;
+    type Request: WireType;
+    type Response: WireType;
+}
+
+macro_rules! service {
+    ($(#[$m:meta])* $name:ident = $ros:literal ($req:ident, $resp:ident)) => {
+        $(#[$m])*
+        pub struct $name;
+        impl Service for $name {
+            const ROS_TYPE: &'static str = $ros;
+            type Request = $req;
+            type Response = $resp;
+        }
+    };
+}
 
 macro_rules! wire {
     ($(#[$m:meta])* $name:ident = $ros:literal { $($(#[$fm:meta])* $field:ident : $ty:ty = $rosty:literal),* $(,)? }) => {
@@ -27,6 +65,10 @@ macro_rules! wire {
             pub const ROS_TYPE: &'static str = $ros;
             /// Fields in wire order, each with its ROS 2 type as written in the `.msg`.
             pub const FIELDS: &'static [(&'static str, &'static str)] = &[$((stringify!($field), $rosty)),*];
+        }
+        impl WireType for $name {
+            const ROS_TYPE: &'static str = $ros;
+            const FIELDS: &'static [(&'static str, &'static str)] = &[$((stringify!($field), $rosty)),*];
         }
         #[cfg(feature = "ros2")]
         impl ros2_client::Message for $name {}
@@ -129,8 +171,24 @@ impl Time {
     /// Simulated time of `tick` with ticks of `tick_s` seconds.
     pub fn of_tick(tick: u64, tick_s: f64) -> Time {
         let ns = (tick as f64 * tick_s * 1e9).round() as u64;
+        Time::of_nanos(ns)
+    }
+
+    /// The time `ns` nanoseconds after zero.
+    pub fn of_nanos(ns: u64) -> Time {
         Time { sec: (ns / 1_000_000_000) as i32, nanosec: (ns % 1_000_000_000) as u32 }
     }
+
+    /// Nanoseconds since zero (what a bag's log time is).
+    pub fn nanos(&self) -> u64 {
+        self.sec as u64 * 1_000_000_000 + self.nanosec as u64
+    }
+}
+
+/// Nanoseconds of simulated time at `tick` with ticks of `tick_s` seconds:
+/// the log time of everything recorded at that tick.
+pub fn tick_ns(tick: u64, tick_s: f64) -> u64 {
+    Time::of_tick(tick, tick_s).nanos()
 }
 
 // ---- kilobot_msgs ----
@@ -224,3 +282,37 @@ wire!(
         missed_ticks: Vec<u32> = "uint32[]",
     }
 );
+
+service!(
+    /// kilobot_msgs/srv/SetLut: load a robot's LUT.
+    SetLut = "kilobot_msgs/srv/SetLut" (SetLutRequest, SetLutResponse)
+);
+service!(
+    /// kilobot_msgs/srv/Reset: place the robots anew.
+    Reset = "kilobot_msgs/srv/Reset" (ResetRequest, ResetResponse)
+);
+service!(
+    /// kilobot_msgs/srv/Evaluate: run one evaluation in lockstep.
+    Evaluate = "kilobot_msgs/srv/Evaluate" (EvaluateRequest, EvaluateResponse)
+);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn type_names_split_into_package_and_name() {
+        assert_eq!(package_and_name(LightReading::ROS_TYPE), Some(("kilobot_msgs", "LightReading")));
+        assert_eq!(package_and_name(Evaluate::ROS_TYPE), Some(("kilobot_msgs", "Evaluate")));
+        assert_eq!(package_and_name("kilobot_msgs/LightReading"), None);
+        assert_eq!(package_and_name("/msg/X"), None);
+    }
+
+    #[test]
+    fn tick_time_round_trips_through_nanoseconds() {
+        let t = Time::of_tick(12_345, 0.1);
+        assert_eq!((t.sec, t.nanosec), (1234, 500_000_000));
+        assert_eq!(Time::of_nanos(t.nanos()), t);
+        assert_eq!(tick_ns(3, 0.1), 300_000_000);
+    }
+}

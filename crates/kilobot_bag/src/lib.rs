@@ -1,0 +1,302 @@
+//! Writing rosbag2 bags: `DIR/bag/metadata.yaml` (version 9) and
+//! `DIR/bag/bag_0.mcap` (profile `ros2`, `ros2msg` schemas with their
+//! dependencies appended as rosbag2 does, `cdr` messages, zstd chunks), so
+//! that `ros2 bag`, Foxglove, rosbags and the mcap readers open them.
+
+mod mode;
+
+pub use mode::{RecordMode, RecordModeError};
+
+use kilobot_msgs::WireType;
+use kilobot_msgs::cdr::CdrError;
+use kilobot_msgs::definitions::ros2msg_schema;
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::{self, BufWriter};
+use std::path::{Path, PathBuf};
+
+/// What went wrong writing or reading a bag.
+#[derive(Debug, thiserror::Error)]
+pub enum BagError {
+    #[error("cannot read {}: {source}", path.display())]
+    Read { path: PathBuf, source: io::Error },
+    #[error("{}: not a readable MCAP file ({source}); it may have been cut short", path.display())]
+    NotMcap { path: PathBuf, source: mcap::McapError },
+    #[error("{}: no summary section; the recording was cut short", .0.display())]
+    NoSummary(PathBuf),
+    #[error("{}: no statistics record", .0.display())]
+    NoStatistics(PathBuf),
+    #[error("reading the bag: {0}")]
+    Records(#[source] mcap::McapError),
+    #[error("writing the bag: {0}")]
+    Mcap(#[from] mcap::McapError),
+    #[error("writing the bag: {0}")]
+    Io(#[from] io::Error),
+    #[error("no ros2msg definition of {0}")]
+    NoDefinition(String),
+    #[error(transparent)]
+    Cdr(#[from] CdrError),
+}
+
+struct Channel {
+    id: u16,
+    ros_type: String,
+    count: u64,
+}
+
+/// Chunk size for a bag of `topics` topics: 1 MiB, or 512 bytes per topic
+/// when that is more (at most 8 MiB). The writer keeps, for every chunk
+/// until the end, an index entry per topic in it; with 15 000 per-robot
+/// topics (5000 robots) and 1 MiB chunks those entries took 165 MB of
+/// memory for a 200-tick generation.
+fn chunk_bytes(topics: usize) -> u64 {
+    (topics as u64 * 512).clamp(1 << 20, 8 << 20)
+}
+
+/// An open bag. Write messages with [`Bag::write`], then [`Bag::finish`].
+pub struct Bag {
+    dir: PathBuf,
+    writer: mcap::Writer<BufWriter<File>>,
+    schemas: BTreeMap<String, u16>,
+    channels: BTreeMap<String, Channel>,
+    sequence: u32,
+    first_ns: Option<u64>,
+    last_ns: u64,
+}
+
+impl Bag {
+    /// Creates `dir` (the bag folder, e.g. `results/exp1a/bag`) and its MCAP
+    /// file; `config_yaml` goes into the file as metadata `kilobots_config`.
+    /// `topics` is about how many topics the bag will hold: it sizes the chunks.
+    pub fn create(dir: &Path, config_yaml: &str, topics: usize) -> Result<Bag, BagError> {
+        std::fs::create_dir_all(dir)?;
+        let file = BufWriter::new(File::create(dir.join("bag_0.mcap"))?);
+        let opts = mcap::WriteOptions::new()
+            .profile("ros2")
+            .library("kilobots")
+            .compression(Some(mcap::Compression::Zstd))
+            .chunk_size(Some(chunk_bytes(topics)));
+        let mut writer = opts.create(file)?;
+        let metadata = mcap::records::Metadata {
+            name: "kilobots_config".into(),
+            metadata: BTreeMap::from([("config.yaml".to_string(), config_yaml.to_string())]),
+        };
+        writer.write_metadata(&metadata)?;
+        Ok(Bag {
+            dir: dir.to_path_buf(),
+            writer,
+            schemas: BTreeMap::new(),
+            channels: BTreeMap::new(),
+            sequence: 0,
+            first_ns: None,
+            last_ns: 0,
+        })
+    }
+
+    fn channel(&mut self, topic: &str, ros_type: &str) -> Result<u16, BagError> {
+        if let Some(c) = self.channels.get(topic) {
+            return Ok(c.id);
+        }
+        let schema = match self.schemas.get(ros_type) {
+            Some(&id) => id,
+            None => {
+                let text = ros2msg_schema(ros_type).ok_or_else(|| BagError::NoDefinition(ros_type.to_string()))?;
+                let id = self.writer.add_schema(ros_type, "ros2msg", text.as_bytes())?;
+                self.schemas.insert(ros_type.to_string(), id);
+                id
+            }
+        };
+        let id = self.writer.add_channel(schema, topic, "cdr", &BTreeMap::new())?;
+        self.channels.insert(topic.to_string(), Channel { id, ros_type: ros_type.to_string(), count: 0 });
+        Ok(id)
+    }
+
+    /// Writes `msg` on `topic` at `time_ns`, under its own ROS type.
+    pub fn write<T: WireType>(&mut self, topic: &str, time_ns: u64, msg: &T) -> Result<(), BagError> {
+        let data = kilobot_msgs::cdr::encode(msg)?;
+        self.write_cdr(topic, T::ROS_TYPE, time_ns, &data)
+    }
+
+    /// Writes an already serialised message (CDR with its 4-byte header) of
+    /// ROS type `ros_type` (`pkg/msg/Type`).
+    pub fn write_cdr(&mut self, topic: &str, ros_type: &str, time_ns: u64, data: &[u8]) -> Result<(), BagError> {
+        let channel_id = self.channel(topic, ros_type)?;
+        let header = mcap::records::MessageHeader {
+            channel_id,
+            sequence: self.sequence,
+            log_time: time_ns,
+            publish_time: time_ns,
+        };
+        self.writer.write_to_known_channel(&header, data)?;
+        self.sequence = self.sequence.wrapping_add(1);
+        self.first_ns = Some(self.first_ns.map_or(time_ns, |f| f.min(time_ns)));
+        self.last_ns = self.last_ns.max(time_ns);
+        if let Some(c) = self.channels.get_mut(topic) {
+            c.count += 1;
+        }
+        Ok(())
+    }
+
+    /// Messages written so far.
+    pub fn message_count(&self) -> u64 {
+        self.channels.values().map(|c| c.count).sum()
+    }
+
+    /// Writes the MCAP summary and `metadata.yaml`.
+    pub fn finish(mut self) -> Result<(), BagError> {
+        self.writer.finish()?;
+        let start = self.first_ns.unwrap_or(0);
+        let mut y = String::new();
+        y.push_str("rosbag2_bagfile_information:\n  version: 9\n  storage_identifier: mcap\n");
+        y.push_str(&format!("  duration:\n    nanoseconds: {}\n", self.last_ns.saturating_sub(start)));
+        y.push_str(&format!("  starting_time:\n    nanoseconds_since_epoch: {start}\n"));
+        y.push_str(&format!("  message_count: {}\n  topics_with_message_count:\n", self.message_count()));
+        for (topic, c) in &self.channels {
+            y.push_str(&format!(
+                "    - topic_metadata:\n        name: {topic}\n        type: {}\n        serialization_format: cdr\n        offered_qos_profiles: []\n        type_description_hash: \"\"\n      message_count: {}\n",
+                c.ros_type, c.count
+            ));
+        }
+        y.push_str("  compression_format: \"\"\n  compression_mode: \"\"\n  relative_file_paths:\n    - bag_0.mcap\n  files:\n    - path: bag_0.mcap\n");
+        y.push_str(&format!(
+            "      starting_time:\n        nanoseconds_since_epoch: {start}\n      duration:\n        nanoseconds: {}\n      message_count: {}\n",
+            self.last_ns.saturating_sub(start),
+            self.message_count()
+        ));
+        y.push_str("  custom_data: {}\n  ros_distro: jazzy\n");
+        Ok(std::fs::write(self.dir.join("metadata.yaml"), y)?)
+    }
+}
+
+/// What `kilobots inspect` shows of a bag.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BagInfo {
+    /// (topic, ROS type, message count), sorted by topic.
+    pub topics: Vec<(String, String, u64)>,
+    pub message_count: u64,
+    pub start_ns: u64,
+    pub end_ns: u64,
+    /// The resolved config stored in the bag, if any.
+    pub config: Option<String>,
+}
+
+/// Reads a bag's summary: a bag folder (with `bag_0.mcap`) or an `.mcap` file.
+pub fn inspect(path: &Path) -> Result<BagInfo, BagError> {
+    let (file, bytes) = read_mcap(path)?;
+    let summary = mcap::Summary::read(&bytes)
+        .map_err(|source| BagError::NotMcap { path: file.clone(), source })?
+        .ok_or_else(|| BagError::NoSummary(file.clone()))?;
+    let stats = summary.stats.clone().ok_or_else(|| BagError::NoStatistics(file.clone()))?;
+    let mut topics: Vec<(String, String, u64)> = summary
+        .channels
+        .values()
+        .map(|c| {
+            let ty = c.schema.as_ref().map_or(String::new(), |s| s.name.clone());
+            (c.topic.clone(), ty, stats.channel_message_counts.get(&c.id).copied().unwrap_or(0))
+        })
+        .collect();
+    topics.sort();
+    let config = summary
+        .metadata_indexes
+        .iter()
+        .filter(|m| m.name == "kilobots_config")
+        .find_map(|m| mcap::read::metadata(&bytes, m).ok())
+        .and_then(|m| m.metadata.get("config.yaml").cloned());
+    Ok(BagInfo {
+        topics,
+        message_count: stats.message_count,
+        start_ns: stats.message_start_time,
+        end_ns: stats.message_end_time,
+        config,
+    })
+}
+
+/// Every message of a bag, per topic in file order, as raw CDR.
+pub fn messages_by_topic(path: &Path) -> Result<BTreeMap<String, Vec<Vec<u8>>>, BagError> {
+    let mut out: BTreeMap<String, Vec<Vec<u8>>> = BTreeMap::new();
+    for m in BagReader::open(path)?.messages()? {
+        let m = m?;
+        out.entry(m.topic).or_default().push(m.data.to_vec());
+    }
+    Ok(out)
+}
+
+/// The `.mcap` file of a bag folder (or the file itself), and its bytes.
+fn read_mcap(path: &Path) -> Result<(PathBuf, Vec<u8>), BagError> {
+    let file = if path.is_dir() { path.join("bag_0.mcap") } else { path.to_path_buf() };
+    let bytes = std::fs::read(&file).map_err(|source| BagError::Read { path: file.clone(), source })?;
+    Ok((file, bytes))
+}
+
+/// A bag read into memory, for going through its messages in file order.
+pub struct BagReader {
+    file: PathBuf,
+    bytes: Vec<u8>,
+}
+
+/// One recorded message: its topic, log time (sim time, ns) and CDR bytes with their header.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BagMessage<'a> {
+    pub topic: String,
+    pub log_time: u64,
+    pub data: std::borrow::Cow<'a, [u8]>,
+}
+
+impl BagReader {
+    /// Reads a bag folder (with `bag_0.mcap`) or an `.mcap` file.
+    pub fn open(path: &Path) -> Result<BagReader, BagError> {
+        let (file, bytes) = read_mcap(path)?;
+        Ok(BagReader { file, bytes })
+    }
+
+    /// Every message, in file order.
+    pub fn messages(&self) -> Result<impl Iterator<Item = Result<BagMessage<'_>, BagError>>, BagError> {
+        let stream = mcap::MessageStream::new(&self.bytes)
+            .map_err(|source| BagError::NotMcap { path: self.file.clone(), source })?;
+        Ok(stream.map(|m| {
+            let m = m.map_err(BagError::Records)?;
+            Ok(BagMessage { topic: m.channel.topic.clone(), log_time: m.log_time, data: m.data })
+        }))
+    }
+}
+
+/// Reads what a cut-short bag (a killed run) still holds: every message of
+/// every complete chunk, without the summary section.
+pub fn recover(path: &Path) -> Result<BagInfo, BagError> {
+    use mcap::records::Record;
+    let (file, bytes) = read_mcap(path)?;
+    let reader = mcap::read::ChunkFlattener::new_with_options(&bytes, mcap::read::Options::IgnoreEndMagic.into())
+        .map_err(|source| BagError::NotMcap { path: file, source })?;
+    let mut channels: BTreeMap<u16, (String, u16)> = BTreeMap::new();
+    let mut schemas: BTreeMap<u16, String> = BTreeMap::new();
+    let mut counts: BTreeMap<u16, u64> = BTreeMap::new();
+    let (mut start, mut end, mut config) = (u64::MAX, 0u64, None);
+    for record in reader {
+        // A cut-short file ends in a partial record: stop there.
+        let Ok(record) = record else { break };
+        match record {
+            Record::Schema { header, .. } => {
+                schemas.insert(header.id, header.name.clone());
+            }
+            Record::Channel(c) => {
+                channels.insert(c.id, (c.topic.clone(), c.schema_id));
+            }
+            Record::Message { header, .. } => {
+                *counts.entry(header.channel_id).or_default() += 1;
+                start = start.min(header.log_time);
+                end = end.max(header.log_time);
+            }
+            Record::Metadata(m) if m.name == "kilobots_config" => config = m.metadata.get("config.yaml").cloned(),
+            _ => {}
+        }
+    }
+    let mut topics: Vec<(String, String, u64)> = channels
+        .iter()
+        .map(|(id, (topic, schema))| {
+            (topic.clone(), schemas.get(schema).cloned().unwrap_or_default(), counts.get(id).copied().unwrap_or(0))
+        })
+        .collect();
+    topics.sort();
+    let message_count = counts.values().sum();
+    Ok(BagInfo { topics, message_count, start_ns: if message_count == 0 { 0 } else { start }, end_ns: end, config })
+}

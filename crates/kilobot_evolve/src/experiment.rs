@@ -1,0 +1,421 @@
+//! Experiment configuration: a preset or a user's YAML file, with CLI
+//! overrides, validated into a typed [`ExperimentConfig`].
+
+use crate::setting::Setting;
+use kilobot_ga::GaParams;
+use kilobot_controller::{DistanceAggregate, GENOME_LEN, SituationIndex, Task};
+use kilobot_sim::{ConfigError, FitnessConfig, MetricsConfig, PhysicsBackend, SimConfig};
+use serde::{Deserialize, Serialize};
+
+/// The four experiments of the paper, each a preset of the same name.
+pub const PAPER_EXPERIMENTS: [&str; 4] = ["exp1a", "exp1b", "exp2a", "exp2b"];
+
+/// The shipped presets: (name, YAML text). The paper's four first.
+pub const PRESETS: [(&str, &str); 6] = [
+    ("exp1a", include_str!("../../../presets/exp1a.yaml")),
+    ("exp1b", include_str!("../../../presets/exp1b.yaml")),
+    ("exp2a", include_str!("../../../presets/exp2a.yaml")),
+    ("exp2b", include_str!("../../../presets/exp2b.yaml")),
+    ("exp1a-clonal", include_str!("../../../presets/exp1a-clonal.yaml")),
+    ("exp1b-k5", include_str!("../../../presets/exp1b-k5.yaml")),
+];
+
+/// Whether the D letter of a setting decides the distance aggregate, or the
+/// config forces one (SPEC 9: the paper says Exp 2a/2b used the mean).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DistanceChoice {
+    /// Mean with D, sum without.
+    Auto,
+    Sum,
+    Mean,
+}
+
+/// How a generation is evaluated (SPEC 10). Config files and the command
+/// line name it the same way (`heterogeneous`, `clonal`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum EvaluationMode {
+    /// The paper: robot i runs individual i, all in one swarm.
+    #[default]
+    Heterogeneous,
+    /// Individual i is scored in a swarm where every robot runs it.
+    Clonal,
+}
+
+impl std::fmt::Display for EvaluationMode {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        use clap::ValueEnum;
+        f.write_str(self.to_possible_value().expect("no variant is skipped").get_name())
+    }
+}
+
+fn one() -> usize {
+    1
+}
+
+/// The GA's operators (SPEC 7); the population is the robot count.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GaConfig {
+    /// Best individuals copied unchanged (1).
+    pub elites: usize,
+    /// Individuals per tournament (2: binary tournament).
+    pub tournament_size: usize,
+    /// Probability that a child is a single-point crossover (0.3).
+    pub crossover_rate: f64,
+    /// Per-gene mutation probability in settings with M (0.02).
+    pub mutation_rate: f64,
+}
+
+/// One experiment: everything needed to re-run it exactly.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExperimentConfig {
+    /// Short name, used for the default output folder.
+    pub name: String,
+    /// One line on what the experiment is.
+    #[serde(default)]
+    pub description: String,
+    /// positive (posP) or negative (negP) phototaxis.
+    pub task: Task,
+    /// Settings to run by default, by name (O, OM, ODM, N, NM, NDM, B...).
+    pub settings: Vec<Setting>,
+    /// Independent evolutionary runs per setting.
+    pub trials: usize,
+    /// Generations per run.
+    pub generations: usize,
+    /// Master seed; trial t of every setting uses the same trial seed.
+    pub seed: u64,
+    pub distance_aggregate: DistanceChoice,
+    /// heterogeneous (paper) or clonal (SPEC 10).
+    #[serde(default)]
+    pub evaluation: EvaluationMode,
+    /// Independent placements per generation, fitness averaged (1).
+    #[serde(default = "one")]
+    pub evaluations_per_generation: usize,
+    /// Ticks at which the arena snapshots of a final-generation evaluation
+    /// are drawn (paper figures 5, 8, 11, 14); ticks past the end are
+    /// dropped, and the last tick is always drawn.
+    #[serde(default)]
+    pub snapshot_ticks: Vec<u64>,
+    pub sim: SimConfig,
+    pub metrics: MetricsConfig,
+    pub fitness: FitnessConfig,
+    pub ga: GaConfig,
+}
+
+/// Values given on the command line that replace the file's: the flags
+/// every command that runs an experiment shares, declared once here.
+/// The settings are each command's own flag (`--setting`), so not among them.
+#[derive(Clone, Debug, Default, clap::Args)]
+pub struct Overrides {
+    #[arg(skip)]
+    pub settings: Vec<Setting>,
+    /// Trials per setting.
+    #[arg(long)]
+    pub trials: Option<usize>,
+    /// Generations per trial.
+    #[arg(long)]
+    pub generations: Option<usize>,
+    /// Ticks per evaluation.
+    #[arg(long)]
+    pub ticks: Option<u64>,
+    /// Number of robots (= GA population).
+    #[arg(long)]
+    pub robots: Option<usize>,
+    /// Master seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Physics backend: kinematic or rapier2d.
+    #[arg(long)]
+    pub physics: Option<PhysicsBackend>,
+    /// How a generation is evaluated: heterogeneous (the paper) or clonal
+    /// (every robot runs the individual scored).
+    #[arg(long)]
+    pub evaluation: Option<EvaluationMode>,
+    /// Placements per generation, fitness averaged.
+    #[arg(long)]
+    pub evaluations_per_generation: Option<usize>,
+    /// Individuals per tournament.
+    #[arg(long)]
+    pub tournament_size: Option<usize>,
+    /// Individuals copied unchanged into the next generation.
+    #[arg(long)]
+    pub elites: Option<usize>,
+    /// Probability of single-point crossover per child.
+    #[arg(long)]
+    pub crossover_rate: Option<f64>,
+    /// Per-gene mutation probability (settings with M).
+    #[arg(long)]
+    pub mutation_rate: Option<f64>,
+    /// Exponent of the local performance P(k) = max_k k^-alpha.
+    #[arg(long)]
+    pub alpha: Option<f64>,
+    /// P(1), the local performance of the best row.
+    #[arg(long)]
+    pub max_k: Option<f64>,
+}
+
+/// FNV-1a of `text`, as 16 hex digits.
+fn fnv1a_hex(text: &str) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in text.bytes() {
+        h = (h ^ b as u64).wrapping_mul(0x0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+mod erased {
+    /// A config section as YAML (every section serialises).
+    pub trait Yaml {
+        fn yaml(&self) -> String;
+    }
+    impl<T: serde::Serialize> Yaml for T {
+        fn yaml(&self) -> String {
+            serde_yaml::to_string(self).expect("config sections always serialise")
+        }
+    }
+}
+
+/// The overrides and the run options every command that runs an
+/// experiment takes (`kilobots evolve`, `reproduce`, and the nodes, which
+/// accept the same flags so that a launch passes them to all alike).
+#[derive(Clone, Debug, Default, clap::Args)]
+pub struct RunOptions {
+    #[command(flatten)]
+    pub overrides: Overrides,
+    /// Parallel trials (default: all cores; the ROS 2 graph runs one evaluation at a time).
+    #[arg(long, short = 'j')]
+    pub jobs: Option<usize>,
+    /// No progress output.
+    #[arg(long, short = 'q')]
+    pub quiet: bool,
+}
+
+impl RunOptions {
+    /// `--jobs`, or every core.
+    pub fn jobs(&self) -> Result<usize, crate::exit::BadArgument> {
+        match self.jobs {
+            Some(0) => Err(crate::exit::BadArgument::new("--jobs", "must be at least 1")),
+            Some(j) => Ok(j),
+            None => Ok(std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)),
+        }
+    }
+}
+
+/// Why a config could not be loaded.
+#[derive(Debug, thiserror::Error)]
+pub enum LoadError {
+    #[error("unknown preset '{0}' and no such file; the presets are {presets}", presets = preset_names().join(", "))]
+    UnknownPreset(String),
+    #[error("cannot read {path}: {source}")]
+    Read { path: String, source: std::io::Error },
+    #[error("{origin}: malformed config: {source}")]
+    Yaml { origin: String, source: serde_yaml::Error },
+    #[error("{0}")]
+    Invalid(#[from] ConfigError),
+}
+
+pub fn preset_names() -> Vec<&'static str> {
+    PRESETS.iter().map(|(n, _)| *n).collect()
+}
+
+fn check(ok: bool, field: &str, message: impl FnOnce() -> String) -> Result<(), ConfigError> {
+    if ok { Ok(()) } else { Err(ConfigError::new(field, message())) }
+}
+
+impl ExperimentConfig {
+    /// Loads a preset by name, or else a YAML file at that path.
+    pub fn load(preset_or_path: &str) -> Result<ExperimentConfig, LoadError> {
+        if let Some((_, text)) = PRESETS.iter().find(|(n, _)| *n == preset_or_path) {
+            return ExperimentConfig::from_yaml(text, &format!("preset {preset_or_path}"));
+        }
+        let path = std::path::Path::new(preset_or_path);
+        if !path.exists() {
+            return Err(LoadError::UnknownPreset(preset_or_path.to_string()));
+        }
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| LoadError::Read { path: preset_or_path.to_string(), source })?;
+        ExperimentConfig::from_yaml(&text, preset_or_path)
+    }
+
+    /// Parses and validates YAML text; `origin` names it in errors.
+    pub fn from_yaml(text: &str, origin: &str) -> Result<ExperimentConfig, LoadError> {
+        let cfg: ExperimentConfig = serde_yaml::from_str(text)
+            .map_err(|source| LoadError::Yaml { origin: origin.to_string(), source })?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// The config as YAML, enough to re-run exactly.
+    pub fn to_yaml(&self) -> String {
+        serde_yaml::to_string(self).expect("an ExperimentConfig always serialises")
+    }
+
+    /// Loads a preset or file (as [`ExperimentConfig::load`]) and applies `overrides`.
+    pub fn resolve(preset_or_path: &str, overrides: &Overrides) -> Result<ExperimentConfig, LoadError> {
+        Ok(ExperimentConfig::load(preset_or_path)?.with_overrides(overrides)?)
+    }
+
+    /// Applies command-line overrides, then validates again.
+    pub fn with_overrides(mut self, o: &Overrides) -> Result<ExperimentConfig, ConfigError> {
+        if !o.settings.is_empty() {
+            self.settings = o.settings.clone();
+        }
+        if let Some(v) = o.trials {
+            self.trials = v;
+        }
+        if let Some(v) = o.generations {
+            self.generations = v;
+        }
+        if let Some(v) = o.ticks {
+            self.sim.ticks = v;
+        }
+        if let Some(v) = o.robots {
+            self.sim.robots.count = v;
+        }
+        if let Some(v) = o.seed {
+            self.seed = v;
+        }
+        if let Some(v) = o.physics {
+            self.sim.physics.backend = v;
+        }
+        if let Some(v) = o.evaluation {
+            self.evaluation = v;
+        }
+        if let Some(v) = o.evaluations_per_generation {
+            self.evaluations_per_generation = v;
+        }
+        if let Some(v) = o.tournament_size {
+            self.ga.tournament_size = v;
+        }
+        if let Some(v) = o.elites {
+            self.ga.elites = v;
+        }
+        if let Some(v) = o.crossover_rate {
+            self.ga.crossover_rate = v;
+        }
+        if let Some(v) = o.mutation_rate {
+            self.ga.mutation_rate = v;
+        }
+        if let Some(v) = o.alpha {
+            self.fitness.alpha = v;
+        }
+        if let Some(v) = o.max_k {
+            self.fitness.max_k = v;
+        }
+        self.validate()?;
+        Ok(self)
+    }
+
+    /// Checks every field; the error names the first bad one and what is allowed.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        check(!self.settings.is_empty(), "settings", || "needs at least one setting, e.g. [N]".into())?;
+        check(self.trials >= 1, "trials", || "must be at least 1".into())?;
+        check(self.generations >= 1, "generations", || "must be at least 1".into())?;
+        check((1..=1000).contains(&self.evaluations_per_generation), "evaluations_per_generation", || {
+            format!("must be between 1 and 1000, got {}", self.evaluations_per_generation)
+        })?;
+        self.sim.validate().map_err(|e| e.within("sim"))?;
+        check(self.sim.robots.count >= 2, "sim.robots.count", || {
+            "must be at least 2: the GA population is one individual per robot".into()
+        })?;
+        self.metrics.validate().map_err(|e| e.within("metrics"))?;
+        self.fitness.validate().map_err(|e| e.within("fitness"))?;
+        self.ga_params(false)
+            .validate()
+            .map_err(|e| ConfigError::new(e.field().unwrap_or_else(|| "ga".into()), e.requirement()))
+    }
+
+    /// The snapshot ticks that fall inside an evaluation, with the last tick, sorted.
+    pub fn snapshots(&self) -> Vec<u64> {
+        let mut t: Vec<u64> = self.snapshot_ticks.iter().copied().filter(|&t| t < self.sim.ticks).collect();
+        t.push(self.sim.ticks);
+        t.sort_unstable();
+        t.dedup();
+        t
+    }
+
+    /// Evaluations one generation runs: K placements, each run by every
+    /// individual's clone swarm in clonal mode.
+    pub fn runs_per_generation(&self) -> usize {
+        let swarms = match self.evaluation {
+            EvaluationMode::Heterogeneous => 1,
+            EvaluationMode::Clonal => self.sim.robots.count,
+        };
+        self.evaluations_per_generation * swarms
+    }
+
+    /// Simulated robot-ticks one generation costs.
+    pub fn robot_ticks_per_generation(&self) -> f64 {
+        self.runs_per_generation() as f64 * self.sim.ticks as f64 * self.sim.robots.count as f64
+    }
+
+    /// The situation index of `setting` under this experiment's task.
+    pub fn index(&self, setting: &Setting) -> SituationIndex {
+        let distance = match self.distance_aggregate {
+            DistanceChoice::Auto => setting.distance(),
+            DistanceChoice::Sum => DistanceAggregate::Sum,
+            DistanceChoice::Mean => DistanceAggregate::Mean,
+        };
+        SituationIndex { task: self.task, light: setting.light, distance, range_mm: self.sim.comm.range_mm }
+    }
+
+    /// A simulation of this experiment whose fitness scores `setting`.
+    pub fn simulation(&self, setting: &Setting) -> Result<kilobot_sim::Simulation, ConfigError> {
+        kilobot_sim::Simulation::new(
+            self.sim.clone(),
+            self.metrics.clone(),
+            self.index(setting),
+            self.fitness.clone(),
+        )
+    }
+
+    /// A short digest of the resolved config's YAML, written next to results.
+    pub fn config_hash(&self) -> String {
+        fnv1a_hex(&self.to_yaml())
+    }
+
+    /// A digest of everything an evaluation of `setting` depends on (the
+    /// simulation, metrics and fitness config and the situation index), so
+    /// that a simulator and a GA started with different flags say so
+    /// instead of silently disagreeing.
+    pub fn fingerprint(&self, setting: &Setting) -> String {
+        let yaml = |v: &dyn erased::Yaml| v.yaml();
+        fnv1a_hex(&format!(
+            "{}{}{}{}",
+            yaml(&self.sim),
+            yaml(&self.metrics),
+            yaml(&self.fitness),
+            yaml(&self.index(setting))
+        ))
+    }
+
+    /// The GA's parameters; mutation only where the setting has M.
+    pub fn ga_params(&self, mutation: bool) -> GaParams {
+        GaParams {
+            population: self.sim.robots.count,
+            genome_len: GENOME_LEN,
+            elites: self.ga.elites,
+            tournament_size: self.ga.tournament_size,
+            crossover_rate: self.ga.crossover_rate,
+            mutation_rate: if mutation { self.ga.mutation_rate } else { 0.0 },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_preset_loads_and_validates() {
+        for (name, _) in PRESETS {
+            let cfg = ExperimentConfig::load(name).unwrap();
+            assert_eq!(cfg.name, name);
+            let again = ExperimentConfig::from_yaml(&cfg.to_yaml(), "round trip").unwrap();
+            assert_eq!(again, cfg, "{name} survives a YAML round trip");
+        }
+    }
+}

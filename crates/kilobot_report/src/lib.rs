@@ -1,0 +1,13 @@
+//! What a run leaves on disk and shows on the terminal: `config.yaml`,
+//! `generations.csv`, `populations/` (written and read back), the figures
+//! (plotters, PNG and SVG), `report.md`, arena snapshots re-run from their
+//! seed, runs compared side by side, frames drawn from a bag, and the
+//! progress bars of a run.
+
+pub mod compare;
+pub mod output;
+pub mod plot;
+pub mod progress;
+pub mod replay;
+pub mod report;
+pub mod snapshot;

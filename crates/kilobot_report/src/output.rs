@@ -1,0 +1,101 @@
+//! Writing a run's results: `config.yaml`, `generations.csv`,
+//! `populations/`, `figures/`, `report.md`; and reading a run back.
+
+use crate::plot::PlotError;
+use kilobot_evolve::{EvolveError, ExperimentConfig, LoadError, TrialResult, generations_csv};
+use std::io;
+use std::path::{Path, PathBuf};
+
+/// Why a run's results could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum WriteError {
+    #[error("writing {}: {source}", path.display())]
+    Io { path: PathBuf, source: io::Error },
+    #[error("populations: {0}")]
+    Json(#[from] serde_json::Error),
+    #[error("figures: {0}")]
+    Plot(#[from] PlotError),
+    #[error("snapshots: {0}")]
+    Snapshot(#[from] EvolveError),
+}
+
+/// Why a run folder could not be read back.
+#[derive(Debug, thiserror::Error)]
+pub enum ReadError {
+    #[error("{0}: the folder name is not UTF-8")]
+    NotUtf8(PathBuf),
+    #[error(transparent)]
+    Config(#[from] LoadError),
+    #[error("cannot read {}: {source}", path.display())]
+    Io { path: PathBuf, source: io::Error },
+    #[error("{}: {source}", path.display())]
+    Json { path: PathBuf, source: serde_json::Error },
+    #[error("{} holds no trial results", .0.display())]
+    Empty(PathBuf),
+}
+
+fn write(path: PathBuf, contents: impl AsRef<[u8]>) -> Result<(), WriteError> {
+    std::fs::write(&path, contents).map_err(|source| WriteError::Io { path, source })
+}
+
+/// Writes config.yaml, generations.csv, populations/*.json, figures/ and report.md into `dir`.
+pub fn write_all(dir: &Path, cfg: &ExperimentConfig, results: &[TrialResult]) -> Result<(), WriteError> {
+    let pops = dir.join("populations");
+    std::fs::create_dir_all(&pops).map_err(|source| WriteError::Io { path: pops.clone(), source })?;
+    let yaml = format!(
+        "# Resolved config of this run (config hash {}); re-run with\n#   kilobots evolve {}\n{}",
+        cfg.config_hash(),
+        dir.join("config.yaml").display(),
+        cfg.to_yaml()
+    );
+    write(dir.join("config.yaml"), yaml)?;
+    write(dir.join("generations.csv"), generations_csv(results))?;
+    for r in results {
+        let json = serde_json::to_string_pretty(r)?;
+        write(pops.join(format!("{}_trial{:02}.json", r.setting, r.trial)), json)?;
+    }
+    draw_figures(dir, cfg, results)?;
+    write(dir.join("report.md"), crate::report::experiment_report(cfg, results, "figures"))
+}
+
+/// Reads a run back from its folder: `config.yaml` and `populations/*.json`
+/// (which hold every generation's record), in (setting, trial) order.
+pub fn read_run(dir: &Path) -> Result<(ExperimentConfig, Vec<TrialResult>), ReadError> {
+    let config = dir.join("config.yaml");
+    let cfg = ExperimentConfig::load(config.to_str().ok_or_else(|| ReadError::NotUtf8(dir.to_path_buf()))?)?;
+    let pops = dir.join("populations");
+    let io = |path: &Path| {
+        let path = path.to_path_buf();
+        move |source| ReadError::Io { path, source }
+    };
+    let mut results = Vec::new();
+    for entry in std::fs::read_dir(&pops).map_err(io(&pops))? {
+        let path = entry.map_err(io(&pops))?.path();
+        if path.extension().is_some_and(|e| e == "json") {
+            let text = std::fs::read_to_string(&path).map_err(io(&path))?;
+            let r: TrialResult =
+                serde_json::from_str(&text).map_err(|source| ReadError::Json { path: path.clone(), source })?;
+            results.push(r);
+        }
+    }
+    if results.is_empty() {
+        return Err(ReadError::Empty(pops));
+    }
+    let rank = |r: &TrialResult| cfg.settings.iter().position(|s| *s == r.setting).unwrap_or(usize::MAX);
+    results.sort_by(|a, b| {
+        rank(a).cmp(&rank(b)).then(a.setting.to_string().cmp(&b.setting.to_string())).then(a.trial.cmp(&b.trial))
+    });
+    Ok((cfg, results))
+}
+
+/// Draws every figure of a run into `dir/figures`: the per-generation
+/// curves, and per setting the arena snapshots of trial 0's final generation.
+pub fn draw_figures(dir: &Path, cfg: &ExperimentConfig, results: &[TrialResult]) -> Result<(), WriteError> {
+    let figures = dir.join("figures");
+    crate::plot::draw_curves(&figures, &cfg.name, results)?;
+    for r in results.iter().filter(|r| r.trial == 0) {
+        let frames = crate::snapshot::final_generation_frames(cfg, r)?;
+        crate::plot::draw_snapshots(&figures, &cfg.name, r.setting, &frames, cfg.sim.arena.size_m, cfg.sim.robots.radius_m)?;
+    }
+    Ok(())
+}

@@ -1,0 +1,108 @@
+//! Command-line conventions shared by the node binaries and `kilobots`:
+//! `--ros-args` stripping, robot lists, and the graph's own flags.
+
+use crate::net::Reach;
+
+/// Options of the ROS 2 graph, for every binary that starts or joins one.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct GraphArgs {
+    /// Robots that get no LUT controller from us (e.g. 3,7 or 0-4): drive
+    /// them with your own node (see CONTROLLERS.md).
+    #[arg(long, default_value = "")]
+    pub external_robots: String,
+    /// Let DDS use every network interface (default: loopback only).
+    #[arg(long)]
+    pub lan: bool,
+}
+
+impl GraphArgs {
+    /// The external robots, validated against the robot count.
+    pub fn external(&self, robots: usize) -> Result<Vec<usize>, RobotListError> {
+        parse_robots(&self.external_robots, robots).map_err(|e| e.for_flag("--external-robots"))
+    }
+
+    /// Where DDS may talk: the flag, then the environment.
+    pub fn reach(&self) -> Reach {
+        Reach::from_env(self.lan)
+    }
+}
+
+/// A robot list that cannot be used, e.g. `--robots 0-60` with 50 robots.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{flag}robot list '{spec}': {why} (write e.g. 0-49 or 0-4,7)")]
+pub struct RobotListError {
+    /// The flag it came from, with `: ` after it, or empty.
+    pub flag: String,
+    pub spec: String,
+    pub why: String,
+}
+
+impl RobotListError {
+    /// The same error, naming the flag it came from.
+    pub fn for_flag(mut self, flag: &str) -> RobotListError {
+        self.flag = format!("{flag}: ");
+        self
+    }
+}
+
+/// Drops everything from `--ros-args` up to a closing `--` (or the end), as
+/// ROS 2 node binaries do; the rest is ours.
+pub fn strip_ros_args(args: impl IntoIterator<Item = String>) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut in_ros = false;
+    for a in args {
+        if a == "--ros-args" {
+            in_ros = true;
+        } else if in_ros && a == "--" {
+            in_ros = false;
+        } else if !in_ros {
+            out.push(a);
+        }
+    }
+    out
+}
+
+/// Parses a robot list such as `0-9`, `3`, `0-4,7,9-10` into sorted,
+/// distinct indices, each below `count`.
+pub fn parse_robots(spec: &str, count: usize) -> Result<Vec<usize>, RobotListError> {
+    let bad = |why: String| RobotListError { flag: String::new(), spec: spec.to_string(), why };
+    let mut out = Vec::new();
+    for part in spec.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+        let (a, b) = match part.split_once('-') {
+            Some((a, b)) => (a.trim(), b.trim()),
+            None => (part, part),
+        };
+        let a: usize = a.parse().map_err(|_| bad(format!("'{part}' is not a number or range")))?;
+        let b: usize = b.parse().map_err(|_| bad(format!("'{part}' is not a number or range")))?;
+        if a > b {
+            return Err(bad(format!("'{part}' runs backwards")));
+        }
+        if b >= count {
+            return Err(bad(format!("robot {b} does not exist: there are {count} robots, 0 to {}", count - 1)));
+        }
+        out.extend(a..=b);
+    }
+    out.sort_unstable();
+    out.dedup();
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ros_args_are_stripped() {
+        let v = |s: &[&str]| s.iter().map(|x| x.to_string()).collect::<Vec<_>>();
+        assert_eq!(strip_ros_args(v(&["a", "--ros-args", "-r", "x:=y", "--", "b"])), v(&["a", "b"]));
+        assert_eq!(strip_ros_args(v(&["a", "--ros-args", "-p", "q:=1"])), v(&["a"]));
+    }
+
+    #[test]
+    fn robot_lists() {
+        assert_eq!(parse_robots("0-3,7,2", 10).unwrap(), vec![0, 1, 2, 3, 7]);
+        assert!(parse_robots("0-10", 10).unwrap_err().to_string().contains("robot 10 does not exist"));
+        assert!(parse_robots("5-2", 10).unwrap_err().to_string().contains("backwards"));
+        assert!(parse_robots("x", 10).is_err());
+    }
+}

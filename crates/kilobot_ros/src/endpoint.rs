@@ -1,0 +1,94 @@
+//! Creating DDS endpoints from the topic table (`kilobot_msgs::topics`):
+//! names, message and service type names taken from the wire types'
+//! `ROS_TYPE`, never written out again here.
+
+use crate::{Result, RosError, ctx};
+use kilobot_msgs::topics::Topic;
+use kilobot_msgs::Service;
+use ros2_client::{
+    Client, MessageTypeName, Name, Node, NodeName, NodeOptions, QosProfile, Server, ServiceMapping, ServiceTypeName,
+};
+
+/// A node without rosout and parameter services (our nodes need neither).
+pub fn node(context: &ros2_client::Context, namespace: &str, name: &str) -> Result<Node> {
+    context
+        .new_node(
+            NodeName::new(namespace, name).map_err(ctx("node name"))?,
+            NodeOptions::new().enable_rosout(false).start_parameter_services(false),
+        )
+        .map_err(ctx("creating a node"))
+}
+
+/// The DDS name of a full topic name such as `/kilobot_3/light`.
+pub fn ros_name(full: &str) -> Result<Name> {
+    let (ns, base) = full.rsplit_once('/').ok_or_else(|| RosError::Protocol(format!("topic '{full}' has no '/'")))?;
+    Name::new(if ns.is_empty() { "/" } else { ns }, base).map_err(ctx("topic name"))
+}
+
+/// The message type name of a ROS type `pkg/msg/Type`.
+pub fn message_type_name(ros_type: &str) -> Result<MessageTypeName> {
+    let (pkg, name) = kilobot_msgs::package_and_name(ros_type)
+        .ok_or_else(|| RosError::Protocol(format!("type '{ros_type}' is not pkg/msg/Type")))?;
+    Ok(MessageTypeName::new(pkg, name))
+}
+
+/// The DDS topic of `topic` with `qos`.
+pub fn topic(node: &mut Node, topic: Topic, qos: &QosProfile) -> Result<rustdds::Topic> {
+    named_topic(node, &topic.name(), topic.ros_type(), qos)
+}
+
+/// The DDS topic named `full` of ROS type `ros_type` with `qos`.
+pub fn named_topic(node: &mut Node, full: &str, ros_type: &str, qos: &QosProfile) -> Result<rustdds::Topic> {
+    node.create_topic(&ros_name(full)?, message_type_name(ros_type)?, qos)
+        .map_err(ctx(&format!("creating topic {full}")))
+}
+
+fn service_type_name<S: Service>() -> Result<ServiceTypeName> {
+    let (pkg, name) = kilobot_msgs::package_and_name(S::ROS_TYPE)
+        .ok_or_else(|| RosError::Protocol(format!("service type '{}' is not pkg/srv/Type", S::ROS_TYPE)))?;
+    Ok(ServiceTypeName::new(pkg, name))
+}
+
+/// A server of service `S` at `namespace/name`.
+pub fn server<S: Service>(
+    node: &mut Node,
+    namespace: &str,
+    name: &str,
+    qos: &QosProfile,
+) -> Result<Server<S::Request, S::Response>>
+where
+    S::Request: ros2_client::Message,
+    S::Response: ros2_client::Message,
+{
+    let what = format!("{namespace}/{name} service");
+    node.create_server(
+        ServiceMapping::Enhanced,
+        &Name::new(namespace, name).map_err(ctx("service name"))?,
+        &service_type_name::<S>()?,
+        qos.clone(),
+        qos.clone(),
+    )
+    .map_err(ctx(&what))
+}
+
+/// A client of service `S` at `namespace/name`.
+pub fn client<S: Service>(
+    node: &mut Node,
+    namespace: &str,
+    name: &str,
+    qos: &QosProfile,
+) -> Result<Client<S::Request, S::Response>>
+where
+    S::Request: ros2_client::Message,
+    S::Response: ros2_client::Message,
+{
+    let what = format!("{namespace}/{name} client");
+    node.create_client(
+        ServiceMapping::Enhanced,
+        &Name::new(namespace, name).map_err(ctx("service name"))?,
+        &service_type_name::<S>()?,
+        qos.clone(),
+        qos.clone(),
+    )
+    .map_err(ctx(&what))
+}

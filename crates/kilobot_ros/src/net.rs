@@ -1,0 +1,58 @@
+//! DDS participants: on loopback unless the user asks for the LAN, on the
+//! domain `ROS_DOMAIN_ID` names (ros2-client's own `Context::new` ignores it).
+
+use crate::{Result, RosError, ctx};
+use ros2_client::Context;
+use rustdds::DomainParticipantBuilder;
+use std::net::{IpAddr, Ipv4Addr};
+
+/// Where DDS may talk.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Reach {
+    /// 127.0.0.1 only: the default, for tests and single-machine runs.
+    Localhost,
+    /// Every interface, as plain ROS 2 does; only when asked for.
+    Lan,
+}
+
+impl Reach {
+    /// Localhost unless `lan` or the environment asks for more
+    /// (`ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET`); `ROS_LOCALHOST_ONLY=1`
+    /// forces localhost.
+    pub fn from_env(lan: bool) -> Reach {
+        let env = |k: &str| std::env::var(k).unwrap_or_default();
+        if env("ROS_LOCALHOST_ONLY") == "1" || env("ROS_AUTOMATIC_DISCOVERY_RANGE") == "LOCALHOST" {
+            return Reach::Localhost;
+        }
+        if lan || env("ROS_AUTOMATIC_DISCOVERY_RANGE") == "SUBNET" { Reach::Lan } else { Reach::Localhost }
+    }
+}
+
+/// The domain of `ROS_DOMAIN_ID` (0 when unset).
+pub fn domain_id() -> Result<u16> {
+    match std::env::var("ROS_DOMAIN_ID") {
+        Err(_) => Ok(0),
+        Ok(s) if s.trim().is_empty() => Ok(0),
+        Ok(s) => s
+            .trim()
+            .parse::<u16>()
+            .ok()
+            .filter(|d| *d <= 232)
+            .ok_or_else(|| RosError::Environment(format!("ROS_DOMAIN_ID={s}: must be a number from 0 to 232"))),
+    }
+}
+
+/// A ROS 2 context on a fresh DDS participant, on the domain of `ROS_DOMAIN_ID`.
+pub fn context(reach: Reach) -> Result<Context> {
+    context_on(reach, domain_id()?)
+}
+
+/// A ROS 2 context on a fresh DDS participant on `domain`.
+pub fn context_on(reach: Reach, domain: u16) -> Result<Context> {
+    let mut b = DomainParticipantBuilder::new(domain);
+    if reach == Reach::Localhost {
+        b = b.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]);
+    }
+    let dp = b.build().map_err(ctx("creating the DDS participant"))?;
+    Context::from_domain_participant(dp).map_err(ctx("creating the ROS 2 context"))
+}

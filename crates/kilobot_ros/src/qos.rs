@@ -1,0 +1,46 @@
+//! QoS set explicitly everywhere: ros2-client's defaults (KeepLast 1, best
+//! effort subscriptions) differ from ROS 2's and lose lockstep messages.
+
+use kilobot_msgs::topics::Delivery;
+use ros2_client::QosProfile;
+use ros2_client::qos::{Durability, History, WhenFull};
+
+/// Reliable, volatile, KeepLast(depth): lockstep topics and services.
+pub fn reliable(depth: usize) -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability_reliable(WhenFull::DEFAULT)
+        .durability(Durability::Volatile)
+        .history(History::KeepLast { depth })
+}
+
+/// Reliable, transient local, KeepLast(1): latched descriptions (the arena).
+pub fn latched() -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability_reliable(WhenFull::DEFAULT)
+        .durability(Durability::TransientLocal)
+        .history(History::KeepLast { depth: 1 })
+}
+
+/// Lockstep depth: one message per topic per tick, so a small depth loses nothing.
+pub const LOCKSTEP_DEPTH: usize = 16;
+/// Streaming topics a viewer or recorder reads (poses, markers, clock).
+pub const STREAM_DEPTH: usize = 100;
+
+/// The QoS both ends of a topic of `delivery` use.
+pub fn of(delivery: Delivery) -> QosProfile {
+    match delivery {
+        Delivery::Lockstep => reliable(LOCKSTEP_DEPTH),
+        Delivery::Stream => reliable(STREAM_DEPTH),
+        Delivery::Latched => latched(),
+    }
+}
+
+/// What a recorder subscribes with, and a replay publishes with: the
+/// topic's own durability, and deep enough that nothing is lost while a
+/// recorder drains (ROS2_NOTES: a reliable reader silently drops beyond its cache).
+pub fn recording(delivery: Delivery) -> QosProfile {
+    match delivery {
+        Delivery::Latched => latched(),
+        Delivery::Lockstep | Delivery::Stream => reliable(STREAM_DEPTH * 10),
+    }
+}

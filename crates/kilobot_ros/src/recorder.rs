@@ -1,0 +1,209 @@
+//! Recording what crosses DDS into a bag: [`DdsRecorder`] subscribes to
+//! topics and writes each message, as received, at its own sim time;
+//! [`LiveRecording`] runs one beside a live graph, switching the lockstep
+//! traffic on and off per generation as the record mode asks.
+
+use crate::endpoint::{self, named_topic};
+use crate::net::{Reach, context};
+use crate::qos;
+use crate::wire_types::{Stamped, with_wire_type};
+use crate::{Result, RosError, ctx};
+use kilobot_bag::{Bag, RecordMode};
+use kilobot_evolve::ExperimentConfig;
+use kilobot_msgs::WireType;
+use kilobot_msgs::topics::Topic;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+
+/// A subscription that hands over what it received as CDR bytes, with the
+/// message's own sim time when it carries one.
+trait CdrTake: Send {
+    fn take_cdr(&self, tick_s: f64) -> Result<Option<(Vec<u8>, Option<u64>)>>;
+}
+
+struct TypedSub<T>(ros2_client::Subscription<T>);
+
+impl<T: Stamped> CdrTake for TypedSub<T> {
+    fn take_cdr(&self, tick_s: f64) -> Result<Option<(Vec<u8>, Option<u64>)>> {
+        match self.0.take().map_err(ctx("reading a recorded topic"))? {
+            None => Ok(None),
+            Some((msg, _)) => {
+                let data = kilobot_msgs::cdr::encode(&msg).map_err(kilobot_bag::BagError::from)?;
+                Ok(Some((data, msg.sim_ns(tick_s))))
+            }
+        }
+    }
+}
+
+fn cdr_subscription(node: &mut ros2_client::Node, topic: &str, ros_type: &str) -> Result<Box<dyn CdrTake>> {
+    let delivery = Topic::parse(topic).map_or(kilobot_msgs::topics::Delivery::Stream, Topic::delivery);
+    let t = named_topic(node, topic, ros_type, &qos::recording(delivery))?;
+    with_wire_type!(ros_type, T => {
+        let sub = node.create_subscription::<T>(&t, None).map_err(ctx(&format!("subscribing to {topic}")))?;
+        Ok(Box::new(TypedSub(sub)) as Box<dyn CdrTake>)
+    }, else Err(RosError::Protocol(format!("{topic}: cannot record type {ros_type}"))))
+}
+
+/// One recorded topic.
+struct Recorded {
+    name: String,
+    ros_type: String,
+    /// Whether a record mode may switch it off (see `Topic::is_traffic`).
+    traffic: bool,
+    sub: Box<dyn CdrTake>,
+}
+
+/// Records what crosses DDS on `topics` into a bag: each message with its
+/// own sim time where it carries one (a tick or a stamp), else the last
+/// /clock seen. What a live graph or a replay publishes, as received.
+pub struct DdsRecorder {
+    _node: ros2_client::Node,
+    subs: Vec<Recorded>,
+    bag: Bag,
+    tick_s: f64,
+    clock_ns: u64,
+    /// When set and false, lockstep traffic is read and dropped.
+    pub traffic: Option<Arc<AtomicBool>>,
+}
+
+impl DdsRecorder {
+    /// Subscribes to `topics` (name, ROS type) and creates the bag in `bag_dir`.
+    pub fn new(
+        ctx: &ros2_client::Context,
+        topics: &[(String, String)],
+        bag_dir: &std::path::Path,
+        config_yaml: &str,
+        tick_s: f64,
+    ) -> Result<DdsRecorder> {
+        let mut node = endpoint::node(ctx, "/", "kilobots_recorder")?;
+        let mut subs = Vec::new();
+        for (name, ros_type) in topics {
+            let traffic = Topic::parse(name).is_none_or(Topic::is_traffic);
+            let sub = cdr_subscription(&mut node, name, ros_type)?;
+            subs.push(Recorded { name: name.clone(), ros_type: ros_type.clone(), traffic, sub });
+        }
+        let bag = Bag::create(bag_dir, config_yaml, topics.len())?;
+        Ok(DdsRecorder { _node: node, subs, bag, tick_s, clock_ns: 0, traffic: None })
+    }
+
+    /// Writes everything that has arrived; returns how many messages.
+    pub fn drain(&mut self) -> Result<usize> {
+        let mut n = 0;
+        let recording_traffic = self.traffic.as_ref().is_none_or(|t| t.load(Ordering::Relaxed));
+        for r in &self.subs {
+            while let Some((data, time)) = r.sub.take_cdr(self.tick_s)? {
+                if r.ros_type == kilobot_msgs::Clock::ROS_TYPE {
+                    self.clock_ns = time.unwrap_or(self.clock_ns);
+                }
+                if r.traffic && !recording_traffic {
+                    continue;
+                }
+                self.bag.write_cdr(&r.name, &r.ros_type, time.unwrap_or(self.clock_ns), &data)?;
+                n += 1;
+            }
+        }
+        Ok(n)
+    }
+
+    /// Writes a message this process publishes itself straight into the
+    /// bag, at the sim time last seen on /clock.
+    pub fn write_direct<T: WireType>(&mut self, topic: Topic, msg: &T) -> Result<()> {
+        self.drain()?;
+        Ok(self.bag.write(&topic.name(), self.clock_ns, msg)?)
+    }
+
+    /// Writes the summary and metadata.yaml.
+    pub fn finish(mut self) -> Result<()> {
+        self.drain()?;
+        Ok(self.bag.finish()?)
+    }
+}
+
+/// Records a running graph's traffic into a bag, as it crosses DDS: the GA
+/// statistics and LUTs always, the lockstep traffic only in the
+/// generations the record mode names (switched between generations).
+pub struct LiveRecording {
+    recorder: Arc<Mutex<DdsRecorder>>,
+    traffic: Arc<AtomicBool>,
+    stop: Arc<AtomicBool>,
+    thread: Option<std::thread::JoinHandle<()>>,
+    mode: RecordMode,
+}
+
+fn poisoned<T>(_: T) -> RosError {
+    RosError::Protocol("the recorder thread panicked".into())
+}
+
+impl LiveRecording {
+    /// Starts recording into `bag_dir`; None when `mode` records nothing.
+    pub fn start(
+        cfg: &ExperimentConfig,
+        reach: Reach,
+        mode: &RecordMode,
+        bag_dir: &std::path::Path,
+    ) -> Result<Option<LiveRecording>> {
+        if *mode == RecordMode::None {
+            return Ok(None);
+        }
+        let ctx = context(reach)?;
+        // The GA's own topics are written directly (write_direct), not subscribed.
+        let topics: Vec<(String, String)> = Topic::of_graph(cfg.sim.robots.count)
+            .into_iter()
+            .filter(|t| !matches!(t, Topic::Generation | Topic::Population))
+            .map(|t| (t.name(), t.ros_type().to_string()))
+            .collect();
+        let mut rec = DdsRecorder::new(&ctx, &topics, bag_dir, &cfg.to_yaml(), cfg.sim.tick_s)?;
+        let traffic = Arc::new(AtomicBool::new(false));
+        rec.traffic = Some(traffic.clone());
+        let recorder = Arc::new(Mutex::new(rec));
+        let stop = Arc::new(AtomicBool::new(false));
+        let (r, s) = (recorder.clone(), stop.clone());
+        let thread = std::thread::spawn(move || {
+            let _ctx = ctx;
+            while !s.load(Ordering::Relaxed) {
+                let n = r
+                    .lock()
+                    .map(|mut r| {
+                        r.drain().unwrap_or_else(|e| {
+                            eprintln!("warning: recording: {e}");
+                            0
+                        })
+                    })
+                    .unwrap_or(0);
+                if n == 0 {
+                    std::thread::sleep(std::time::Duration::from_millis(1));
+                }
+            }
+        });
+        Ok(Some(LiveRecording { recorder, traffic, stop, thread: Some(thread), mode: mode.clone() }))
+    }
+
+    /// Called before generation `g` starts: lets the previous generation's
+    /// last messages arrive and drains them, then switches traffic recording
+    /// on or off for generation g.
+    pub fn before_generation(&self, g: usize, generations: usize) -> Result<()> {
+        std::thread::sleep(std::time::Duration::from_millis(100));
+        self.recorder.lock().map_err(poisoned)?.drain()?;
+        self.traffic.store(g < generations && self.mode.traffic_of(g, generations), Ordering::Relaxed);
+        Ok(())
+    }
+
+    /// Writes a message this process publishes itself (the GA's statistics
+    /// and LUTs) straight into the bag, at the sim time last seen on /clock:
+    /// it cannot be lost to a subscription that has not matched yet.
+    pub fn write_direct<T: WireType>(&self, topic: Topic, msg: &T) -> Result<()> {
+        self.recorder.lock().map_err(poisoned)?.write_direct(topic, msg)
+    }
+
+    /// Stops recording and writes the bag's summary and metadata.yaml.
+    pub fn finish(mut self) -> Result<()> {
+        std::thread::sleep(std::time::Duration::from_millis(200));
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(t) = self.thread.take() {
+            t.join().map_err(poisoned)?;
+        }
+        let rec = Arc::try_unwrap(self.recorder)
+            .map_err(|_| RosError::Protocol("the recorder is still in use".into()))?;
+        rec.into_inner().map_err(poisoned)?.finish()
+    }
+}

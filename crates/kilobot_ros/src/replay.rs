@@ -1,0 +1,83 @@
+//! `kilobots replay BAG --publish`: a bag played back on ROS 2, each
+//! message on its topic with the QoS the graph uses, paced by its log time.
+
+use crate::endpoint::{self, named_topic};
+use crate::net::{Reach, context};
+use crate::qos;
+use crate::wire_types::with_wire_type;
+use crate::{Result, RosError, ctx};
+use kilobot_bag::{BagError, BagReader};
+use kilobot_msgs::WireType;
+use kilobot_msgs::topics::{Delivery, Topic};
+use std::collections::BTreeMap;
+use std::time::{Duration, Instant};
+
+/// A publisher of one of our types that takes CDR bytes.
+trait CdrPublisher {
+    fn publish_cdr(&self, data: &[u8]) -> Result<()>;
+}
+
+struct Typed<T: serde::Serialize>(ros2_client::Publisher<T>);
+
+impl<T: WireType + ros2_client::Message> CdrPublisher for Typed<T> {
+    fn publish_cdr(&self, data: &[u8]) -> Result<()> {
+        let msg: T = kilobot_msgs::cdr::decode(data).map_err(BagError::from)?;
+        self.0.publish(msg).map_err(ctx("publishing"))
+    }
+}
+
+/// A publisher of `ros_type` on `topic`, for every type a bag of ours holds.
+fn cdr_publisher(node: &mut ros2_client::Node, topic: &str, ros_type: &str) -> Result<Box<dyn CdrPublisher>> {
+    let delivery = Topic::parse(topic).map_or(Delivery::Stream, Topic::delivery);
+    let t = named_topic(node, topic, ros_type, &qos::recording(delivery))?;
+    with_wire_type!(ros_type, T => {
+        let p = node.create_publisher::<T>(&t, None).map_err(ctx(&format!("publishing on {topic}")))?;
+        Ok(Box::new(Typed(p)) as Box<dyn CdrPublisher>)
+    }, else Err(RosError::Protocol(format!("{topic}: cannot replay type {ros_type}"))))
+}
+
+/// Every message of the bag on its topic, paced by its log time divided by
+/// `rate` (0: as fast as possible), with /clock published from the log time
+/// when the bag has no /clock of its own, as `ros2 bag play --clock` does.
+/// Publishers are created first and given `settle` to match, since DDS
+/// drops what is published before. Returns how many messages went out.
+pub fn publish_bag(bag: &std::path::Path, rate: f64, settle: Duration, reach: Reach) -> Result<u64> {
+    let reader = BagReader::open(bag)?;
+    let info = kilobot_bag::inspect(bag)?;
+    let ctx = context(reach)?;
+    let mut node = endpoint::node(&ctx, "/", "kilobots_replay")?;
+    let mut pubs = BTreeMap::new();
+    for (topic, ty, _) in &info.topics {
+        pubs.insert(topic.clone(), cdr_publisher(&mut node, topic, ty)?);
+    }
+    let clock_topic = Topic::Clock.name();
+    let clock = match pubs.contains_key(&clock_topic) {
+        true => None,
+        false => Some(cdr_publisher(&mut node, &clock_topic, Topic::Clock.ros_type())?),
+    };
+    std::thread::sleep(settle);
+    let start = Instant::now();
+    let mut sent = 0u64;
+    let mut last_clock = None;
+    for m in reader.messages()? {
+        let m = m?;
+        if rate > 0.0 {
+            let due = Duration::from_secs_f64(m.log_time.saturating_sub(info.start_ns) as f64 / 1e9 / rate);
+            if let Some(wait) = due.checked_sub(start.elapsed()) {
+                std::thread::sleep(wait);
+            }
+        }
+        if let Some(c) = &clock
+            && last_clock != Some(m.log_time)
+        {
+            let t = kilobot_msgs::Clock { clock: kilobot_msgs::Time::of_nanos(m.log_time) };
+            c.publish_cdr(&kilobot_msgs::cdr::encode(&t).map_err(BagError::from)?)?;
+            last_clock = Some(m.log_time);
+        }
+        pubs[&m.topic].publish_cdr(&m.data)?;
+        sent += 1;
+    }
+    // Give reliable readers a moment to fetch the last samples before the writers go.
+    std::thread::sleep(settle);
+    Ok(sent)
+}

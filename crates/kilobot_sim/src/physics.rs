@@ -1,0 +1,363 @@
+//! Physics backends: differential drive, walls and robot-robot contacts.
+//!
+//! The simulator talks to a backend only through [`Physics`], so everything
+//! above it (sensors, noise, radio, controllers, fitness) is shared by every
+//! backend.
+
+use crate::config::{PhysicsBackend, SimConfig};
+use crate::neighbours::NeighbourList;
+use kilobot_controller::MotorCommand;
+use rapier2d::prelude::*;
+
+/// A robot's planar pose: centre (x, y) in metres, heading theta in radians.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Pose {
+    pub x: f64,
+    pub y: f64,
+    pub theta: f64,
+}
+
+/// A physics engine that moves disc robots with differential drive.
+pub trait Physics: Send {
+    /// Forgets all motion state and puts the robots at `poses`.
+    fn reset(&mut self, poses: &[Pose]);
+    /// Advances one control tick with the given motor commands (already in
+    /// `[0, 1]`) and writes the new poses into `poses`.
+    fn step(&mut self, commands: &[MotorCommand], poses: &mut [Pose]);
+}
+
+/// Builds the backend the config asks for.
+pub fn backend(cfg: &SimConfig) -> Box<dyn Physics> {
+    match cfg.physics.backend {
+        PhysicsBackend::Rapier2d => Box::new(RapierPhysics::new(cfg)),
+        PhysicsBackend::Kinematic => Box::new(KinematicPhysics::new(cfg)),
+    }
+}
+
+/// Body velocity from wheel speeds: v along the heading, w counter-clockwise.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Drive {
+    max_speed: f64,
+    /// 1 / wheelbase: a multiplication per robot instead of a division.
+    inv_wheelbase: f64,
+}
+
+impl Drive {
+    pub(crate) fn new(cfg: &SimConfig) -> Drive {
+        Drive { max_speed: cfg.robots.max_speed_m_s, inv_wheelbase: 1.0 / cfg.robots.wheelbase_m }
+    }
+
+    /// (v, w) of a robot whose wheels run at `cmd` of the maximum speed.
+    pub(crate) fn velocities(&self, cmd: &MotorCommand) -> (f64, f64) {
+        let (vl, vr) = (cmd.left * self.max_speed, cmd.right * self.max_speed);
+        (0.5 * (vl + vr), (vr - vl) * self.inv_wheelbase)
+    }
+}
+
+/// rapier2d: each robot a dynamic ball, the walls four fixed cuboids, no gravity
+/// (the view is from above). Every substep the drive sets each body's linear
+/// and angular velocity, and rapier's contact solver keeps bodies apart.
+pub struct RapierPhysics {
+    world: PhysicsWorld,
+    bodies: Vec<RigidBodyHandle>,
+    arena_m: f64,
+    radius_m: f64,
+    mass_kg: f64,
+    drive: Drive,
+    substeps: usize,
+    params: IntegrationParameters,
+}
+
+/// Wall thickness; anything thicker than a tick's travel works.
+const WALL_M: f64 = 0.05;
+
+impl RapierPhysics {
+    pub fn new(cfg: &SimConfig) -> RapierPhysics {
+        let mut params = IntegrationParameters::default();
+        params.dt = (cfg.tick_s / cfg.physics.substeps as f64) as Real;
+        params.num_solver_iterations = cfg.physics.solver_iterations;
+        // rapier scales its tolerances by `length_unit`. Smaller units (0.1,
+        // 0.3, one diameter) were measured to give *deeper* robot overlaps in
+        // crowds, because the speculative contact margin then falls below the
+        // 1 mm a robot travels per 0.1 s step; 1 m, rapier's default, was best.
+        params.length_unit = 1.0;
+        RapierPhysics {
+            world: PhysicsWorld::new(),
+            bodies: Vec::new(),
+            arena_m: cfg.arena.size_m,
+            radius_m: cfg.robots.radius_m,
+            mass_kg: cfg.robots.mass_kg,
+            drive: Drive::new(cfg),
+            substeps: cfg.physics.substeps,
+            params,
+        }
+    }
+}
+
+impl Physics for RapierPhysics {
+    fn reset(&mut self, poses: &[Pose]) {
+        // A fresh world each evaluation: contact caches and warm-start impulses
+        // of the previous evaluation must not leak into this one, so that an
+        // evaluation depends only on its seed and controllers.
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::ZERO;
+        world.integration_parameters = self.params;
+        let (h, t) = ((self.arena_m / 2.0) as Real, WALL_M as Real);
+        for (x, y, hx, hy) in
+            [(0.0, h + t, h + 2.0 * t, t), (0.0, -h - t, h + 2.0 * t, t), (h + t, 0.0, t, h), (-h - t, 0.0, t, h)]
+        {
+            world.insert(
+                RigidBodyBuilder::fixed().translation(Vector::new(x, y)),
+                ColliderBuilder::cuboid(hx, hy).friction(0.0).restitution(0.0),
+            );
+        }
+        self.bodies.clear();
+        for p in poses {
+            let (handle, _) = world.insert(
+                RigidBodyBuilder::dynamic()
+                    .translation(Vector::new(p.x as Real, p.y as Real))
+                    .rotation(p.theta as Real)
+                    .can_sleep(false),
+                ColliderBuilder::ball(self.radius_m as Real).mass(self.mass_kg as Real).friction(0.0).restitution(0.0),
+            );
+            self.bodies.push(handle);
+        }
+        self.world = world;
+    }
+
+    fn step(&mut self, commands: &[MotorCommand], poses: &mut [Pose]) {
+        for _ in 0..self.substeps {
+            for (cmd, &handle) in commands.iter().zip(&self.bodies) {
+                let body = &mut self.world.bodies[handle];
+                let (v, w) = self.drive.velocities(cmd);
+                let rot = body.rotation();
+                let (c, s) = (rot.cos(), rot.sin());
+                body.set_linvel(Vector::new(c * v as Real, s * v as Real), true);
+                body.set_angvel(w as Real, true);
+            }
+            self.world.step();
+        }
+        for (pose, &handle) in poses.iter_mut().zip(&self.bodies) {
+            let body = &self.world.bodies[handle];
+            let t = body.translation();
+            *pose = Pose { x: t.x as f64, y: t.y as f64, theta: body.rotation().angle() as f64 };
+        }
+    }
+}
+
+/// A kinematic backend in the manner of Kilombo and ARGoS's point-mass
+/// engine: the differential drive moves each robot exactly, then a few
+/// Gauss-Seidel passes push overlapping pairs apart along their centre line
+/// (each by half the overlap) and clamp robots inside the walls.
+///
+/// Deterministic, and independent of how pairs are found: a pass visits the
+/// pairs (i, j), i < j, in ascending order of i, then j, exactly as an
+/// all-pairs loop would. The candidates come from a Verlet list
+/// ([`NeighbourList`]) that a grid rebuilds only after some robot has moved
+/// a robot radius, so the cost is linear in the number of robots.
+pub struct KinematicPhysics {
+    poses: Vec<Pose>,
+    /// (cos, sin) of each heading, kept beside theta so that a step needs no
+    /// trigonometric call (they were 13% of a tick).
+    headings: Vec<(f64, f64)>,
+    contacts: NeighbourList,
+    half: f64,
+    radius: f64,
+    drive: Drive,
+    dt: f64,
+    substeps: usize,
+    passes: usize,
+}
+
+/// The contact candidates: pairs within a diameter plus a skin of another
+/// diameter (rebuilt after a robot moves a radius, some sixteen ticks at
+/// full speed; a skin of one radius or of two diameters was 1.5% slower).
+fn contact_list(cfg: &SimConfig) -> NeighbourList {
+    let r = cfg.robots.radius_m;
+    NeighbourList::new(cfg.arena.size_m, 2.0 * r, 2.0 * r, r, cfg.robots.count)
+}
+
+impl KinematicPhysics {
+    pub fn new(cfg: &SimConfig) -> KinematicPhysics {
+        let r = cfg.robots.radius_m;
+        KinematicPhysics {
+            poses: Vec::new(),
+            headings: Vec::new(),
+            contacts: contact_list(cfg),
+            half: cfg.arena.size_m / 2.0,
+            radius: r,
+            drive: Drive::new(cfg),
+            dt: cfg.tick_s / cfg.physics.substeps as f64,
+            substeps: cfg.physics.substeps,
+            passes: cfg.physics.solver_iterations,
+        }
+    }
+
+    /// One push-apart pass; returns whether any pair overlapped.
+    fn separate(&mut self) -> bool {
+        let KinematicPhysics { poses, contacts, radius, half, .. } = self;
+        let any = push_apart(poses, 2.0 * *radius, contacts);
+        let lim = *half - *radius;
+        for p in poses.iter_mut() {
+            p.x = p.x.clamp(-lim, lim);
+            p.y = p.y.clamp(-lim, lim);
+        }
+        any
+    }
+}
+
+/// Pushes every pair (i, j), i < j, closer than `min` apart, visiting i
+/// ascending and, for each i, j ascending; returns whether any pair
+/// overlapped. The candidates come from `list`, which is kept valid
+/// throughout: a push that carries a robot beyond the list's slack rebuilds
+/// it on the spot and the pass goes on after j, so the pass equals an
+/// all-pairs loop however far the pushes carry the robots.
+fn push_apart(poses: &mut [Pose], min: f64, list: &mut NeighbourList) -> bool {
+    let min2 = min * min;
+    let mut any = false;
+    list.update(poses);
+    for i in 0..poses.len() {
+        let mut k = list.above_start(i);
+        while k < list.end(i) {
+            let j = list.item(k);
+            k += 1;
+            let (dx, dy) = (poses[j].x - poses[i].x, poses[j].y - poses[i].y);
+            let d2 = dx * dx + dy * dy;
+            if d2 >= min2 {
+                continue;
+            }
+            any = true;
+            let d = d2.sqrt();
+            // Coincident centres: push apart along x, lower index to the left.
+            let (ux, uy) = if d > 1e-12 { (dx / d, dy / d) } else { (1.0, 0.0) };
+            let push = 0.5 * (min - d);
+            poses[i].x -= push * ux;
+            poses[i].y -= push * uy;
+            poses[j].x += push * ux;
+            poses[j].y += push * uy;
+            if list.moved_too_far(i, &poses[i]) || list.moved_too_far(j, &poses[j]) {
+                list.rebuild(poses);
+                k = list.above_start(i) + list.above(i).partition_point(|&m| m as usize <= j);
+            }
+        }
+    }
+    any
+}
+
+impl Physics for KinematicPhysics {
+    fn reset(&mut self, poses: &[Pose]) {
+        self.poses.clear();
+        self.poses.extend_from_slice(poses);
+        self.headings.clear();
+        self.headings.extend(poses.iter().map(|p| (p.theta.cos(), p.theta.sin())));
+        self.contacts.invalidate();
+    }
+
+    fn step(&mut self, commands: &[MotorCommand], poses: &mut [Pose]) {
+        use std::f64::consts::PI;
+        for _ in 0..self.substeps {
+            for ((p, h), cmd) in self.poses.iter_mut().zip(self.headings.iter_mut()).zip(commands) {
+                let (v, w) = self.drive.velocities(cmd);
+                // Midpoint rule: translate along the heading turned by half
+                // this step's rotation, then turn the rest of the way.
+                let (c, s) = small_angle_cos_sin(0.5 * w * self.dt);
+                let mid = (h.0 * c - h.1 * s, h.0 * s + h.1 * c);
+                p.x += v * mid.0 * self.dt;
+                p.y += v * mid.1 * self.dt;
+                let turned = (mid.0 * c - mid.1 * s, mid.0 * s + mid.1 * c);
+                // Renormalise (one Newton step towards length 1) so rounding cannot drift.
+                let k = 1.5 - 0.5 * (turned.0 * turned.0 + turned.1 * turned.1);
+                *h = (turned.0 * k, turned.1 * k);
+                p.theta += w * self.dt;
+                if p.theta > PI {
+                    p.theta -= 2.0 * PI;
+                } else if p.theta <= -PI {
+                    p.theta += 2.0 * PI;
+                }
+            }
+            for _ in 0..self.passes {
+                // A pass that found no overlap leaves nothing for the next one.
+                if !self.separate() {
+                    break;
+                }
+            }
+        }
+        poses.copy_from_slice(&self.poses);
+    }
+}
+
+/// cos and sin of an angle, by Taylor series for the small angles one step
+/// turns (|a| <= 0.1 rad: error below 1e-14), by libm otherwise.
+fn small_angle_cos_sin(a: f64) -> (f64, f64) {
+    if a.abs() > 0.1 {
+        return cos_sin_libm(a);
+    }
+    // Multiplications by the reciprocals: divisions by constants stay
+    // divisions in IEEE arithmetic, and eight of them were a tenth of a step.
+    let a2 = a * a;
+    let cos = 1.0 - a2 * 0.5 * (1.0 - a2 * (1.0 / 12.0) * (1.0 - a2 * (1.0 / 30.0) * (1.0 - a2 * (1.0 / 56.0))));
+    let sin = a
+        * (1.0 - a2 * (1.0 / 6.0) * (1.0 - a2 * (1.0 / 20.0) * (1.0 - a2 * (1.0 / 42.0) * (1.0 - a2 * (1.0 / 72.0)))));
+    (cos, sin)
+}
+
+/// The rare large turn. Out of line on purpose: LLVM treats `cos` and `sin`
+/// as side-effect free and, inlined, computed them for every robot and
+/// threw the result away (a measured 12% of a run).
+#[cold]
+#[inline(never)]
+fn cos_sin_libm(a: f64) -> (f64, f64) {
+    (a.cos(), a.sin())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The Verlet list changes speed, never results: a crowd pushed around
+    /// for many ticks ends bit for bit where an all-pairs loop puts it.
+    #[test]
+    fn kinematic_contacts_equal_an_all_pairs_loop() {
+        use rand::{Rng, SeedableRng};
+        let cfg = SimConfig::paper_for_tests(120);
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(9);
+        // A dense blob in one corner, so that contacts are many.
+        let start: Vec<Pose> = (0..cfg.robots.count)
+            .map(|_| Pose {
+                x: rng.random_range(-0.45..-0.1),
+                y: rng.random_range(-0.45..-0.1),
+                theta: rng.random_range(-3.0..3.0),
+            })
+            .collect();
+        let commands: Vec<MotorCommand> =
+            (0..cfg.robots.count).map(|_| MotorCommand { left: rng.random(), right: rng.random() }).collect();
+        let mut fast = KinematicPhysics::new(&cfg);
+        let mut all_pairs = KinematicPhysics::new(&cfg);
+        // A skin wider than the arena: every pair listed, never rebuilt.
+        all_pairs.contacts =
+            NeighbourList::new(1.0, 2.0 * cfg.robots.radius_m, 10.0, cfg.robots.radius_m, cfg.robots.count);
+        fast.reset(&start);
+        all_pairs.reset(&start);
+        let (mut a, mut b) = (start.clone(), start.clone());
+        for _ in 0..3000 {
+            fast.step(&commands, &mut a);
+            all_pairs.step(&commands, &mut b);
+            assert_eq!(a, b);
+        }
+        let builds = fast.contacts.builds;
+        assert!(
+            builds > 5 && builds < 1000,
+            "the test must cross list rebuilds, and not rebuild every tick ({builds})"
+        );
+        assert_eq!(all_pairs.contacts.builds, 1);
+    }
+
+    #[test]
+    fn small_angle_series_matches_libm() {
+        for i in -200..=200 {
+            let a = i as f64 * 0.0007;
+            let (c, s) = small_angle_cos_sin(a);
+            assert!((c - a.cos()).abs() < 1e-14 && (s - a.sin()).abs() < 1e-14, "{a}");
+        }
+    }
+}

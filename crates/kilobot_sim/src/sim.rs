@@ -1,0 +1,415 @@
+//! The stepper: one evaluation of a swarm, tick by tick.
+
+use crate::config::{ConfigError, FitnessConfig, SimConfig};
+use crate::light::{Light, light_reading};
+use crate::metrics::{EvaluationMetrics, MetricsConfig};
+use crate::neighbours::NeighbourList;
+use crate::physics::{self, Physics, Pose};
+use crate::rng::{EvaluationSeed, Stream};
+use kilobot_controller::{Controller, LUT_ROWS, MAX_MESSAGES, MotorCommand, Sensors, SituationIndex};
+use rand::{Rng, SeedableRng};
+use rand_distr::StandardNormal;
+use rand_pcg::Pcg64Mcg;
+use std::f64::consts::PI;
+
+/// The robots could not be placed without overlaps.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error(
+    "could not place robot {placed} of {count} without overlap after {attempts} tries; use fewer robots or a larger arena"
+)]
+pub struct PlacementError {
+    pub placed: usize,
+    pub count: usize,
+    pub attempts: usize,
+}
+
+/// The local performance P(k) = max_k * k^-alpha of row k (paper eq. 1b).
+pub fn local_performance(row: usize, cfg: &FitnessConfig) -> f64 {
+    cfg.max_k * (row as f64).powf(-cfg.alpha)
+}
+
+/// What one evaluation produced.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EvaluationOutcome {
+    /// Individual fitness Fe of each robot (paper eq. 1a).
+    pub fitness: Vec<f64>,
+    /// Where the swarm ended up.
+    pub metrics: EvaluationMetrics,
+}
+
+impl EvaluationOutcome {
+    /// Group performance: the sum of the individual fitnesses.
+    pub fn group_performance(&self) -> f64 {
+        self.fitness.iter().sum()
+    }
+}
+
+/// One simulated swarm, built once and reset for each evaluation.
+///
+/// Per tick the caller first calls [`Simulation::sense`] (the readings of
+/// this tick; the fitness of this tick is scored from them), then
+/// [`Simulation::step`] with one motor command per robot.
+pub struct Simulation {
+    cfg: SimConfig,
+    metrics_cfg: MetricsConfig,
+    index: SituationIndex,
+    /// P(k) for k = 1..=10, at `performance[k]`.
+    performance: [f64; LUT_ROWS + 1],
+    physics: Box<dyn Physics>,
+    /// Who may hear whom: every pair within the radio range, ascending.
+    radio: NeighbourList,
+    poses: Vec<Pose>,
+    sensors: Vec<Sensors>,
+    rows: Vec<u8>,
+    fitness: Vec<f64>,
+    commands: Vec<MotorCommand>,
+    transmitters: Vec<u32>,
+    lights: Vec<Light>,
+    tick: u64,
+    sensed: bool,
+    light_rng: Pcg64Mcg,
+    distance_rng: Pcg64Mcg,
+    comm_rng: Pcg64Mcg,
+}
+
+impl Simulation {
+    /// Builds the world for `cfg`. The fitness is scored with `index`, the
+    /// situation index of the experiment's setting, from the delivered readings.
+    pub fn new(
+        cfg: SimConfig,
+        metrics_cfg: MetricsConfig,
+        index: SituationIndex,
+        fitness: FitnessConfig,
+    ) -> Result<Simulation, ConfigError> {
+        cfg.validate()?;
+        metrics_cfg.validate().map_err(|e| e.within("metrics"))?;
+        fitness.validate().map_err(|e| e.within("fitness"))?;
+        let mut performance = [0.0; LUT_ROWS + 1];
+        for (k, p) in performance.iter_mut().enumerate().skip(1) {
+            *p = local_performance(k, &fitness);
+        }
+        let n = cfg.robots.count;
+        let range_m = cfg.comm.range_mm / 1000.0;
+        Ok(Simulation {
+            physics: physics::backend(&cfg),
+            radio: NeighbourList::new(cfg.arena.size_m, range_m, RADIO_SKIN * range_m, cfg.robots.radius_m, n),
+            poses: vec![Pose::default(); n],
+            sensors: vec![Sensors::alone(0.0); n],
+            rows: vec![LUT_ROWS as u8; n],
+            fitness: vec![0.0; n],
+            commands: vec![MotorCommand::STOP; n],
+            transmitters: vec![0; n],
+            lights: Vec::with_capacity(cfg.scenario.light_count()),
+            tick: 0,
+            sensed: false,
+            light_rng: Pcg64Mcg::seed_from_u64(0),
+            distance_rng: Pcg64Mcg::seed_from_u64(0),
+            comm_rng: Pcg64Mcg::seed_from_u64(0),
+            cfg,
+            metrics_cfg,
+            index,
+            performance,
+        })
+    }
+
+    pub fn config(&self) -> &SimConfig {
+        &self.cfg
+    }
+
+    /// Replaces the light scenario (validated like the config's); takes
+    /// effect now, and for every later evaluation.
+    pub fn set_scenario(&mut self, scenario: crate::Scenario) -> Result<(), ConfigError> {
+        scenario.validate(self.cfg.arena.size_m, self.cfg.ticks).map_err(|e| e.within("scenario"))?;
+        self.cfg.scenario = scenario;
+        self.lights = Vec::with_capacity(self.cfg.scenario.light_count());
+        self.update_lights();
+        Ok(())
+    }
+
+    pub fn robot_count(&self) -> usize {
+        self.poses.len()
+    }
+
+    /// Starts a new evaluation: random non-overlapping placement and headings,
+    /// fitness zeroed, tick 0, noise streams reseeded from `seed`.
+    pub fn reset(&mut self, seed: EvaluationSeed) -> Result<(), PlacementError> {
+        let mut rng = Pcg64Mcg::seed_from_u64(seed.stream(Stream::Placement));
+        place(&mut self.poses, self.cfg.arena.size_m, self.cfg.robots.radius_m, &mut rng)?;
+        self.physics.reset(&self.poses);
+        self.radio.invalidate();
+        self.light_rng = Pcg64Mcg::seed_from_u64(seed.stream(Stream::LightNoise));
+        self.distance_rng = Pcg64Mcg::seed_from_u64(seed.stream(Stream::DistanceNoise));
+        self.comm_rng = Pcg64Mcg::seed_from_u64(seed.stream(Stream::Comm));
+        self.fitness.iter_mut().for_each(|f| *f = 0.0);
+        self.tick = 0;
+        self.sensed = false;
+        self.update_lights();
+        Ok(())
+    }
+
+    fn update_lights(&mut self) {
+        self.cfg.scenario.lights_at(self.tick, self.cfg.ticks, &mut self.lights);
+    }
+
+    /// The readings of the current tick, computed once per tick; computing
+    /// them scores this tick's fitness.
+    pub fn sense(&mut self) -> &[Sensors] {
+        if !self.sensed {
+            self.compute_sensors();
+            self.sensed = true;
+        }
+        &self.sensors
+    }
+
+    /// Applies one command per robot (clamped to `[0, 1]`, NaN as 0) and advances one tick.
+    ///
+    /// # Panics
+    /// If `commands` does not hold exactly one command per robot.
+    pub fn step(&mut self, commands: &[MotorCommand]) {
+        assert_eq!(commands.len(), self.poses.len(), "one motor command per robot");
+        self.sense();
+        for (dst, src) in self.commands.iter_mut().zip(commands) {
+            *dst = src.sanitized();
+        }
+        self.physics.step(&self.commands, &mut self.poses);
+        self.tick += 1;
+        self.sensed = false;
+        self.update_lights();
+    }
+
+    /// Runs a whole evaluation (from the current state to `ticks`) with one
+    /// controller per robot and returns the fitness and the end metrics.
+    pub fn run<C: Controller>(&mut self, controllers: &mut [C]) -> EvaluationOutcome {
+        self.run_observed(controllers, |_, _, _| {})
+    }
+
+    /// As [`Simulation::run`], calling `observe(sim, readings, commands)`
+    /// every tick, after the controllers answered and before the step: the
+    /// one sense-control-step loop, for plain runs, recordings and snapshots.
+    pub fn run_observed<C: Controller>(
+        &mut self,
+        controllers: &mut [C],
+        mut observe: impl FnMut(&Simulation, &[Sensors], &[MotorCommand]),
+    ) -> EvaluationOutcome {
+        assert_eq!(controllers.len(), self.poses.len(), "one controller per robot");
+        let mut commands = vec![MotorCommand::STOP; controllers.len()];
+        while self.tick < self.cfg.ticks {
+            self.sense();
+            for ((c, s), cmd) in controllers.iter_mut().zip(&self.sensors).zip(commands.iter_mut()) {
+                *cmd = c.step(s);
+            }
+            observe(self, &self.sensors, &commands);
+            self.step(&commands);
+        }
+        self.outcome()
+    }
+
+    /// Fitness so far and the metrics of the current state.
+    pub fn outcome(&self) -> EvaluationOutcome {
+        EvaluationOutcome { fitness: self.fitness.clone(), metrics: self.metrics() }
+    }
+
+    pub fn metrics(&self) -> EvaluationMetrics {
+        EvaluationMetrics::compute(&self.poses, &self.lights, self.index.task, &self.metrics_cfg, self.cfg.arena.size_m)
+    }
+
+    pub fn tick(&self) -> u64 {
+        self.tick
+    }
+
+    pub fn poses(&self) -> &[Pose] {
+        &self.poses
+    }
+
+    /// The lights of the current tick.
+    pub fn lights(&self) -> &[Light] {
+        &self.lights
+    }
+
+    /// Accumulated individual fitness of each robot.
+    pub fn fitness(&self) -> &[f64] {
+        &self.fitness
+    }
+
+    /// The situation row (1..=10) of each robot at the last sensed tick.
+    pub fn rows(&self) -> &[u8] {
+        &self.rows
+    }
+
+    fn compute_sensors(&mut self) {
+        let Simulation { cfg, radio, poses, sensors, rows, fitness, transmitters, lights, index, performance, .. } =
+            self;
+        let range_m = cfg.comm.range_mm / 1000.0;
+        let range2 = range_m * range_m;
+        radio.update(poses);
+        if cfg.comm.conflicts {
+            for (i, p) in poses.iter().enumerate() {
+                transmitters[i] = radio.of(i).iter().map(|&j| u32::from(dist2(p, &poses[j as usize]) <= range2)).sum();
+            }
+        }
+        let noise = &cfg.noise;
+        let (drop_p, conflicts, cap) = (cfg.comm.drop_probability, cfg.comm.conflicts, cfg.comm.max_messages);
+        for i in 0..poses.len() {
+            let p = poses[i];
+            let mut light = light_reading(&p, lights, &cfg.light);
+            if self.light_rng.random_bool(noise.light_probability) {
+                let a = noise.light_amplitude;
+                light = (light + self.light_rng.random_range(-a..=a)).clamp(0.0, 1.0);
+            }
+            // The nearest `cap` messages that get through, kept sorted by
+            // distance; senders are considered in ascending index order.
+            let mut heard = [f64::INFINITY; MAX_MESSAGES];
+            let comm_rng = &mut self.comm_rng;
+            for &j in radio.of(i) {
+                let j = j as usize;
+                let d2 = dist2(&p, &poses[j]);
+                if d2 > range2 || d2 >= heard[cap - 1] {
+                    // Out of range, or farther than all `cap` already heard: it
+                    // would not be among the nearest whether or not it got through.
+                    continue;
+                }
+                if drop_p > 0.0 && comm_rng.random_bool(drop_p) {
+                    continue;
+                }
+                if conflicts && !comm_rng.random_bool(1.0 / (transmitters[j] as f64 + 1.0)) {
+                    continue;
+                }
+                let mut slot = cap - 1;
+                while slot > 0 && heard[slot - 1] > d2 {
+                    heard[slot] = heard[slot - 1];
+                    slot -= 1;
+                }
+                heard[slot] = d2;
+            }
+            // Written in place: a reading built on the stack and copied whole
+            // stalled on store forwarding (its count is a byte).
+            let s = &mut sensors[i];
+            *s = Sensors::alone(light);
+            for &d2 in heard[..cap].iter().take_while(|d| d.is_finite()) {
+                let noise_mm: f64 = self.distance_rng.sample(StandardNormal);
+                s.push_distance(
+                    (d2.sqrt() * 1000.0 + noise.distance_sigma_mm * noise_mm).clamp(0.0, cfg.comm.range_mm),
+                );
+            }
+            let row = index.row(s);
+            rows[i] = row as u8;
+            fitness[i] += performance[row];
+        }
+    }
+}
+
+/// The radio list's skin as a share of the range: candidates out to 1.4
+/// ranges, rebuilt after a robot moves a fifth of a range (20 mm, twenty
+/// ticks at full speed, at the paper's 100 mm). Measured at 50 robots: 0.4
+/// beat 0.2 by 1% and 0.8 by 1% (interleaved runs).
+const RADIO_SKIN: f64 = 0.4;
+
+fn dist2(a: &Pose, b: &Pose) -> f64 {
+    let (dx, dy) = (a.x - b.x, a.y - b.y);
+    dx * dx + dy * dy
+}
+
+/// Random sequential placement: uniform positions inside the walls, uniform
+/// headings, a position redrawn while it overlaps an earlier robot.
+fn place(poses: &mut [Pose], arena_m: f64, radius: f64, rng: &mut Pcg64Mcg) -> Result<(), PlacementError> {
+    const ATTEMPTS_PER_ROBOT: usize = 100_000;
+    let count = poses.len();
+    let lim = arena_m / 2.0 - radius;
+    let min2 = (2.0 * radius) * (2.0 * radius);
+    let cell = 2.0 * radius;
+    let dim = ((arena_m / cell).floor() as usize).max(1);
+    let cell_of = |v: f64| (((v + arena_m / 2.0) / arena_m * dim as f64).floor().max(0.0) as usize).min(dim - 1);
+    let mut cells: Vec<Vec<usize>> = vec![Vec::new(); dim * dim];
+    for placed in 0..count {
+        let mut attempts = 0;
+        loop {
+            if attempts == ATTEMPTS_PER_ROBOT {
+                return Err(PlacementError { placed, count, attempts });
+            }
+            attempts += 1;
+            let x = rng.random_range(-lim..=lim);
+            let y = rng.random_range(-lim..=lim);
+            let (cx, cy) = (cell_of(x), cell_of(y));
+            let overlaps = (cy.saturating_sub(1)..=(cy + 1).min(dim - 1)).any(|gy| {
+                (cx.saturating_sub(1)..=(cx + 1).min(dim - 1)).any(|gx| {
+                    cells[gy * dim + gx].iter().any(|&j| {
+                        let (dx, dy) = (poses[j].x - x, poses[j].y - y);
+                        dx * dx + dy * dy < min2
+                    })
+                })
+            });
+            if !overlaps {
+                poses[placed] = Pose { x, y, theta: rng.random_range(-PI..PI) };
+                cells[cy * dim + cx].push(placed);
+                break;
+            }
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use kilobot_controller::{DistanceAggregate, GENOME_LEN, LightTerm, Lut, LutController, Task};
+
+    /// The radio's neighbour list changes speed, never results: readings,
+    /// rows and fitness equal those of an all-pairs radio bit for bit, with
+    /// the conflict model and message loss drawing from the radio stream.
+    #[test]
+    fn radio_list_equals_an_all_pairs_radio() {
+        let mut cfg = SimConfig::paper_for_tests(80);
+        cfg.ticks = 1500;
+        cfg.comm.conflicts = true;
+        cfg.comm.drop_probability = 0.1;
+        let index = SituationIndex {
+            task: Task::Positive,
+            light: LightTerm::Normalised,
+            distance: DistanceAggregate::Mean,
+            range_mm: cfg.comm.range_mm,
+        };
+        let fitness = FitnessConfig { max_k: 20.0, alpha: 3.0 };
+        let metrics = MetricsConfig { near_light_m: 0.2, far_light_m: 0.4, cluster_link_m: 0.1 };
+        let build = || Simulation::new(cfg.clone(), metrics.clone(), index, fitness.clone()).unwrap();
+        let (mut fast, mut all_pairs) = (build(), build());
+        // A skin wider than the arena: every pair listed, never rebuilt.
+        all_pairs.radio =
+            NeighbourList::new(1.0, cfg.comm.range_mm / 1000.0, 10.0, cfg.robots.radius_m, cfg.robots.count);
+        let seed = EvaluationSeed { trial_seed: 4, index: 2 };
+        fast.reset(seed).unwrap();
+        all_pairs.reset(seed).unwrap();
+        let mut rng = Pcg64Mcg::seed_from_u64(5);
+        let mut controllers: Vec<LutController> = (0..cfg.robots.count)
+            .map(|_| {
+                let genes: Vec<f64> = (0..GENOME_LEN).map(|_| rng.random()).collect();
+                LutController::new(Lut::from_genes(&genes).unwrap(), index)
+            })
+            .collect();
+        let mut commands = vec![MotorCommand::STOP; cfg.robots.count];
+        let mut heard = 0;
+        while fast.tick() < cfg.ticks {
+            let tick = fast.tick();
+            assert_eq!(fast.sense(), all_pairs.sense(), "tick {tick}");
+            heard += fast.sense().iter().map(|s| s.distances().len()).sum::<usize>();
+            for ((c, s), cmd) in controllers.iter_mut().zip(fast.sense()).zip(commands.iter_mut()) {
+                *cmd = c.step(s);
+            }
+            fast.step(&commands);
+            all_pairs.step(&commands);
+        }
+        assert_eq!(fast.fitness(), all_pairs.fitness());
+        assert!(heard > 10 * cfg.ticks as usize, "the robots must hear each other ({heard} messages)");
+        let builds = fast.radio.builds;
+        assert!(builds > 3 && builds < cfg.ticks / 2, "the list must be rebuilt, but not every tick ({builds})");
+    }
+
+    #[test]
+    fn local_performance_is_the_power_law() {
+        let cfg = FitnessConfig { max_k: 20.0, alpha: 3.0 };
+        assert_eq!(local_performance(1, &cfg), 20.0);
+        assert_eq!(local_performance(2, &cfg), 2.5);
+        assert!((local_performance(10, &cfg) - 0.02).abs() < 1e-12);
+        let flat = FitnessConfig { max_k: 20.0, alpha: 0.0 };
+        assert_eq!(local_performance(7, &flat), 20.0);
+    }
+}

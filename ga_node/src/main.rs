@@ -1,0 +1,75 @@
+//! The GA as a ROS 2 node: per generation it loads every LUT over set_lut,
+//! calls /kilobots/evaluate, breeds; it writes the same config.yaml,
+//! generations.csv, populations/, figures and report.md as `kilobots
+//! evolve`, and records the bag from DDS. One setting per graph (the
+//! simulator and controllers score and drive with it).
+
+use clap::Parser;
+use kilobot_bag::RecordMode;
+use kilobot_evolve::exit::{BadArgument, Failure, exit_code};
+use kilobot_evolve::{Cancel, ExperimentConfig, RunOptions, Setting};
+use kilobot_report::progress::{Bars, summary};
+use kilobot_ros::args::{GraphArgs, strip_ros_args};
+use kilobot_ros::recorder::LiveRecording;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// The kilobots GA node: evolution over a running simulator and controllers.
+#[derive(Parser, Debug)]
+#[command(name = "ga_node", version)]
+struct Args {
+    /// A preset name or a YAML config file (the same as the other nodes').
+    experiment: String,
+    /// The one setting of this graph (default: the experiment's first).
+    #[arg(long, short = 's')]
+    setting: Option<Setting>,
+    /// Output folder (default: results/<experiment name>).
+    #[arg(long, short = 'o')]
+    out: Option<PathBuf>,
+    #[command(flatten)]
+    graph: GraphArgs,
+    /// What goes into OUT/bag, as recorded from DDS: none, stats, final, all or gens=LIST.
+    #[arg(long, default_value = "final")]
+    record: RecordMode,
+    #[command(flatten)]
+    run: RunOptions,
+}
+
+fn run(mut args: Args) -> Result<ExitCode, Failure> {
+    args.run.overrides.settings = args.setting.into_iter().collect();
+    let mut cfg = ExperimentConfig::resolve(&args.experiment, &args.run.overrides).map_err(Failure::usage)?;
+    cfg.settings.truncate(1);
+    let setting = cfg.settings[0];
+    let external = args.graph.external(cfg.sim.robots.count).map_err(Failure::usage)?;
+    let out = args.out.clone().unwrap_or_else(|| PathBuf::from("results").join(&cfg.name));
+    if out.exists() && !out.is_dir() {
+        return Err(Failure::usage(BadArgument::new("--out", format!("{} exists and is not a folder", out.display()))));
+    }
+    let progress = Bars::new(cfg.trials, cfg.generations, args.run.quiet);
+    let recording = LiveRecording::start(&cfg, args.graph.reach(), &args.record, &out.join("bag"))
+        .map_err(|e| Failure::runtime(format!("starting the recorder: {e}")))?;
+    let results = kilobot_ros::graph::run_setting_on_graph(
+        &cfg,
+        &setting,
+        &external,
+        args.graph.reach(),
+        &progress,
+        recording.as_ref(),
+        &Cancel::new(),
+    );
+    if let Some(r) = recording {
+        r.finish().map_err(|e| Failure::runtime(format!("writing the bag: {e}")))?;
+    }
+    let results = results.map_err(Failure::runtime)?;
+    progress.finish();
+    kilobot_report::output::write_all(&out, &cfg, &results)
+        .map_err(|e| Failure::runtime(format!("writing results into {}: {e}", out.display())))?;
+    if !args.run.quiet {
+        summary(&results);
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn main() -> ExitCode {
+    exit_code(run(Args::parse_from(strip_ros_args(std::env::args()))))
+}

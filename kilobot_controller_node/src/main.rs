@@ -1,0 +1,59 @@
+//! LUT controllers as ROS 2 nodes: `kilobot_controller_node exp1a --setting N --robots 0-49`
+//! hosts one node per robot in this process, each with a set_lut service.
+
+use clap::Parser;
+use kilobot_evolve::exit::{BadArgument, Failure, exit_code};
+use kilobot_evolve::{ExperimentConfig, Overrides, Setting};
+use kilobot_ros::args::{parse_robots, strip_ros_args};
+use kilobot_ros::controller_node::ControllerHost;
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+
+/// The kilobots LUT controller node(s).
+#[derive(Parser, Debug)]
+#[command(name = "kilobot_controller_node", version)]
+struct Args {
+    /// A preset name or a YAML config file (for the task, the setting and the robot count).
+    experiment: String,
+    /// The setting whose situation index picks the LUT row (default: the experiment's first).
+    #[arg(long, short = 's')]
+    setting: Option<Setting>,
+    /// Which robots to control, e.g. 0-49 or 0-4,7 (default: all).
+    #[arg(long)]
+    robots: Option<String>,
+    /// Robots to leave to another controller (subtracted from --robots), e.g. 3,7.
+    #[arg(long, default_value = "")]
+    except: String,
+    /// The number of robots in the swarm, if not the experiment's.
+    #[arg(long)]
+    robot_count: Option<usize>,
+    /// Let DDS use every network interface (default: loopback only).
+    #[arg(long)]
+    lan: bool,
+}
+
+fn run(args: Args) -> Result<ExitCode, Failure> {
+    let o = Overrides { settings: args.setting.into_iter().collect(), robots: args.robot_count, ..Overrides::default() };
+    let cfg = ExperimentConfig::resolve(&args.experiment, &o).map_err(Failure::usage)?;
+    let n = cfg.sim.robots.count;
+    let mut robots = match &args.robots {
+        Some(spec) => parse_robots(spec, n).map_err(|e| Failure::usage(e.for_flag("--robots")))?,
+        None => (0..n).collect(),
+    };
+    let except = parse_robots(&args.except, n).map_err(|e| Failure::usage(e.for_flag("--except")))?;
+    robots.retain(|r| !except.contains(r));
+    if robots.is_empty() {
+        return Err(Failure::usage(BadArgument::new("--robots", "the list is empty")));
+    }
+    let index = cfg.index(&cfg.settings[0]);
+    let ctx = kilobot_ros::net::context(kilobot_ros::net::Reach::from_env(args.lan)).map_err(Failure::runtime)?;
+    let mut host = ControllerHost::new(&ctx, &robots, index).map_err(Failure::runtime)?;
+    eprintln!("kilobot_controller_node: controlling {} robots", robots.len());
+    host.spin(&Arc::new(AtomicBool::new(false))).map_err(Failure::runtime)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+fn main() -> ExitCode {
+    exit_code(run(Args::parse_from(strip_ros_args(std::env::args()))))
+}

@@ -1,0 +1,62 @@
+//! The simulator as a ROS 2 node: `kilobot_sim_node exp1a --setting N`.
+//! Serves /kilobots/reset and /kilobots/evaluate until killed.
+
+use clap::Parser;
+use kilobot_evolve::exit::{Failure, exit_code};
+use kilobot_evolve::{ExperimentConfig, RunOptions, Setting};
+use kilobot_ros::args::{GraphArgs, strip_ros_args};
+use kilobot_ros::sim_node::{SimNode, SimNodeOptions};
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+
+/// The kilobots simulator node (lockstep with the controller nodes).
+#[derive(Parser, Debug)]
+#[command(name = "kilobot_sim_node", version)]
+struct Args {
+    /// A preset name or a YAML config file.
+    experiment: String,
+    /// The setting whose situation index scores the fitness (default: the experiment's first).
+    #[arg(long, short = 's')]
+    setting: Option<Setting>,
+    /// Free-running demo mode: real time (one tick per 0.1 s), each robot
+    /// driving with its last command, evaluations one after the other.
+    #[arg(long)]
+    realtime: bool,
+    /// Milliseconds to wait for a robot's command before its motors are zero for that tick.
+    #[arg(long, default_value_t = 2000)]
+    tick_timeout_ms: u64,
+    #[command(flatten)]
+    graph: GraphArgs,
+    #[command(flatten)]
+    run: RunOptions,
+}
+
+fn run(mut args: Args) -> Result<ExitCode, Failure> {
+    args.run.overrides.settings = args.setting.into_iter().collect();
+    let cfg = ExperimentConfig::resolve(&args.experiment, &args.run.overrides).map_err(Failure::usage)?;
+    let setting = cfg.settings[0];
+    let sim = cfg.simulation(&setting).map_err(Failure::usage)?;
+    let opts = SimNodeOptions {
+        tick_timeout: std::time::Duration::from_millis(args.tick_timeout_ms),
+        fingerprint: cfg.fingerprint(&setting),
+        ..Default::default()
+    };
+    let ctx = kilobot_ros::net::context(args.graph.reach()).map_err(Failure::runtime)?;
+    let mut node = SimNode::new(&ctx, sim, opts).map_err(Failure::runtime)?;
+    let stop = Arc::new(AtomicBool::new(false));
+    let mode = if args.realtime { "real time" } else { "serving /kilobots/evaluate" };
+    if !args.run.quiet {
+        eprintln!("kilobot_sim_node: {} setting {setting}, {} robots, {mode}", cfg.name, node.robot_count());
+    }
+    match args.realtime {
+        true => node.run_realtime(cfg.seed, &stop),
+        false => node.spin(&stop),
+    }
+    .map_err(Failure::runtime)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+fn main() -> ExitCode {
+    exit_code(run(Args::parse_from(strip_ros_args(std::env::args()))))
+}

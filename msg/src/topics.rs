@@ -1,0 +1,194 @@
+//! The graph's topics and services, in one table: each topic's name, its
+//! message type and how it is delivered. The simulator node, the controller
+//! nodes, the GA, the recorder, the replay and the bag writer all take
+//! names and types from here; `kilobot_ros::qos` turns a [`Delivery`] into
+//! a DDS QoS profile.
+
+
+/// `/clock`: simulated time, rosgraph_msgs/Clock.
+pub const CLOCK: &str = "/clock";
+/// Every robot's pose.
+pub const POSES: &str = "/kilobots/poses";
+/// Robots coloured by cluster, and the lights.
+pub const MARKERS: &str = "/kilobots/markers";
+/// The walls, latched.
+pub const ARENA: &str = "/kilobots/arena";
+/// Where the lights are and which are on.
+pub const LIGHTS: &str = "/kilobots/lights";
+/// Missed ticks per robot, after each evaluation.
+pub const DIAGNOSTICS: &str = "/kilobots/diagnostics";
+/// The GA's statistics of each generation.
+pub const GENERATION: &str = "/ga/generation";
+/// The GA's LUTs and fitness of each generation.
+pub const POPULATION: &str = "/ga/population";
+/// The simulator's services live in this namespace (`/kilobots/evaluate`, `/kilobots/reset`).
+pub const SIMULATOR_NAMESPACE: &str = "/kilobots";
+/// The simulator's evaluate service (in [`SIMULATOR_NAMESPACE`]).
+pub const EVALUATE: &str = "evaluate";
+/// The simulator's reset service (in [`SIMULATOR_NAMESPACE`]).
+pub const RESET: &str = "reset";
+/// Each LUT controller's service (in its robot's namespace).
+pub const SET_LUT: &str = "set_lut";
+
+/// The namespace of robot `i`: `/kilobot_<i>`.
+pub fn robot_namespace(i: usize) -> String {
+    format!("/kilobot_{i}")
+}
+
+/// How a topic is delivered: the QoS class both ends use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Delivery {
+    /// Reliable, volatile, a small depth: one message per tick, answered.
+    Lockstep,
+    /// Reliable, volatile, deeper: what viewers and recorders read.
+    Stream,
+    /// Reliable, transient local, depth 1: late joiners get the last one.
+    Latched,
+}
+
+/// A robot's own topics.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum RobotTopic {
+    /// Its light reading, from the simulator.
+    Light,
+    /// Its neighbour distances, from the simulator.
+    Neighbours,
+    /// Its motor command, from its controller.
+    MotorCmd,
+}
+
+impl RobotTopic {
+    pub const ALL: [RobotTopic; 3] = [RobotTopic::Light, RobotTopic::Neighbours, RobotTopic::MotorCmd];
+
+    /// The name inside the robot's namespace.
+    pub fn base_name(self) -> &'static str {
+        match self {
+            RobotTopic::Light => "light",
+            RobotTopic::Neighbours => "neighbours",
+            RobotTopic::MotorCmd => "motor_cmd",
+        }
+    }
+}
+
+/// Every topic of the graph.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Topic {
+    Clock,
+    Poses,
+    Markers,
+    Arena,
+    Lights,
+    Diagnostics,
+    Generation,
+    Population,
+    /// Robot i's topic.
+    Robot(usize, RobotTopic),
+}
+
+impl Topic {
+    /// The graph-wide topics, in the order a graph lists them.
+    pub const SHARED: [Topic; 8] = [
+        Topic::Clock,
+        Topic::Poses,
+        Topic::Markers,
+        Topic::Arena,
+        Topic::Lights,
+        Topic::Diagnostics,
+        Topic::Generation,
+        Topic::Population,
+    ];
+
+    /// Every topic of a graph of `robots` robots: the shared ones, then
+    /// each robot's light, neighbours and motor_cmd.
+    pub fn of_graph(robots: usize) -> Vec<Topic> {
+        let mut t = Topic::SHARED.to_vec();
+        for i in 0..robots {
+            t.extend(RobotTopic::ALL.map(|r| Topic::Robot(i, r)));
+        }
+        t
+    }
+
+    /// The full name, e.g. `/kilobots/poses` or `/kilobot_3/light`.
+    pub fn name(self) -> String {
+        match self {
+            Topic::Robot(i, r) => format!("{}/{}", robot_namespace(i), r.base_name()),
+            shared => shared.shared_name().to_string(),
+        }
+    }
+
+    fn shared_name(self) -> &'static str {
+        match self {
+            Topic::Clock => CLOCK,
+            Topic::Poses => POSES,
+            Topic::Markers => MARKERS,
+            Topic::Arena => ARENA,
+            Topic::Lights => LIGHTS,
+            Topic::Diagnostics => DIAGNOSTICS,
+            Topic::Generation => GENERATION,
+            Topic::Population => POPULATION,
+            Topic::Robot(..) => unreachable!("robot topics have no shared name"),
+        }
+    }
+
+    /// The topic of a full name, if the graph has one of that name.
+    pub fn parse(name: &str) -> Option<Topic> {
+        if let Some(t) = Topic::SHARED.into_iter().find(|t| t.shared_name() == name) {
+            return Some(t);
+        }
+        let (ns, base) = name.strip_prefix("/kilobot_")?.split_once('/')?;
+        let i: usize = ns.parse().ok().filter(|_| !ns.starts_with('+') && (ns == "0" || !ns.starts_with('0')))?;
+        let r = RobotTopic::ALL.into_iter().find(|r| r.base_name() == base)?;
+        Some(Topic::Robot(i, r))
+    }
+
+    /// The ROS 2 type it carries.
+    pub fn ros_type(self) -> &'static str {
+        use crate::*;
+        match self {
+            Topic::Clock => Clock::ROS_TYPE,
+            Topic::Poses => PoseArray::ROS_TYPE,
+            Topic::Markers | Topic::Arena => MarkerArray::ROS_TYPE,
+            Topic::Lights => Lights::ROS_TYPE,
+            Topic::Diagnostics => Diagnostics::ROS_TYPE,
+            Topic::Generation => GenerationStats::ROS_TYPE,
+            Topic::Population => Population::ROS_TYPE,
+            Topic::Robot(_, RobotTopic::Light) => LightReading::ROS_TYPE,
+            Topic::Robot(_, RobotTopic::Neighbours) => Neighbours::ROS_TYPE,
+            Topic::Robot(_, RobotTopic::MotorCmd) => MotorCommand::ROS_TYPE,
+        }
+    }
+
+    /// How it is delivered.
+    pub fn delivery(self) -> Delivery {
+        match self {
+            Topic::Arena => Delivery::Latched,
+            Topic::Robot(..) => Delivery::Lockstep,
+            _ => Delivery::Stream,
+        }
+    }
+
+    /// Whether it carries an evaluation's tick-by-tick traffic (what a
+    /// record mode switches on and off), as opposed to the arena, the
+    /// diagnostics and the GA's topics, which are always recorded.
+    pub fn is_traffic(self) -> bool {
+        !matches!(self, Topic::Arena | Topic::Diagnostics | Topic::Generation | Topic::Population)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_topic_parses_back_from_its_name() {
+        for t in Topic::of_graph(12) {
+            assert_eq!(Topic::parse(&t.name()), Some(t), "{}", t.name());
+            assert!(crate::definitions::ros2msg_schema(t.ros_type()).is_some(), "{t:?}: no definition");
+        }
+        assert_eq!(Topic::of_graph(2).len(), 8 + 6);
+        assert_eq!(Topic::Robot(3, RobotTopic::MotorCmd).name(), "/kilobot_3/motor_cmd");
+        for bad in ["/kilobot_x/light", "/kilobot_03/light", "/kilobot_1/speed", "/kilobots/pose", "/kilobot_+1/light"] {
+            assert_eq!(Topic::parse(bad), None, "{bad}");
+        }
+    }
+}

@@ -1,0 +1,134 @@
+//! `kilobots evaluate`: one LUT, or a population from a run, evaluated on
+//! fresh placements, its fitness and behaviour printed, and optionally the
+//! first evaluation rendered as a GIF.
+
+use kilobot_evolve::exit::{BadArgument, Failure};
+use kilobot_evolve::lutfile::{self, LutSource};
+use kilobot_evolve::{Evaluator, ExperimentConfig, Overrides, Setting};
+use kilobot_report::snapshot::Frame;
+use kilobot_sim::{EvaluationSeed, PhysicsBackend};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(clap::Args, Debug)]
+pub struct EvaluateArgs {
+    /// A preset name or a YAML config file.
+    pub experiment: String,
+    /// A LUT file (rows:, genes:, or a list of 20 numbers) or a population
+    /// file from `evolve` (populations/*.json).
+    #[arg(long)]
+    pub lut: String,
+    /// Setting (default: the experiment's first).
+    #[arg(long, short = 's')]
+    pub setting: Option<Setting>,
+    /// With a population file: put its fittest individual on every robot
+    /// instead of individual i on robot i.
+    #[arg(long)]
+    pub best: bool,
+    /// Independent placements to evaluate (seeds 0..K of the trial seed).
+    #[arg(long, default_value_t = 1)]
+    pub evaluations: u64,
+    /// Trial seed of the placements and noise.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Ticks per evaluation.
+    #[arg(long)]
+    pub ticks: Option<u64>,
+    /// Number of robots (a single LUT runs on every robot).
+    #[arg(long)]
+    pub robots: Option<usize>,
+    /// Physics backend: kinematic or rapier2d.
+    #[arg(long)]
+    pub physics: Option<PhysicsBackend>,
+    /// Write an animated GIF of the first evaluation.
+    #[arg(long)]
+    pub render: Option<PathBuf>,
+    /// Ticks between two frames of the GIF.
+    #[arg(long, default_value_t = 50)]
+    pub render_every: u64,
+}
+
+/// The config, the swarm (one genome per robot) and the setting to evaluate.
+fn prepare(args: &EvaluateArgs) -> Result<(ExperimentConfig, Vec<Vec<f64>>, Setting), Failure> {
+    let o = Overrides { ticks: args.ticks, robots: args.robots, physics: args.physics, ..Overrides::default() };
+    let mut cfg = ExperimentConfig::resolve(&args.experiment, &o).map_err(Failure::usage)?;
+    let n = cfg.sim.robots.count;
+    let swarm: Vec<Vec<f64>> = match lutfile::read(&args.lut).map_err(Failure::usage)? {
+        LutSource::Single(g) => vec![g; n],
+        LutSource::Population(pop) if args.best => {
+            let best = pop.iter().max_by(|a, b| a.1.total_cmp(&b.1)).map(|p| p.0.clone()).unwrap_or_default();
+            vec![best; n]
+        }
+        LutSource::Population(pop) => {
+            if args.robots.is_none() {
+                cfg.sim.robots.count = pop.len();
+                cfg.validate().map_err(Failure::usage)?;
+            } else if pop.len() != n {
+                let why = format!(
+                    "the population has {} individuals but --robots is {n}; drop --robots or use --best",
+                    pop.len()
+                );
+                return Err(Failure::usage(BadArgument::new("--lut", why)));
+            }
+            pop.into_iter().map(|p| p.0).collect()
+        }
+    };
+    let setting = args.setting.unwrap_or(cfg.settings[0]);
+    if args.evaluations == 0 {
+        return Err(Failure::usage(BadArgument::new("--evaluations", "must be at least 1")));
+    }
+    if args.render_every == 0 {
+        return Err(Failure::usage(BadArgument::new("--render-every", "must be at least 1")));
+    }
+    if let Some(r) = &args.render
+        && r.extension().is_none_or(|e| e != "gif")
+    {
+        return Err(Failure::usage(BadArgument::new("--render", format!("{} must end in .gif", r.display()))));
+    }
+    Ok((cfg, swarm, setting))
+}
+
+pub fn evaluate(args: EvaluateArgs) -> Result<ExitCode, Failure> {
+    let (cfg, swarm, setting) = prepare(&args)?;
+    let mut evaluator = Evaluator::new(&cfg, &setting).map_err(Failure::usage)?;
+    println!("evaluation  group_performance  mean_fitness  phototaxis  largest_cluster  clusters  light_distance_m");
+    let mut photo = Vec::new();
+    for k in 0..args.evaluations {
+        let seed = EvaluationSeed { trial_seed: args.seed, index: k };
+        let mut frames = Vec::new();
+        let every = args.render_every;
+        let link = cfg.metrics.cluster_link_m;
+        let want = args.render.is_some() && k == 0;
+        let outcome = evaluator
+            .evaluate_observed(&swarm, seed, |sim| {
+                if want && (sim.tick() % every == 0 || sim.tick() == sim.config().ticks) {
+                    frames.push(Frame::of(sim, link));
+                }
+            })
+            .map_err(Failure::usage)?;
+        let m = outcome.metrics;
+        let g = outcome.group_performance();
+        println!(
+            "{k:10}  {g:17.1}  {:12.2}  {:10.3}  {:15.3}  {:8}  {:16.3}",
+            g / swarm.len() as f64,
+            m.phototaxis_fraction,
+            m.largest_cluster_fraction,
+            m.clusters,
+            m.mean_light_distance_m
+        );
+        photo.push(m.phototaxis_fraction);
+        if let Some(path) = args.render.as_ref().filter(|_| want) {
+            kilobot_report::plot::render_gif(path, &frames, cfg.sim.arena.size_m, cfg.sim.robots.radius_m, 80)
+                .map_err(|e| Failure::runtime(format!("writing {}: {e}", path.display())))?;
+            eprintln!("wrote {} ({} frames)", path.display(), frames.len());
+        }
+    }
+    if photo.len() > 1 {
+        println!(
+            "mean phototaxis fraction over {} evaluations: {:.3}",
+            photo.len(),
+            photo.iter().sum::<f64>() / photo.len() as f64
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}

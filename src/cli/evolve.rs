@@ -1,0 +1,187 @@
+//! `kilobots evolve`: one experiment, embedded (the default) or over a ROS 2
+//! graph in this process, its results written and its bag recorded; and
+//! [`run_and_write`], which `reproduce` shares.
+
+use super::{RunArgs, check_out};
+use kilobot_bag::RecordMode;
+use kilobot_evolve::exit::{BadArgument, EXIT_INTERRUPTED, Failure};
+use kilobot_evolve::{Cancel, EvolveError, ExperimentConfig, Setting, TrialResult, run_experiment};
+use kilobot_report::output;
+use kilobot_report::progress::{Bars, summary};
+use kilobot_ros::args::GraphArgs;
+use kilobot_ros::graph::run_experiment_in_process_graph;
+use kilobot_ros::net::Reach;
+use kilobot_ros::recorder::LiveRecording;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+#[derive(clap::Args, Debug)]
+pub struct EvolveArgs {
+    /// A preset name (exp1a, exp1b, exp2a, exp2b, exp1a-clonal, exp1b-k5) or a YAML config file.
+    pub experiment: String,
+    /// Setting(s) to run, e.g. N or O,NDM (default: the preset's list).
+    #[arg(long = "setting", short = 's', value_delimiter = ',')]
+    pub settings: Vec<Setting>,
+    /// Output folder (default: results/<experiment name>).
+    #[arg(long, short = 'o')]
+    pub out: Option<PathBuf>,
+    /// Where the evaluations run.
+    #[arg(long, value_enum, default_value_t = TransportKind::Embedded)]
+    pub transport: TransportKind,
+    #[command(flatten)]
+    pub graph: GraphArgs,
+    /// What goes into the rosbag2 bag OUT/bag: none, stats (GA statistics
+    /// and LUTs of every generation), final (stats, plus the full traffic
+    /// of each trial's final generation), all (every generation's traffic)
+    /// or gens=0,10,149.
+    #[arg(long, default_value = "final")]
+    pub record: RecordMode,
+    #[command(flatten)]
+    pub run: RunArgs,
+}
+
+/// `--transport`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum TransportKind {
+    /// In this process, in parallel (the default).
+    Embedded,
+    /// The whole ROS 2 graph in this process, evaluations in lockstep over DDS.
+    Ros2,
+}
+
+/// Where evaluations run.
+pub enum Transport {
+    /// In this process, `jobs` threads.
+    Embedded { jobs: usize },
+    /// Over a ROS 2 graph started in this process.
+    Ros2 { external: Vec<usize>, reach: Reach },
+}
+
+/// First Ctrl-C: finish the current generations, write results and the bag,
+/// exit 130. A second Ctrl-C ends the process at once.
+pub fn cancel_on_ctrl_c() -> Cancel {
+    let cancel = Cancel::new();
+    let flag = cancel.clone();
+    let _ = ctrlc::set_handler(move || {
+        if flag.cancel() {
+            std::process::exit(EXIT_INTERRUPTED as i32);
+        }
+        eprintln!(
+            "\ninterrupted: finishing the current generation, then writing the results and the bag (Ctrl-C again to quit now)"
+        );
+    });
+    cancel
+}
+
+pub fn evolve(mut args: EvolveArgs) -> Result<ExitCode, Failure> {
+    let cancel = cancel_on_ctrl_c();
+    args.run.overrides.settings = std::mem::take(&mut args.settings);
+    let cfg = ExperimentConfig::resolve(&args.experiment, &args.run.overrides).map_err(Failure::usage)?;
+    let jobs = args.run.jobs().map_err(Failure::usage)?;
+    let out = args.out.clone().unwrap_or_else(|| PathBuf::from("results").join(&cfg.name));
+    check_out(&out)?;
+    let external = args.graph.external(cfg.sim.robots.count).map_err(Failure::usage)?;
+    let transport = match args.transport {
+        TransportKind::Ros2 => Transport::Ros2 { external, reach: args.graph.reach() },
+        TransportKind::Embedded if !external.is_empty() => {
+            return Err(Failure::usage(BadArgument::new("--external-robots", "needs --transport ros2")));
+        }
+        TransportKind::Embedded => Transport::Embedded { jobs },
+    };
+    let results = run_and_write(&cfg, &transport, &args.record, args.run.quiet, &out, &cancel)?;
+    // The ROS 2 transport recorded what crossed DDS while it ran.
+    if let Transport::Embedded { .. } = transport {
+        kilobot_ros::record::record(&out, &cfg, &results, &args.record).map_err(|e| {
+            Failure::runtime(format!("writing the bag into {}/bag: {e}", out.display()))
+        })?;
+    }
+    if cancel.is_cancelled() {
+        eprintln!("stopped by Ctrl-C; wrote what had run into {}", out.display());
+        return Ok(ExitCode::from(EXIT_INTERRUPTED));
+    }
+    if !args.run.quiet {
+        if args.record != RecordMode::None {
+            let size = std::fs::metadata(out.join("bag/bag_0.mcap")).map(|m| m.len()).unwrap_or(0);
+            eprintln!("recorded {}/bag ({:.1} MB, --record {})", out.display(), size as f64 / 1e6, args.record);
+        }
+        summary(&results);
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The in-process graph, recording what crosses DDS into `out/bag` as it runs.
+fn ros_with_recording(
+    cfg: &ExperimentConfig,
+    external: &[usize],
+    reach: Reach,
+    progress: &Bars,
+    record: &RecordMode,
+    out: &Path,
+    cancel: &Cancel,
+) -> Result<Vec<TrialResult>, EvolveError> {
+    let t = |e: kilobot_ros::RosError| EvolveError::Transport(Box::new(e));
+    let recording = LiveRecording::start(cfg, reach, record, &out.join("bag")).map_err(t)?;
+    let results = run_experiment_in_process_graph(cfg, external, reach, progress, recording.as_ref(), cancel);
+    if let Some(r) = recording {
+        r.finish().map_err(t)?;
+    }
+    results
+}
+
+/// Runs every setting and trial of `cfg` and writes the results into `out`.
+pub fn run_and_write(
+    cfg: &ExperimentConfig,
+    transport: &Transport,
+    record: &RecordMode,
+    quiet: bool,
+    out: &Path,
+    cancel: &Cancel,
+) -> Result<Vec<TrialResult>, Failure> {
+    let jobs = match transport {
+        Transport::Embedded { jobs } => *jobs,
+        Transport::Ros2 { .. } => 1,
+    };
+    if !quiet {
+        let settings: Vec<String> = cfg.settings.iter().map(Setting::to_string).collect();
+        eprintln!(
+            "kilobots {}: settings {}, {} trials x {} generations x {} evaluations x {} ticks, {} robots, {} physics, seed {}, {jobs} jobs -> {}",
+            cfg.name,
+            settings.join(","),
+            cfg.trials,
+            cfg.generations,
+            cfg.runs_per_generation(),
+            cfg.sim.ticks,
+            cfg.sim.robots.count,
+            cfg.sim.physics.backend,
+            cfg.seed,
+            out.display()
+        );
+    }
+    let started = Instant::now();
+    let progress = Bars::new(cfg.settings.len() * cfg.trials, cfg.generations, quiet);
+    let results = match transport {
+        Transport::Embedded { jobs } => run_experiment(cfg, *jobs, &progress, cancel),
+        Transport::Ros2 { external, reach } => {
+            ros_with_recording(cfg, external, *reach, &progress, record, out, cancel)
+        }
+    }
+    .map_err(|e| match e {
+        EvolveError::Config(_) => Failure::usage(e),
+        other => Failure::runtime(other),
+    })?;
+    progress.finish();
+    let secs = started.elapsed().as_secs_f64();
+    output::write_all(out, cfg, &results)
+        .map_err(|e| Failure::runtime(format!("writing results into {}: {e}", out.display())))?;
+    if !quiet {
+        let generations: usize = results.iter().map(|r| r.generations.len()).sum();
+        let robot_ticks = generations as f64 * cfg.robot_ticks_per_generation();
+        eprintln!(
+            "done in {secs:.1} s ({:.2} M robot-ticks/s); wrote {}/config.yaml, generations.csv, populations/, figures/, report.md",
+            robot_ticks / secs / 1e6,
+            out.display()
+        );
+    }
+    Ok(results)
+}

@@ -1,0 +1,81 @@
+//! The `kilobots` command line: the clap definition of every command, and
+//! the dispatch. Each command lives in its own module and returns
+//! `Result<ExitCode, Failure>`; [`kilobot_evolve::exit`] turns a failure
+//! into its exit code, here and nowhere else.
+
+mod bag;
+mod evaluate;
+mod evolve;
+mod results;
+
+use clap::{Parser, Subcommand};
+use kilobot_evolve::exit::{BadArgument, Failure, exit_code};
+pub use kilobot_evolve::RunOptions as RunArgs;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// Evolve look-up-table controllers for a simulated Kilobot swarm.
+#[derive(Parser, Debug)]
+#[command(name = "kilobots", version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Run the GA on a preset or config file and write config.yaml,
+    /// generations.csv, populations/, figures/, report.md and bag/ into the output folder.
+    Evolve(evolve::EvolveArgs),
+    /// Run all six settings of one or all experiments of the paper, then
+    /// draw the figures and write report.md (per experiment, and a summary for all).
+    Reproduce(results::ReproduceArgs),
+    /// Redraw every figure and report.md of existing results (a folder of
+    /// `evolve` or `reproduce`).
+    Plot {
+        /// The results folder.
+        dir: PathBuf,
+    },
+    /// Run one evaluation (or a few) of a given LUT or population and print
+    /// the fitness and behavioural metrics.
+    Evaluate(evaluate::EvaluateArgs),
+    /// Compare evolution runs side by side: LABEL=RUN_DIR arguments; writes
+    /// OUT/comparison.{png,svg} and OUT/compare.md.
+    Compare {
+        /// Output folder.
+        #[arg(long, short = 'o')]
+        out: PathBuf,
+        /// Runs to compare, each LABEL=RUN_DIR (a folder written by `evolve`).
+        #[arg(required = true)]
+        runs: Vec<String>,
+    },
+    /// Print a bag's topics, types, message counts, duration and config.
+    Inspect(bag::InspectArgs),
+    /// Replay a recorded bag: `--publish` plays it on ROS 2 with /clock,
+    /// `--render OUT.gif` draws the arena, robots, headings and lights.
+    Replay(bag::ReplayArgs),
+    /// List the presets and the parameter settings.
+    Presets,
+}
+
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    exit_code(match cli.command {
+        Command::Presets => results::presets(),
+        Command::Evolve(args) => evolve::evolve(args),
+        Command::Reproduce(args) => results::reproduce(args),
+        Command::Plot { dir } => results::plot(&dir),
+        Command::Evaluate(args) => evaluate::evaluate(args),
+        Command::Inspect(args) => bag::inspect(args),
+        Command::Replay(args) => bag::replay(args),
+        Command::Compare { out, runs } => results::compare(&out, &runs),
+    })
+}
+
+/// Refuses an `--out` that exists and is not a folder.
+pub fn check_out(out: &Path) -> Result<(), Failure> {
+    if out.exists() && !out.is_dir() {
+        return Err(Failure::usage(BadArgument::new("--out", format!("{} exists and is not a folder", out.display()))));
+    }
+    Ok(())
+}

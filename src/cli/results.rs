@@ -1,0 +1,132 @@
+//! The commands about results on disk: `reproduce` (the paper's
+//! experiments, all six settings), `plot` (redraw a run), `compare` (runs
+//! side by side) and `presets`.
+
+use super::evolve::{Transport, cancel_on_ctrl_c, run_and_write};
+use super::{RunArgs, check_out};
+use kilobot_bag::RecordMode;
+use kilobot_evolve::experiment::{PAPER_EXPERIMENTS, PRESETS};
+use kilobot_evolve::exit::{BadArgument, EXIT_INTERRUPTED, Failure};
+use kilobot_evolve::setting::PAPER_SETTINGS;
+use kilobot_evolve::{ExperimentConfig, Setting};
+use kilobot_report::{compare as cmp, output, report};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+#[derive(clap::Args, Debug)]
+pub struct ReproduceArgs {
+    /// exp1a, exp1b, exp2a, exp2b, or all.
+    pub experiment: String,
+    /// Output folder; each experiment goes into DIR/<experiment>.
+    #[arg(long, short = 'o')]
+    pub out: PathBuf,
+    #[command(flatten)]
+    pub run: RunArgs,
+}
+
+fn write(path: PathBuf, text: String) -> Result<(), Failure> {
+    std::fs::write(&path, text).map_err(|e| Failure::runtime(format!("writing {}: {e}", path.display())))
+}
+
+pub fn reproduce(mut args: ReproduceArgs) -> Result<ExitCode, Failure> {
+    let names: Vec<&str> = match args.experiment.as_str() {
+        "all" => PAPER_EXPERIMENTS.to_vec(),
+        name if PAPER_EXPERIMENTS.contains(&name) => vec![name],
+        other => {
+            let known = PAPER_EXPERIMENTS.join(", ");
+            return Err(Failure::usage(format!("unknown experiment '{other}': one of {known}, or all")));
+        }
+    };
+    args.run.overrides.settings = PAPER_SETTINGS.to_vec();
+    let cfgs = names
+        .iter()
+        .map(|n| ExperimentConfig::resolve(n, &args.run.overrides))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(Failure::usage)?;
+    let jobs = args.run.jobs().map_err(Failure::usage)?;
+    check_out(&args.out)?;
+    let cancel = cancel_on_ctrl_c();
+    let started = Instant::now();
+    let mut all = Vec::new();
+    for cfg in &cfgs {
+        let out = args.out.join(&cfg.name);
+        let results =
+            run_and_write(cfg, &Transport::Embedded { jobs }, &RecordMode::None, args.run.quiet, &out, &cancel)?;
+        all.push((cfg.clone(), results));
+        if cancel.is_cancelled() {
+            eprintln!("stopped by Ctrl-C; wrote what had run into {}", out.display());
+            return Ok(ExitCode::from(EXIT_INTERRUPTED));
+        }
+    }
+    if cfgs.len() > 1 {
+        write(args.out.join("report.md"), report::summary_report(&all, started.elapsed().as_secs_f64()))?;
+    }
+    if !args.run.quiet {
+        eprintln!("reproduction done in {:.1} s; see {}", started.elapsed().as_secs_f64(), args.out.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+pub fn plot(dir: &Path) -> Result<ExitCode, Failure> {
+    let single = dir.join("config.yaml").exists();
+    let folders: Vec<PathBuf> = if single {
+        vec![dir.to_path_buf()]
+    } else {
+        let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+            .map(|rd| rd.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.join("config.yaml").exists()).collect())
+            .unwrap_or_default();
+        v.sort();
+        v
+    };
+    if folders.is_empty() {
+        let why = format!("{}: no results here (no config.yaml in it or its sub-folders)", dir.display());
+        return Err(Failure::usage(why));
+    }
+    let mut all = Vec::new();
+    for f in &folders {
+        let (cfg, results) = output::read_run(f).map_err(Failure::usage)?;
+        output::draw_figures(f, &cfg, &results)
+            .map_err(|e| Failure::runtime(format!("drawing into {}: {e}", f.display())))?;
+        write(f.join("report.md"), report::experiment_report(&cfg, &results, "figures"))?;
+        eprintln!("redrew {}/figures and report.md", f.display());
+        all.push((cfg, results));
+    }
+    if !single && all.len() > 1 {
+        write(dir.join("report.md"), report::summary_report(&all, f64::NAN))?;
+        eprintln!("wrote {}/report.md", dir.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+pub fn compare(out: &Path, specs: &[String]) -> Result<ExitCode, Failure> {
+    let mut runs = Vec::new();
+    for spec in specs {
+        let Some((label, dir)) = spec.rsplit_once('=') else {
+            return Err(Failure::usage(BadArgument::new("runs", format!("'{spec}': a run is LABEL=RUN_DIR"))));
+        };
+        let (cfg, results) = output::read_run(Path::new(dir)).map_err(Failure::usage)?;
+        runs.push(cmp::Run { label: label.to_string(), cfg, results });
+    }
+    let title = runs[0].cfg.name.clone();
+    let md = cmp::compare(&runs, out, &title).map_err(Failure::runtime)?;
+    write(out.join("compare.md"), md)?;
+    eprintln!("wrote {}/comparison.png, comparison.svg, compare.md", out.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+pub fn presets() -> Result<ExitCode, Failure> {
+    println!("presets:");
+    for (name, _) in PRESETS {
+        let cfg = ExperimentConfig::load(name).map_err(Failure::runtime)?;
+        println!(
+            "  {name:6} {} ({} ticks, {} generations, {} trials)",
+            cfg.description, cfg.sim.ticks, cfg.generations, cfg.trials
+        );
+    }
+    let paper: Vec<String> = PAPER_SETTINGS.iter().map(Setting::to_string).collect();
+    println!("settings: {} (paper), and B, BD, BM, BDM (blind control)", paper.join(", "));
+    println!("  O: light deficit as read, N: light normalised to the distance range, B: no light term");
+    println!("  D: mean of the neighbour distances instead of their sum;  M: 2% mutation");
+    Ok(ExitCode::SUCCESS)
+}
