@@ -11,7 +11,7 @@ fn every_workspace_member_and_folder_is_in_the_code_map() {
         let named = doc.contains(&format!("`{member}`")) || doc.contains(&format!("`{member}/`"));
         assert!(named, "ARCHITECTURE.md does not name the workspace member `{member}`");
     }
-    for folder in ["presets/", "msg/", "launch_scripts/", "tests/", "benches/", "docs/", "examples/"] {
+    for folder in ["crates/", "presets/", "msg/", "launch_scripts/", "tests/", "docs/", "examples/"] {
         assert!(root.join(folder).is_dir(), "{folder} is gone; update the code map");
         assert!(doc.contains(&format!("`{folder}`")), "ARCHITECTURE.md does not name `{folder}`");
     }

@@ -127,7 +127,7 @@ fn inspect_prints_topics_counts_duration_and_config() {
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(text.contains("topics: 37"), "{text}");
     assert!(
-        text.lines().any(|l| l.contains("/clock") && l.contains("400") && l.contains("rosgraph_msgs/msg/Clock")),
+        text.lines().any(|l| l.contains("/clock") && l.contains("400") && l.contains(kilobot_msgs::Clock::ROS_TYPE)),
         "{text}"
     );
     assert!(text.contains("name: exp2a") && text.contains("kind: two_corners_one_off"), "the config is stored: {text}");
@@ -146,12 +146,12 @@ fn replay_renders_the_recorded_poses_which_are_the_simulated_ones() {
     let out = dir.path().join("run");
     let o = evolve_n(&out, "exp2a", 2500, 12);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let (cfg, frames) = kilobots::replay::frames(&out.join("bag"), 1).unwrap();
+    let (cfg, frames) = kilobot_report::replay::frames(&out.join("bag"), 1).unwrap();
     assert_eq!(frames.len(), 2500, "poses of every tick of the final generation");
     // The recorded swarm at tick 2000 of the final generation is the one the
     // snapshot (an independent re-run from the seed) draws.
-    let (_, results) = kilobots::output::read_run(&out).unwrap();
-    let snaps = kilobots::snapshot::final_generation_frames(&cfg, &results[0]).unwrap();
+    let (_, results) = kilobot_report::output::read_run(&out).unwrap();
+    let snaps = kilobot_report::snapshot::final_generation_frames(&cfg, &results[0]).unwrap();
     let snap = snaps.iter().find(|f| f.tick == 2000).unwrap();
     let recorded = frames.iter().find(|f| f.tick == 2500 + 2000).expect("global tick of generation 1, local 2000");
     for (a, b) in recorded.poses.iter().zip(&snap.poses) {
@@ -176,13 +176,13 @@ fn a_replayed_bag_published_and_recorded_again_holds_the_same_messages() {
     let o = evolve_n(&out, "exp1a", 100, 6);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let original = out.join("bag");
-    let info = kilobots::bag::inspect(&original).unwrap();
+    let info = kilobot_bag::inspect(&original).unwrap();
     let topics: Vec<(String, String)> = info.topics.iter().map(|(t, ty, _)| (t.clone(), ty.clone())).collect();
 
     // The recorder is this test's process; the player is another.
     let ctx = kilobot_ros::net::context_on(kilobot_ros::net::Reach::Localhost, DOMAIN).unwrap();
     let again = dir.path().join("again");
-    let mut recorder = kilobots::ros::DdsRecorder::new(&ctx, &topics, &again, "", 0.1).unwrap();
+    let mut recorder = kilobot_ros::recorder::DdsRecorder::new(&ctx, &topics, &again, "", 0.1).unwrap();
     let mut player = Command::new(env!("CARGO_BIN_EXE_kilobots"))
         .args(["replay", original.to_str().unwrap(), "--publish", "--rate", "200", "--settle-ms", "2000"])
         .env("ROS_DOMAIN_ID", DOMAIN.to_string())
@@ -198,7 +198,7 @@ fn a_replayed_bag_published_and_recorded_again_holds_the_same_messages() {
     recorder.finish().unwrap();
 
     let (a, b) =
-        (kilobots::bag::messages_by_topic(&original).unwrap(), kilobots::bag::messages_by_topic(&again).unwrap());
+        (kilobot_bag::messages_by_topic(&original).unwrap(), kilobot_bag::messages_by_topic(&again).unwrap());
     assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>(), "the same topics");
     for (topic, msgs) in &a {
         assert_eq!(msgs.len(), b[topic].len(), "{topic}: message count");

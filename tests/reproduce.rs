@@ -4,8 +4,8 @@
 //! report; `plot` redraws the same report from the files; and the arena
 //! snapshots re-run the final generation exactly.
 
-use kilobots::output::read_run;
-use kilobots::snapshot::final_generation_frames;
+use kilobot_report::output::read_run;
+use kilobot_report::snapshot::final_generation_frames;
 use std::process::Command;
 
 fn kilobots(args: &[&str]) -> std::process::Output {

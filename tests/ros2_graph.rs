@@ -6,6 +6,7 @@
 //! carries messages, seen from a separate process (this test's).
 
 use kilobot_msgs as wire;
+use kilobot_msgs::WireType;
 use ros2_client::qos::{Durability, History, WhenFull};
 use ros2_client::{MessageTypeName, Name, NodeName, NodeOptions, QosProfile, Subscription};
 use std::path::{Path, PathBuf};
@@ -16,8 +17,23 @@ use std::time::{Duration, Instant};
 const SMALL: [&str; 11] =
     ["exp1a", "--setting", "N", "--trials", "1", "--generations", "3", "--ticks", "300", "--robots", "10"];
 
+/// The folder of the node binaries (the `kilobots` binary's own), with the
+/// three node packages built there first: they are other packages of the
+/// workspace, so cargo builds them for this test only when asked.
 fn bin_dir() -> PathBuf {
-    Path::new(env!("CARGO_BIN_EXE_kilobots")).parent().unwrap().to_path_buf()
+    static BUILT: std::sync::Once = std::sync::Once::new();
+    let dir = Path::new(env!("CARGO_BIN_EXE_kilobots")).parent().unwrap().to_path_buf();
+    BUILT.call_once(|| {
+        let profile = if dir.ends_with("debug") { "dev".to_string() } else { dir.file_name().unwrap().to_string_lossy().into() };
+        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+        let status = Command::new(cargo)
+            .args(["build", "--profile", &profile, "-p", "kilobot_sim_node", "-p", "kilobot_controller_node", "-p", "ga_node"])
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .status()
+            .expect("cargo runs");
+        assert!(status.success(), "building the node binaries failed");
+    });
+    dir
 }
 
 fn run(mut cmd: impl std::borrow::BorrowMut<Command>) -> Output {
@@ -115,15 +131,16 @@ struct Counter {
     count: usize,
 }
 
-fn counter<T: serde::de::DeserializeOwned + 'static>(
-    node: &mut ros2_client::Node,
-    ns: &str,
-    name: &'static str,
-    pkg: &str,
-    ty: &str,
-) -> Counter {
+/// The DDS type name of a wire type (its ROS_TYPE, checked against the
+/// `.msg` files by kilobot_msgs' layout test).
+fn type_name<T: WireType>() -> MessageTypeName {
+    let (pkg, ty) = kilobot_msgs::package_and_name(T::ROS_TYPE).unwrap();
+    MessageTypeName::new(pkg, ty)
+}
+
+fn counter<T: WireType>(node: &mut ros2_client::Node, ns: &str, name: &'static str) -> Counter {
     let q = qos(name == "arena");
-    let t = node.create_topic(&Name::new(ns, name).unwrap(), MessageTypeName::new(pkg, ty), &q).unwrap();
+    let t = node.create_topic(&Name::new(ns, name).unwrap(), type_name::<T>(), &q).unwrap();
     let sub: Subscription<T> = node.create_subscription(&t, None).unwrap();
     Counter {
         name,
@@ -144,16 +161,16 @@ fn every_topic_carries_messages_seen_from_another_process() {
     let mut node =
         ctx.new_node(NodeName::new("/", "topic_probe").unwrap(), NodeOptions::new().enable_rosout(false)).unwrap();
     let mut counters = vec![
-        counter::<wire::Clock>(&mut node, "/", "clock", "rosgraph_msgs", "Clock"),
-        counter::<wire::PoseArray>(&mut node, "/kilobots", "poses", "geometry_msgs", "PoseArray"),
-        counter::<wire::MarkerArray>(&mut node, "/kilobots", "markers", "visualization_msgs", "MarkerArray"),
-        counter::<wire::MarkerArray>(&mut node, "/kilobots", "arena", "visualization_msgs", "MarkerArray"),
-        counter::<wire::Lights>(&mut node, "/kilobots", "lights", "kilobot_msgs", "Lights"),
-        counter::<wire::Diagnostics>(&mut node, "/kilobots", "diagnostics", "kilobot_msgs", "Diagnostics"),
-        counter::<wire::GenerationStats>(&mut node, "/ga", "generation", "kilobot_msgs", "GenerationStats"),
-        counter::<wire::LightReading>(&mut node, "/kilobot_0", "light", "kilobot_msgs", "LightReading"),
-        counter::<wire::Neighbours>(&mut node, "/kilobot_9", "neighbours", "kilobot_msgs", "Neighbours"),
-        counter::<wire::MotorCommand>(&mut node, "/kilobot_5", "motor_cmd", "kilobot_msgs", "MotorCommand"),
+        counter::<wire::Clock>(&mut node, "/", "clock"),
+        counter::<wire::PoseArray>(&mut node, "/kilobots", "poses"),
+        counter::<wire::MarkerArray>(&mut node, "/kilobots", "markers"),
+        counter::<wire::MarkerArray>(&mut node, "/kilobots", "arena"),
+        counter::<wire::Lights>(&mut node, "/kilobots", "lights"),
+        counter::<wire::Diagnostics>(&mut node, "/kilobots", "diagnostics"),
+        counter::<wire::GenerationStats>(&mut node, "/ga", "generation"),
+        counter::<wire::LightReading>(&mut node, "/kilobot_0", "light"),
+        counter::<wire::Neighbours>(&mut node, "/kilobot_9", "neighbours"),
+        counter::<wire::MotorCommand>(&mut node, "/kilobot_5", "motor_cmd"),
     ];
     let dir = tempfile::tempdir().unwrap();
     // Longer evaluations, so that the probe has matched well before the end.
@@ -243,7 +260,7 @@ fn realtime_mode_free_runs_and_reset_moves_the_light() {
     let t = probe
         .create_topic(
             &Name::new("/kilobots", "lights").unwrap(),
-            MessageTypeName::new("kilobot_msgs", "Lights"),
+            type_name::<wire::Lights>(),
             &qos(false),
         )
         .unwrap();
@@ -265,7 +282,7 @@ fn realtime_mode_free_runs_and_reset_moves_the_light() {
     // Wall-clock pacing, loosely: 3 s at 10 ticks per second, not thousands.
     assert!((5..=60).contains(&ticks), "{ticks} ticks seen in 3 s (last {last_tick:?})");
     let bad = client.reset(5, 0, "kind: centre\nlight: [3.0, 0.0]\n").unwrap_err();
-    assert!(bad.0.contains("inside the arena"), "{bad}");
+    assert!(bad.to_string().contains("inside the arena"), "{bad}");
 }
 
 #[test]
@@ -276,7 +293,7 @@ fn the_graph_records_what_crossed_dds_and_it_is_what_the_embedded_run_records() 
     run(kilobots(DOMAIN, &["--out", emb.to_str().unwrap()]));
     run(kilobots(DOMAIN, &["--transport", "ros2", "--out", ros.to_str().unwrap()]));
     let read = |p: &Path| {
-        let mut by = kilobots::bag::messages_by_topic(&p.join("bag")).unwrap();
+        let mut by = kilobot_bag::messages_by_topic(&p.join("bag")).unwrap();
         // The handshake may re-send the first tick's readings: identical repeats.
         by.values_mut().for_each(|v| v.dedup());
         by

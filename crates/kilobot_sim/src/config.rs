@@ -141,14 +141,16 @@ impl std::fmt::Display for PhysicsBackend {
     }
 }
 
-impl std::str::FromStr for PhysicsBackend {
-    type Err = ConfigError;
+/// A backend name that is none of [`PhysicsBackend::ALL`].
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown physics backend '{0}': {names}", names = PhysicsBackend::ALL.map(PhysicsBackend::name).join(" or "))]
+pub struct UnknownBackend(pub String);
 
-    fn from_str(s: &str) -> Result<PhysicsBackend, ConfigError> {
-        PhysicsBackend::ALL.into_iter().find(|b| b.name() == s).ok_or_else(|| {
-            let names: Vec<&str> = PhysicsBackend::ALL.iter().map(|b| b.name()).collect();
-            ConfigError::new("sim.physics.backend", format!("unknown physics backend '{s}': {}", names.join(" or ")))
-        })
+impl std::str::FromStr for PhysicsBackend {
+    type Err = UnknownBackend;
+
+    fn from_str(s: &str) -> Result<PhysicsBackend, UnknownBackend> {
+        PhysicsBackend::ALL.into_iter().find(|b| b.name() == s).ok_or_else(|| UnknownBackend(s.to_string()))
     }
 }
 

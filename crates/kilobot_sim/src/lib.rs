@@ -23,7 +23,7 @@ mod sim;
 
 pub use config::{
     ArenaConfig, CommConfig, ConfigError, FitnessConfig, LightConfig, NoiseConfig, PhysicsBackend, PhysicsConfig,
-    RobotConfig, SimConfig,
+    RobotConfig, SimConfig, UnknownBackend,
 };
 pub use light::{Light, light_reading};
 pub use metrics::{EvaluationMetrics, MetricsConfig, cluster_labels, cluster_sizes};

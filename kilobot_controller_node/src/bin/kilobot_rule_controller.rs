@@ -68,36 +68,33 @@ fn main() -> ExitCode {
                 NodeName::new("/", "rule_controller").map_err(|e| e.to_string())?,
                 NodeOptions::new().enable_rosout(false),
             )
-            .map_err(|e| format!("{e:?}"))?;
+            .map_err(|e| e.to_string())?;
         let mut all = Vec::new();
         for i in robots {
             let ns = format!("/kilobot_{i}");
-            let topic = |node: &mut ros2_client::Node, name: &str, ty: &str| {
-                node.create_topic(
-                    &Name::new(&ns, name).expect("valid name"),
-                    MessageTypeName::new("kilobot_msgs", ty),
-                    &qos(),
-                )
-                .map_err(|e| format!("{e:?}"))
+            let topic = |node: &mut ros2_client::Node, name: &str, ros_type: &str| {
+                let (pkg, ty) = kilobot_msgs::package_and_name(ros_type).expect("our types are pkg/msg/Type");
+                node.create_topic(&Name::new(&ns, name).expect("valid name"), MessageTypeName::new(pkg, ty), &qos())
+                    .map_err(|e| e.to_string())
             };
-            let t = topic(&mut node, "light", "LightReading")?;
-            let light = node.create_subscription(&t, None).map_err(|e| format!("{e:?}"))?;
-            let t = topic(&mut node, "neighbours", "Neighbours")?;
-            let neighbours = node.create_subscription(&t, None).map_err(|e| format!("{e:?}"))?;
-            let t = topic(&mut node, "motor_cmd", "MotorCommand")?;
-            let cmd = node.create_publisher(&t, None).map_err(|e| format!("{e:?}"))?;
+            let t = topic(&mut node, "light", LightReading::ROS_TYPE)?;
+            let light = node.create_subscription(&t, None).map_err(|e| e.to_string())?;
+            let t = topic(&mut node, "neighbours", Neighbours::ROS_TYPE)?;
+            let neighbours = node.create_subscription(&t, None).map_err(|e| e.to_string())?;
+            let t = topic(&mut node, "motor_cmd", MotorCommand::ROS_TYPE)?;
+            let cmd = node.create_publisher(&t, None).map_err(|e| e.to_string())?;
             all.push(Robot { light, neighbours, cmd, last_light: None, last_neighbours: None });
         }
         eprintln!("kilobot_rule_controller: driving {} robots", all.len());
         loop {
             let mut idle = true;
             for r in &mut all {
-                while let Some((m, _)) = r.light.take().map_err(|e| format!("{e:?}"))? {
+                while let Some((m, _)) = r.light.take().map_err(|e| e.to_string())? {
                     r.last_light = Some(m);
                     idle = false;
                     answer(r)?;
                 }
-                while let Some((m, _)) = r.neighbours.take().map_err(|e| format!("{e:?}"))? {
+                while let Some((m, _)) = r.neighbours.take().map_err(|e| e.to_string())? {
                     r.last_neighbours = Some(m);
                     idle = false;
                     answer(r)?;
@@ -123,7 +120,7 @@ fn answer(r: &mut Robot) -> Result<(), String> {
         && l.tick == n.tick
     {
         let (left, right) = rule(l.light, &n.distances_mm);
-        r.cmd.publish(MotorCommand { tick: l.tick, left, right }).map_err(|e| format!("{e:?}"))?;
+        r.cmd.publish(MotorCommand { tick: l.tick, left, right }).map_err(|e| e.to_string())?;
         r.last_light = None;
         r.last_neighbours = None;
     }
