@@ -197,8 +197,7 @@ fn a_replayed_bag_published_and_recorded_again_holds_the_same_messages() {
     std::thread::sleep(std::time::Duration::from_millis(300));
     recorder.finish().unwrap();
 
-    let (a, b) =
-        (kilobot_bag::messages_by_topic(&original).unwrap(), kilobot_bag::messages_by_topic(&again).unwrap());
+    let (a, b) = (kilobot_bag::messages_by_topic(&original).unwrap(), kilobot_bag::messages_by_topic(&again).unwrap());
     assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>(), "the same topics");
     for (topic, msgs) in &a {
         assert_eq!(msgs.len(), b[topic].len(), "{topic}: message count");

@@ -131,7 +131,10 @@ fn config_with(replace: &str, with: &str) -> tempfile::NamedTempFile {
 fn bad_input_is_one_clear_line_and_exit_code_2() {
     refused(&["evolve", "exp9"], "unknown preset 'exp9'");
     refused_by_clap(&["evolve", "exp1a", "--setting", "X"], "unknown setting 'X'");
-    refused_by_clap(&["evolve", "exp1a", "--physics", "rapier"], "unknown physics backend 'rapier': kinematic or rapier2d");
+    refused_by_clap(
+        &["evolve", "exp1a", "--physics", "rapier"],
+        "unknown physics backend 'rapier': kinematic or rapier2d",
+    );
     refused_by_clap(&["evolve", "exp1a", "--transport", "dds"], "--transport");
     refused(&["evolve", "exp1a", "--robots", "5000"], "sim.robots.count: must be between 1 and");
     refused(&["evolve", "exp1a", "--ticks", "0"], "sim.ticks: must be at least 1");

@@ -24,10 +24,21 @@ fn bin_dir() -> PathBuf {
     static BUILT: std::sync::Once = std::sync::Once::new();
     let dir = Path::new(env!("CARGO_BIN_EXE_kilobots")).parent().unwrap().to_path_buf();
     BUILT.call_once(|| {
-        let profile = if dir.ends_with("debug") { "dev".to_string() } else { dir.file_name().unwrap().to_string_lossy().into() };
+        let profile =
+            if dir.ends_with("debug") { "dev".to_string() } else { dir.file_name().unwrap().to_string_lossy().into() };
         let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
         let status = Command::new(cargo)
-            .args(["build", "--profile", &profile, "-p", "kilobot_sim_node", "-p", "kilobot_controller_node", "-p", "ga_node"])
+            .args([
+                "build",
+                "--profile",
+                &profile,
+                "-p",
+                "kilobot_sim_node",
+                "-p",
+                "kilobot_controller_node",
+                "-p",
+                "ga_node",
+            ])
             .current_dir(env!("CARGO_MANIFEST_DIR"))
             .status()
             .expect("cargo runs");
@@ -258,11 +269,7 @@ fn realtime_mode_free_runs_and_reset_moves_the_light() {
     let mut probe =
         ctx.new_node(NodeName::new("/", "realtime_probe").unwrap(), NodeOptions::new().enable_rosout(false)).unwrap();
     let t = probe
-        .create_topic(
-            &Name::new("/kilobots", "lights").unwrap(),
-            type_name::<wire::Lights>(),
-            &qos(false),
-        )
+        .create_topic(&Name::new("/kilobots", "lights").unwrap(), type_name::<wire::Lights>(), &qos(false))
         .unwrap();
     let lights: Subscription<wire::Lights> = probe.create_subscription(&t, None).unwrap();
     let client = kilobot_ros::client::GraphClient::new(&ctx, &[]).unwrap();

@@ -83,7 +83,8 @@ fn metadata() -> (Vec<Package>, BTreeMap<String, BTreeSet<String>>) {
         .expect("cargo metadata runs");
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let meta: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let members: BTreeSet<&str> = meta["workspace_members"].as_array().unwrap().iter().map(|m| m.as_str().unwrap()).collect();
+    let members: BTreeSet<&str> =
+        meta["workspace_members"].as_array().unwrap().iter().map(|m| m.as_str().unwrap()).collect();
     let names: BTreeMap<&str, &str> = meta["packages"]
         .as_array()
         .unwrap()
@@ -472,7 +473,10 @@ mod the_checks_catch {
         let dds = dependency_violations("kilobot_report", &deps(&["rustdds"]), &reach(&[]));
         assert!(dds[0].contains("may not depend on rustdds"), "{dds:?}");
         let dev_ok = vec![("proptest".to_string(), Some("dev".to_string()))];
-        assert!(dependency_violations("kilobot_ga", &[deps(core_allowed("kilobot_ga")), dev_ok].concat(), &reach(&[])).is_empty());
+        assert!(
+            dependency_violations("kilobot_ga", &[deps(core_allowed("kilobot_ga")), dev_ok].concat(), &reach(&[]))
+                .is_empty()
+        );
     }
 
     #[test]

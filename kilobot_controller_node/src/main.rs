@@ -3,7 +3,7 @@
 
 use clap::Parser;
 use kilobot_evolve::exit::{BadArgument, Failure, exit_code};
-use kilobot_evolve::{ExperimentConfig, Overrides, Setting};
+use kilobot_evolve::{ExperimentConfig, Overrides, Setting, SimOverrides};
 use kilobot_ros::args::{parse_robots, strip_ros_args};
 use kilobot_ros::controller_node::ControllerHost;
 use std::process::ExitCode;
@@ -34,7 +34,11 @@ struct Args {
 }
 
 fn run(args: Args) -> Result<ExitCode, Failure> {
-    let o = Overrides { settings: args.setting.into_iter().collect(), robots: args.robot_count, ..Overrides::default() };
+    let o = Overrides {
+        settings: args.setting.into_iter().collect(),
+        sim: SimOverrides { robots: args.robot_count, ..SimOverrides::default() },
+        ..Overrides::default()
+    };
     let cfg = ExperimentConfig::resolve(&args.experiment, &o).map_err(Failure::usage)?;
     let n = cfg.sim.robots.count;
     let mut robots = match &args.robots {

@@ -12,8 +12,8 @@
 //! edge.
 
 pub mod cdr;
-pub mod topics;
 pub mod definitions;
+pub mod topics;
 
 use serde::{Deserialize, Serialize};
 

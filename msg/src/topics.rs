@@ -4,7 +4,6 @@
 //! names and types from here; `kilobot_ros::qos` turns a [`Delivery`] into
 //! a DDS QoS profile.
 
-
 /// `/clock`: simulated time, rosgraph_msgs/Clock.
 pub const CLOCK: &str = "/clock";
 /// Every robot's pose.
@@ -187,7 +186,8 @@ mod tests {
         }
         assert_eq!(Topic::of_graph(2).len(), 8 + 6);
         assert_eq!(Topic::Robot(3, RobotTopic::MotorCmd).name(), "/kilobot_3/motor_cmd");
-        for bad in ["/kilobot_x/light", "/kilobot_03/light", "/kilobot_1/speed", "/kilobots/pose", "/kilobot_+1/light"] {
+        for bad in ["/kilobot_x/light", "/kilobot_03/light", "/kilobot_1/speed", "/kilobots/pose", "/kilobot_+1/light"]
+        {
             assert_eq!(Topic::parse(bad), None, "{bad}");
         }
     }

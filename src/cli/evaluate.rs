@@ -4,9 +4,9 @@
 
 use kilobot_evolve::exit::{BadArgument, Failure};
 use kilobot_evolve::lutfile::{self, LutSource};
-use kilobot_evolve::{Evaluator, ExperimentConfig, Overrides, Setting};
+use kilobot_evolve::{Evaluator, ExperimentConfig, Overrides, Setting, SimOverrides};
 use kilobot_report::snapshot::Frame;
-use kilobot_sim::{EvaluationSeed, PhysicsBackend};
+use kilobot_sim::EvaluationSeed;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -31,15 +31,9 @@ pub struct EvaluateArgs {
     /// Trial seed of the placements and noise.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Ticks per evaluation.
-    #[arg(long)]
-    pub ticks: Option<u64>,
-    /// Number of robots (a single LUT runs on every robot).
-    #[arg(long)]
-    pub robots: Option<usize>,
-    /// Physics backend: kinematic or rapier2d.
-    #[arg(long)]
-    pub physics: Option<PhysicsBackend>,
+    /// Ticks, robots (a single LUT runs on every robot) and physics.
+    #[command(flatten)]
+    pub sim: SimOverrides,
     /// Write an animated GIF of the first evaluation.
     #[arg(long)]
     pub render: Option<PathBuf>,
@@ -50,7 +44,7 @@ pub struct EvaluateArgs {
 
 /// The config, the swarm (one genome per robot) and the setting to evaluate.
 fn prepare(args: &EvaluateArgs) -> Result<(ExperimentConfig, Vec<Vec<f64>>, Setting), Failure> {
-    let o = Overrides { ticks: args.ticks, robots: args.robots, physics: args.physics, ..Overrides::default() };
+    let o = Overrides { sim: args.sim.clone(), ..Overrides::default() };
     let mut cfg = ExperimentConfig::resolve(&args.experiment, &o).map_err(Failure::usage)?;
     let n = cfg.sim.robots.count;
     let swarm: Vec<Vec<f64>> = match lutfile::read(&args.lut).map_err(Failure::usage)? {
@@ -60,7 +54,7 @@ fn prepare(args: &EvaluateArgs) -> Result<(ExperimentConfig, Vec<Vec<f64>>, Sett
             vec![best; n]
         }
         LutSource::Population(pop) => {
-            if args.robots.is_none() {
+            if args.sim.robots.is_none() {
                 cfg.sim.robots.count = pop.len();
                 cfg.validate().map_err(Failure::usage)?;
             } else if pop.len() != n {

@@ -92,9 +92,8 @@ pub fn evolve(mut args: EvolveArgs) -> Result<ExitCode, Failure> {
     let results = run_and_write(&cfg, &transport, &args.record, args.run.quiet, &out, &cancel)?;
     // The ROS 2 transport recorded what crossed DDS while it ran.
     if let Transport::Embedded { .. } = transport {
-        kilobot_ros::record::record(&out, &cfg, &results, &args.record).map_err(|e| {
-            Failure::runtime(format!("writing the bag into {}/bag: {e}", out.display()))
-        })?;
+        kilobot_ros::record::record(&out, &cfg, &results, &args.record)
+            .map_err(|e| Failure::runtime(format!("writing the bag into {}/bag: {e}", out.display())))?;
     }
     if cancel.is_cancelled() {
         eprintln!("stopped by Ctrl-C; wrote what had run into {}", out.display());

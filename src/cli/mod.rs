@@ -9,8 +9,8 @@ mod evolve;
 mod results;
 
 use clap::{Parser, Subcommand};
-use kilobot_evolve::exit::{BadArgument, Failure, exit_code};
 pub use kilobot_evolve::RunOptions as RunArgs;
+use kilobot_evolve::exit::{BadArgument, Failure, exit_code};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 

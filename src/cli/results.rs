@@ -5,8 +5,8 @@
 use super::evolve::{Transport, cancel_on_ctrl_c, run_and_write};
 use super::{RunArgs, check_out};
 use kilobot_bag::RecordMode;
-use kilobot_evolve::experiment::{PAPER_EXPERIMENTS, PRESETS};
 use kilobot_evolve::exit::{BadArgument, EXIT_INTERRUPTED, Failure};
+use kilobot_evolve::experiment::{PAPER_EXPERIMENTS, PRESETS};
 use kilobot_evolve::setting::PAPER_SETTINGS;
 use kilobot_evolve::{ExperimentConfig, Setting};
 use kilobot_report::{compare as cmp, output, report};

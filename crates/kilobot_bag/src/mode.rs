@@ -52,7 +52,9 @@ impl FromStr for RecordMode {
                     })
                     .collect::<Result<Vec<_>, _>>()
                     .map(RecordMode::Gens),
-                None => Err(RecordModeError(format!("unknown record mode '{s}': none, stats, final, all or gens=0,10,149"))),
+                None => {
+                    Err(RecordModeError(format!("unknown record mode '{s}': none, stats, final, all or gens=0,10,149")))
+                }
             },
         }
     }

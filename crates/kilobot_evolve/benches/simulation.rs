@@ -9,8 +9,8 @@
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use kilobot_controller::{Controller, GENOME_LEN, Lut, LutController, MotorCommand};
-use kilobot_sim::{EvaluationSeed, KinematicPhysics, Physics, PhysicsBackend, RapierPhysics, Simulation};
 use kilobot_evolve::{ExperimentConfig, Setting};
+use kilobot_sim::{EvaluationSeed, KinematicPhysics, Physics, PhysicsBackend, RapierPhysics, Simulation};
 use rand::{Rng, SeedableRng};
 use std::hint::black_box;
 

@@ -4,8 +4,8 @@
 //!
 //!     cargo run --release --example overlap_probe -- ROBOTS SOLVER_ITERATIONS
 use kilobot_controller::{Lut, LutController};
-use kilobot_sim::EvaluationSeed;
 use kilobot_evolve::{ExperimentConfig, Setting};
+use kilobot_sim::EvaluationSeed;
 fn main() {
     let mut cfg = ExperimentConfig::load("exp1a").unwrap();
     let n: usize = std::env::args().nth(1).map(|a| a.parse().unwrap()).unwrap_or(200);

@@ -1,10 +1,11 @@
 //! Experiment configuration: a preset or a user's YAML file, with CLI
 //! overrides, validated into a typed [`ExperimentConfig`].
 
+use crate::overrides::Overrides;
 use crate::setting::Setting;
-use kilobot_ga::GaParams;
 use kilobot_controller::{DistanceAggregate, GENOME_LEN, SituationIndex, Task};
-use kilobot_sim::{ConfigError, FitnessConfig, MetricsConfig, PhysicsBackend, SimConfig};
+use kilobot_ga::GaParams;
+use kilobot_sim::{ConfigError, FitnessConfig, MetricsConfig, SimConfig};
 use serde::{Deserialize, Serialize};
 
 /// The four experiments of the paper, each a preset of the same name.
@@ -105,58 +106,6 @@ pub struct ExperimentConfig {
     pub ga: GaConfig,
 }
 
-/// Values given on the command line that replace the file's: the flags
-/// every command that runs an experiment shares, declared once here.
-/// The settings are each command's own flag (`--setting`), so not among them.
-#[derive(Clone, Debug, Default, clap::Args)]
-pub struct Overrides {
-    #[arg(skip)]
-    pub settings: Vec<Setting>,
-    /// Trials per setting.
-    #[arg(long)]
-    pub trials: Option<usize>,
-    /// Generations per trial.
-    #[arg(long)]
-    pub generations: Option<usize>,
-    /// Ticks per evaluation.
-    #[arg(long)]
-    pub ticks: Option<u64>,
-    /// Number of robots (= GA population).
-    #[arg(long)]
-    pub robots: Option<usize>,
-    /// Master seed.
-    #[arg(long)]
-    pub seed: Option<u64>,
-    /// Physics backend: kinematic or rapier2d.
-    #[arg(long)]
-    pub physics: Option<PhysicsBackend>,
-    /// How a generation is evaluated: heterogeneous (the paper) or clonal
-    /// (every robot runs the individual scored).
-    #[arg(long)]
-    pub evaluation: Option<EvaluationMode>,
-    /// Placements per generation, fitness averaged.
-    #[arg(long)]
-    pub evaluations_per_generation: Option<usize>,
-    /// Individuals per tournament.
-    #[arg(long)]
-    pub tournament_size: Option<usize>,
-    /// Individuals copied unchanged into the next generation.
-    #[arg(long)]
-    pub elites: Option<usize>,
-    /// Probability of single-point crossover per child.
-    #[arg(long)]
-    pub crossover_rate: Option<f64>,
-    /// Per-gene mutation probability (settings with M).
-    #[arg(long)]
-    pub mutation_rate: Option<f64>,
-    /// Exponent of the local performance P(k) = max_k k^-alpha.
-    #[arg(long)]
-    pub alpha: Option<f64>,
-    /// P(1), the local performance of the best row.
-    #[arg(long)]
-    pub max_k: Option<f64>,
-}
-
 /// FNV-1a of `text`, as 16 hex digits.
 fn fnv1a_hex(text: &str) -> String {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
@@ -166,42 +115,9 @@ fn fnv1a_hex(text: &str) -> String {
     format!("{h:016x}")
 }
 
-mod erased {
-    /// A config section as YAML (every section serialises).
-    pub trait Yaml {
-        fn yaml(&self) -> String;
-    }
-    impl<T: serde::Serialize> Yaml for T {
-        fn yaml(&self) -> String {
-            serde_yaml::to_string(self).expect("config sections always serialise")
-        }
-    }
-}
-
-/// The overrides and the run options every command that runs an
-/// experiment takes (`kilobots evolve`, `reproduce`, and the nodes, which
-/// accept the same flags so that a launch passes them to all alike).
-#[derive(Clone, Debug, Default, clap::Args)]
-pub struct RunOptions {
-    #[command(flatten)]
-    pub overrides: Overrides,
-    /// Parallel trials (default: all cores; the ROS 2 graph runs one evaluation at a time).
-    #[arg(long, short = 'j')]
-    pub jobs: Option<usize>,
-    /// No progress output.
-    #[arg(long, short = 'q')]
-    pub quiet: bool,
-}
-
-impl RunOptions {
-    /// `--jobs`, or every core.
-    pub fn jobs(&self) -> Result<usize, crate::exit::BadArgument> {
-        match self.jobs {
-            Some(0) => Err(crate::exit::BadArgument::new("--jobs", "must be at least 1")),
-            Some(j) => Ok(j),
-            None => Ok(std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)),
-        }
-    }
+/// A config section as YAML (every section serialises).
+fn yaml<T: Serialize>(section: &T) -> String {
+    serde_yaml::to_string(section).expect("config sections always serialise")
 }
 
 /// Why a config could not be loaded.
@@ -242,8 +158,8 @@ impl ExperimentConfig {
 
     /// Parses and validates YAML text; `origin` names it in errors.
     pub fn from_yaml(text: &str, origin: &str) -> Result<ExperimentConfig, LoadError> {
-        let cfg: ExperimentConfig = serde_yaml::from_str(text)
-            .map_err(|source| LoadError::Yaml { origin: origin.to_string(), source })?;
+        let cfg: ExperimentConfig =
+            serde_yaml::from_str(text).map_err(|source| LoadError::Yaml { origin: origin.to_string(), source })?;
         cfg.validate()?;
         Ok(cfg)
     }
@@ -269,16 +185,16 @@ impl ExperimentConfig {
         if let Some(v) = o.generations {
             self.generations = v;
         }
-        if let Some(v) = o.ticks {
+        if let Some(v) = o.sim.ticks {
             self.sim.ticks = v;
         }
-        if let Some(v) = o.robots {
+        if let Some(v) = o.sim.robots {
             self.sim.robots.count = v;
         }
         if let Some(v) = o.seed {
             self.seed = v;
         }
-        if let Some(v) = o.physics {
+        if let Some(v) = o.sim.physics {
             self.sim.physics.backend = v;
         }
         if let Some(v) = o.evaluation {
@@ -364,12 +280,7 @@ impl ExperimentConfig {
 
     /// A simulation of this experiment whose fitness scores `setting`.
     pub fn simulation(&self, setting: &Setting) -> Result<kilobot_sim::Simulation, ConfigError> {
-        kilobot_sim::Simulation::new(
-            self.sim.clone(),
-            self.metrics.clone(),
-            self.index(setting),
-            self.fitness.clone(),
-        )
+        kilobot_sim::Simulation::new(self.sim.clone(), self.metrics.clone(), self.index(setting), self.fitness.clone())
     }
 
     /// A short digest of the resolved config's YAML, written next to results.
@@ -382,7 +293,6 @@ impl ExperimentConfig {
     /// that a simulator and a GA started with different flags say so
     /// instead of silently disagreeing.
     pub fn fingerprint(&self, setting: &Setting) -> String {
-        let yaml = |v: &dyn erased::Yaml| v.yaml();
         fnv1a_hex(&format!(
             "{}{}{}{}",
             yaml(&self.sim),

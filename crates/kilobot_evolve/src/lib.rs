@@ -11,12 +11,15 @@
 pub mod evolve;
 pub mod exit;
 pub mod experiment;
+pub mod generation;
 pub mod lutfile;
+pub mod overrides;
+pub mod results;
 pub mod setting;
 
-pub use evolve::{
-    Cancel, EvaluationBackend, Evaluator, EvolveError, GenerationRecord, Individual, Progress, Quiet, TrialResult,
-    generations_csv, run_experiment, run_trial,
-};
-pub use experiment::{EvaluationMode, ExperimentConfig, LoadError, Overrides, RunOptions};
+pub use evolve::{Cancel, EvolveError, Progress, Quiet, run_experiment, run_trial, trial_seed};
+pub use experiment::{EvaluationMode, ExperimentConfig, LoadError};
+pub use generation::{EvaluationBackend, Evaluator};
+pub use overrides::{Overrides, RunOptions, SimOverrides};
+pub use results::{GenerationRecord, Individual, TrialResult, generations_csv};
 pub use setting::Setting;

@@ -54,8 +54,8 @@ fn check(genes: Vec<f64>, what: &str) -> Result<Vec<f64>, LutFileError> {
 
 /// Parses the text of a LUT file; `origin` names it in errors.
 pub fn parse(text: &str, origin: &str) -> Result<LutSource, LutFileError> {
-    let raw: Raw = serde_yaml::from_str(text)
-        .map_err(|source| LutFileError::NotALut { origin: origin.to_string(), source })?;
+    let raw: Raw =
+        serde_yaml::from_str(text).map_err(|source| LutFileError::NotALut { origin: origin.to_string(), source })?;
     match raw {
         Raw::Rows { rows } => {
             if rows.len() != LUT_ROWS {
@@ -89,8 +89,7 @@ pub fn hand_made_phototaxis() -> Vec<f64> {
 
 /// Reads and parses a LUT file.
 pub fn read(path: &str) -> Result<LutSource, LutFileError> {
-    let text =
-        std::fs::read_to_string(path).map_err(|source| LutFileError::Read { path: path.to_string(), source })?;
+    let text = std::fs::read_to_string(path).map_err(|source| LutFileError::Read { path: path.to_string(), source })?;
     parse(&text, path)
 }
 
@@ -108,7 +107,9 @@ mod tests {
         let pop = r#"{"final_population": [{"genes": [0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1], "fitness": 3.0}]}"#;
         assert_eq!(parse(pop, "x").unwrap(), LutSource::Population(vec![(vec![0.1; 20], 3.0)]));
         assert!(parse("rows: [[0, 0]]", "f").unwrap_err().to_string().contains("a LUT has 10 rows, got 1"));
-        assert!(parse(&format!("{:?}", vec![1.5; 20]), "f").unwrap_err().to_string().contains("must be a number in [0, 1]"));
+        assert!(
+            parse(&format!("{:?}", vec![1.5; 20]), "f").unwrap_err().to_string().contains("must be a number in [0, 1]")
+        );
         assert!(parse("hello: 1", "f").unwrap_err().to_string().contains("not a LUT file"));
     }
 }

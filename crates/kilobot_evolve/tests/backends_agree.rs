@@ -4,9 +4,9 @@
 //! averaged over several seeds. They need not agree tick by tick.
 
 use kilobot_controller::GENOME_LEN;
-use kilobot_sim::{EvaluationMetrics, EvaluationSeed, PhysicsBackend};
+use kilobot_evolve::Evaluator;
 use kilobot_evolve::ExperimentConfig;
-use kilobot_evolve::evolve::Evaluator;
+use kilobot_sim::{EvaluationMetrics, EvaluationSeed, PhysicsBackend};
 use rand::{Rng, SeedableRng};
 
 const SEEDS: u64 = 6;

@@ -3,18 +3,17 @@
 //! readings, fitness, metrics) so that a failure names the part that moved.
 
 use kilobot_controller::{Controller, GENOME_LEN, Lut, LutController, MotorCommand};
-use kilobot_sim::EvaluationSeed;
-use kilobot_evolve::evolve::{Cancel, Quiet, run_experiment};
 use kilobot_evolve::generations_csv;
-use kilobot_evolve::{ExperimentConfig, Overrides, Setting};
+use kilobot_evolve::{Cancel, Quiet, run_experiment};
+use kilobot_evolve::{ExperimentConfig, Overrides, Setting, SimOverrides};
+use kilobot_sim::EvaluationSeed;
 
 fn small(seed: u64) -> ExperimentConfig {
     let o = Overrides {
         settings: vec!["N".parse().unwrap(), "ODM".parse().unwrap()],
         trials: Some(3),
         generations: Some(4),
-        ticks: Some(300),
-        robots: Some(20),
+        sim: SimOverrides { ticks: Some(300), robots: Some(20), ..SimOverrides::default() },
         seed: Some(seed),
         ..Overrides::default()
     };

@@ -10,16 +10,21 @@
 //! so the gain is measured by re-evaluating the first and the last population
 //! on the same fresh placements and noise (common random numbers).
 
+use kilobot_evolve::trial_seed;
+use kilobot_evolve::{Evaluator, ExperimentConfig, Overrides, Setting, SimOverrides, run_trial};
 use kilobot_ga::Ga;
 use kilobot_sim::{EvaluationSeed, Stream, stream_seed};
-use kilobot_evolve::evolve::trial_seed;
-use kilobot_evolve::{Evaluator, ExperimentConfig, Overrides, Setting, run_trial};
 
 const TRIALS: usize = 12;
 const GENERATIONS: usize = 100;
 
 fn small() -> ExperimentConfig {
-    let o = Overrides { ticks: Some(1000), generations: Some(GENERATIONS), seed: Some(11), ..Overrides::default() };
+    let o = Overrides {
+        sim: SimOverrides { ticks: Some(1000), ..Default::default() },
+        generations: Some(GENERATIONS),
+        seed: Some(11),
+        ..Overrides::default()
+    };
     ExperimentConfig::load("exp1a").unwrap().with_overrides(&o).unwrap()
 }
 

@@ -4,9 +4,9 @@
 //! swarm within 0.2 m of the light; random LUTs do not.
 
 use kilobot_controller::GENOME_LEN;
-use kilobot_sim::{EvaluationSeed, PhysicsBackend};
+use kilobot_evolve::Evaluator;
 use kilobot_evolve::ExperimentConfig;
-use kilobot_evolve::evolve::Evaluator;
+use kilobot_sim::{EvaluationSeed, PhysicsBackend};
 use rand::{Rng, SeedableRng};
 
 /// Share of robots near the light after one exp1a evaluation in setting ND,

@@ -3,10 +3,10 @@
 //! NaN, readings stay in range, the row index is in 1..=10; genomes keep 20
 //! genes in [0, 1], the population keeps its size and the elite survives.
 
-use kilobot_ga::{Ga, GaParams};
 use kilobot_controller::{Controller, GENOME_LEN, Lut, LutController, MotorCommand};
-use kilobot_sim::{EvaluationSeed, PhysicsBackend, Scenario};
 use kilobot_evolve::{ExperimentConfig, Setting};
+use kilobot_ga::{Ga, GaParams};
+use kilobot_sim::{EvaluationSeed, PhysicsBackend, Scenario};
 use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
 

@@ -75,7 +75,9 @@ impl GaError {
         match self {
             GaError::Population(n) => format!("must be at least 2, got {n}"),
             GaError::GenomeLen(n) => format!("must be at least 2 (a crossover needs a cut), got {n}"),
-            GaError::Elites { elites, population } => format!("must be below the population ({population}), got {elites}"),
+            GaError::Elites { elites, population } => {
+                format!("must be below the population ({population}), got {elites}")
+            }
             GaError::Tournament { got, max } => {
                 format!("must be in 1..={max} (population - 1, so that parent B can differ from A), got {got}")
             }

@@ -95,7 +95,14 @@ pub fn draw_figures(dir: &Path, cfg: &ExperimentConfig, results: &[TrialResult])
     crate::plot::draw_curves(&figures, &cfg.name, results)?;
     for r in results.iter().filter(|r| r.trial == 0) {
         let frames = crate::snapshot::final_generation_frames(cfg, r)?;
-        crate::plot::draw_snapshots(&figures, &cfg.name, r.setting, &frames, cfg.sim.arena.size_m, cfg.sim.robots.radius_m)?;
+        crate::plot::draw_snapshots(
+            &figures,
+            &cfg.name,
+            r.setting,
+            &frames,
+            cfg.sim.arena.size_m,
+            cfg.sim.robots.radius_m,
+        )?;
     }
     Ok(())
 }

@@ -114,11 +114,7 @@ pub fn experiment_report(cfg: &ExperimentConfig, results: &[TrialResult], figure
     let _ = writeln!(
         out,
         "## Behaviour at the end of each evaluation\n\nPhototaxis fraction: robots within {} m of the nearest light that is on ({}), largest cluster: share of robots in the largest group of centres within {} m.\n\n![behaviour]({figures}/behaviour.png)\n",
-        if cfg.task == kilobot_controller::Task::Positive {
-            cfg.metrics.near_light_m
-        } else {
-            cfg.metrics.far_light_m
-        },
+        if cfg.task == kilobot_controller::Task::Positive { cfg.metrics.near_light_m } else { cfg.metrics.far_light_m },
         if cfg.task == kilobot_controller::Task::Positive {
             "positive task"
         } else {

@@ -1,10 +1,10 @@
 //! Arena snapshots of a final-generation evaluation (paper figures 5, 8,
 //! 11, 14): the evaluation is run again from its seed, which reproduces it
 //! exactly, and the swarm is captured at the configured ticks. Which
-//! evaluation is shown is `kilobot_evolve::evolve::shown_evaluation`'s
+//! evaluation is shown is `kilobot_evolve::generation::shown_evaluation`'s
 //! choice, the same as a bag records.
 
-use kilobot_evolve::evolve::shown_evaluation;
+use kilobot_evolve::generation::shown_evaluation;
 use kilobot_evolve::{Evaluator, EvolveError, ExperimentConfig, TrialResult};
 use kilobot_sim::{Light, Pose, Simulation, cluster_labels};
 

@@ -3,8 +3,8 @@
 //! `ROS_TYPE`, never written out again here.
 
 use crate::{Result, RosError, ctx};
-use kilobot_msgs::topics::Topic;
 use kilobot_msgs::Service;
+use kilobot_msgs::topics::Topic;
 use ros2_client::{
     Client, MessageTypeName, Name, Node, NodeName, NodeOptions, QosProfile, Server, ServiceMapping, ServiceTypeName,
 };

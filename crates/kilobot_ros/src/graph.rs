@@ -85,7 +85,12 @@ pub fn generation_stats(g: &GenerationRecord) -> kilobot_msgs::GenerationStats {
 }
 
 /// One generation's LUTs and fitness as a /ga/population message.
-pub fn population_msg(setting: Setting, trial: usize, generation: usize, pop: &[Individual]) -> kilobot_msgs::Population {
+pub fn population_msg(
+    setting: Setting,
+    trial: usize,
+    generation: usize,
+    pop: &[Individual],
+) -> kilobot_msgs::Population {
     kilobot_msgs::Population {
         setting: setting.to_string(),
         trial: trial as u32,
@@ -225,4 +230,3 @@ pub fn run_experiment_in_process_graph(
     }
     Ok(all)
 }
-

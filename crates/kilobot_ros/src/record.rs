@@ -11,7 +11,7 @@ use crate::graph::{generation_stats, population_msg};
 use crate::traffic;
 use kilobot_bag::{Bag, BagError, RecordMode};
 use kilobot_controller::{MotorCommand, Sensors};
-use kilobot_evolve::evolve::{ShownEvaluation, shown_evaluation};
+use kilobot_evolve::generation::{ShownEvaluation, shown_evaluation};
 use kilobot_evolve::{Evaluator, EvolveError, ExperimentConfig, Setting, TrialResult};
 use kilobot_msgs::tick_ns;
 use kilobot_msgs::topics::{RobotTopic, Topic};
@@ -28,7 +28,12 @@ pub enum RecordError {
 }
 
 /// Writes `dir/bag/` for `results` as `mode` asks (nothing for `None`).
-pub fn record(dir: &Path, cfg: &ExperimentConfig, results: &[TrialResult], mode: &RecordMode) -> Result<(), RecordError> {
+pub fn record(
+    dir: &Path,
+    cfg: &ExperimentConfig,
+    results: &[TrialResult],
+    mode: &RecordMode,
+) -> Result<(), RecordError> {
     if *mode == RecordMode::None {
         return Ok(());
     }

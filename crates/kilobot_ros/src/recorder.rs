@@ -202,8 +202,8 @@ impl LiveRecording {
         if let Some(t) = self.thread.take() {
             t.join().map_err(poisoned)?;
         }
-        let rec = Arc::try_unwrap(self.recorder)
-            .map_err(|_| RosError::Protocol("the recorder is still in use".into()))?;
+        let rec =
+            Arc::try_unwrap(self.recorder).map_err(|_| RosError::Protocol("the recorder is still in use".into()))?;
         rec.into_inner().map_err(poisoned)?.finish()
     }
 }

@@ -1,0 +1,92 @@
+//! The command-line flags that replace a config's values, declared once
+//! (clap `Args`) for every binary that runs an experiment.
+
+use crate::experiment::EvaluationMode;
+use crate::setting::Setting;
+use kilobot_sim::PhysicsBackend;
+
+/// The flags that change the simulated world of an evaluation, shared by
+/// the commands that evolve and by `evaluate`.
+#[derive(Clone, Debug, Default, clap::Args)]
+pub struct SimOverrides {
+    /// Ticks per evaluation.
+    #[arg(long)]
+    pub ticks: Option<u64>,
+    /// Number of robots (= GA population).
+    #[arg(long)]
+    pub robots: Option<usize>,
+    /// Physics backend: kinematic or rapier2d.
+    #[arg(long)]
+    pub physics: Option<PhysicsBackend>,
+}
+
+/// Values given on the command line that replace the file's: the flags
+/// every command that runs an experiment shares, declared once here.
+/// The settings are each command's own flag (`--setting`), so not among them.
+#[derive(Clone, Debug, Default, clap::Args)]
+pub struct Overrides {
+    #[arg(skip)]
+    pub settings: Vec<Setting>,
+    /// Trials per setting.
+    #[arg(long)]
+    pub trials: Option<usize>,
+    /// Generations per trial.
+    #[arg(long)]
+    pub generations: Option<usize>,
+    #[command(flatten)]
+    pub sim: SimOverrides,
+    /// Master seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// How a generation is evaluated: heterogeneous (the paper) or clonal
+    /// (every robot runs the individual scored).
+    #[arg(long)]
+    pub evaluation: Option<EvaluationMode>,
+    /// Placements per generation, fitness averaged.
+    #[arg(long)]
+    pub evaluations_per_generation: Option<usize>,
+    /// Individuals per tournament.
+    #[arg(long)]
+    pub tournament_size: Option<usize>,
+    /// Individuals copied unchanged into the next generation.
+    #[arg(long)]
+    pub elites: Option<usize>,
+    /// Probability of single-point crossover per child.
+    #[arg(long)]
+    pub crossover_rate: Option<f64>,
+    /// Per-gene mutation probability (settings with M).
+    #[arg(long)]
+    pub mutation_rate: Option<f64>,
+    /// Exponent of the local performance P(k) = max_k k^-alpha.
+    #[arg(long)]
+    pub alpha: Option<f64>,
+    /// P(1), the local performance of the best row.
+    #[arg(long)]
+    pub max_k: Option<f64>,
+}
+
+/// The overrides and the run options every command that runs an
+/// experiment takes (`kilobots evolve`, `reproduce`, and the nodes, which
+/// accept the same flags so that a launch passes them to all alike).
+#[derive(Clone, Debug, Default, clap::Args)]
+pub struct RunOptions {
+    #[command(flatten)]
+    pub overrides: Overrides,
+    /// Parallel trials (default: all cores; the ROS 2 graph runs one evaluation at a time).
+    #[arg(long, short = 'j')]
+    pub jobs: Option<usize>,
+    /// No progress output.
+    #[arg(long, short = 'q')]
+    pub quiet: bool,
+}
+
+impl RunOptions {
+    /// `--jobs`, or every core.
+    pub fn jobs(&self) -> Result<usize, crate::exit::BadArgument> {
+        match self.jobs {
+            Some(0) => Err(crate::exit::BadArgument::new("--jobs", "must be at least 1")),
+            Some(j) => Ok(j),
+            None => Ok(std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)),
+        }
+    }
+}
