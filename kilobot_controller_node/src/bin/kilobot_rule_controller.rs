@@ -60,41 +60,34 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let run = || -> Result<(), String> {
-        let ctx: Context =
-            kilobot_ros::net::context(kilobot_ros::net::Reach::from_env(false)).map_err(|e| e.to_string())?;
-        let mut node = ctx
-            .new_node(
-                NodeName::new("/", "rule_controller").map_err(|e| e.to_string())?,
-                NodeOptions::new().enable_rosout(false),
-            )
-            .map_err(|e| e.to_string())?;
+    let run = || -> Result<(), Box<dyn std::error::Error>> {
+        let ctx: Context = kilobot_ros::net::context(kilobot_ros::net::Reach::from_env(false))?;
+        let mut node = ctx.new_node(NodeName::new("/", "rule_controller")?, NodeOptions::new().enable_rosout(false))?;
         let mut all = Vec::new();
         for i in robots {
             let ns = format!("/kilobot_{i}");
             let topic = |node: &mut ros2_client::Node, name: &str, ros_type: &str| {
                 let (pkg, ty) = kilobot_msgs::package_and_name(ros_type).expect("our types are pkg/msg/Type");
                 node.create_topic(&Name::new(&ns, name).expect("valid name"), MessageTypeName::new(pkg, ty), &qos())
-                    .map_err(|e| e.to_string())
             };
             let t = topic(&mut node, "light", LightReading::ROS_TYPE)?;
-            let light = node.create_subscription(&t, None).map_err(|e| e.to_string())?;
+            let light = node.create_subscription(&t, None)?;
             let t = topic(&mut node, "neighbours", Neighbours::ROS_TYPE)?;
-            let neighbours = node.create_subscription(&t, None).map_err(|e| e.to_string())?;
+            let neighbours = node.create_subscription(&t, None)?;
             let t = topic(&mut node, "motor_cmd", MotorCommand::ROS_TYPE)?;
-            let cmd = node.create_publisher(&t, None).map_err(|e| e.to_string())?;
+            let cmd = node.create_publisher(&t, None)?;
             all.push(Robot { light, neighbours, cmd, last_light: None, last_neighbours: None });
         }
         eprintln!("kilobot_rule_controller: driving {} robots", all.len());
         loop {
             let mut idle = true;
             for r in &mut all {
-                while let Some((m, _)) = r.light.take().map_err(|e| e.to_string())? {
+                while let Some((m, _)) = r.light.take()? {
                     r.last_light = Some(m);
                     idle = false;
                     answer(r)?;
                 }
-                while let Some((m, _)) = r.neighbours.take().map_err(|e| e.to_string())? {
+                while let Some((m, _)) = r.neighbours.take()? {
                     r.last_neighbours = Some(m);
                     idle = false;
                     answer(r)?;
@@ -115,12 +108,12 @@ fn main() -> ExitCode {
 }
 
 /// Answers once both readings of one tick are in.
-fn answer(r: &mut Robot) -> Result<(), String> {
+fn answer(r: &mut Robot) -> Result<(), Box<dyn std::error::Error>> {
     if let (Some(l), Some(n)) = (&r.last_light, &r.last_neighbours)
         && l.tick == n.tick
     {
         let (left, right) = rule(l.light, &n.distances_mm);
-        r.cmd.publish(MotorCommand { tick: l.tick, left, right }).map_err(|e| e.to_string())?;
+        r.cmd.publish(MotorCommand { tick: l.tick, left, right })?;
         r.last_light = None;
         r.last_neighbours = None;
     }
