@@ -75,6 +75,13 @@ struct Package {
 
 /// The workspace packages, and each package's normal dependencies reachable from it.
 fn metadata() -> (Vec<Package>, BTreeMap<String, BTreeSet<String>>) {
+    let (packages, reach, _) = metadata_with_tests();
+    (packages, reach)
+}
+
+/// As [`metadata`], plus what building each package's tests reaches (its
+/// dev-dependencies too).
+fn metadata_with_tests() -> (Vec<Package>, BTreeMap<String, BTreeSet<String>>, BTreeMap<String, BTreeSet<String>>) {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let out = Command::new(cargo)
         .args(["metadata", "--format-version", "1", "--manifest-path"])
@@ -109,21 +116,26 @@ fn metadata() -> (Vec<Package>, BTreeMap<String, BTreeSet<String>>) {
         .collect();
     let nodes: BTreeMap<&str, &serde_json::Value> =
         meta["resolve"]["nodes"].as_array().unwrap().iter().map(|n| (n["id"].as_str().unwrap(), n)).collect();
-    let mut reach = BTreeMap::new();
-    for id in &members {
-        let (mut seen, mut stack) = (BTreeSet::new(), vec![*id]);
-        while let Some(id) = stack.pop() {
+    // Everything reachable from `id` by normal dependencies, and by dev
+    // dependencies at the first step when `tests` is set.
+    let walk = |id: &str, tests: bool| {
+        let (mut seen, mut stack) = (BTreeSet::new(), vec![(id, true)]);
+        while let Some((id, first)) = stack.pop() {
             for dep in nodes[id]["deps"].as_array().unwrap() {
-                let normal = dep["dep_kinds"].as_array().unwrap().iter().any(|k| k["kind"].is_null());
+                let kinds = dep["dep_kinds"].as_array().unwrap();
+                let normal = kinds.iter().any(|k| k["kind"].is_null());
+                let dev = first && tests && kinds.iter().any(|k| k["kind"] == "dev");
                 let dep_id = dep["pkg"].as_str().unwrap();
-                if normal && seen.insert(names[dep_id].to_string()) {
-                    stack.push(dep_id);
+                if (normal || dev) && seen.insert(names[dep_id].to_string()) {
+                    stack.push((dep_id, false));
                 }
             }
         }
-        reach.insert(names[id].to_string(), seen);
-    }
-    (packages, reach)
+        seen
+    };
+    let reach = members.iter().map(|id| (names[id].to_string(), walk(id, false))).collect();
+    let with_tests = members.iter().map(|id| (names[id].to_string(), walk(id, true))).collect();
+    (packages, reach, with_tests)
 }
 
 /// Layering violations of one package, given its direct dependencies and
@@ -388,6 +400,18 @@ fn each_layer_depends_only_on_its_allow_list() {
         bad.extend(dependency_violations(&p.name, &p.deps, &reach[&p.name]));
     }
     assert!(bad.is_empty(), "{}", bad.join("\n"));
+}
+
+#[test]
+fn testing_the_core_builds_neither_plotting_nor_dds() {
+    let (_, _, with_tests) = metadata_with_tests();
+    for krate in CORE.iter().chain(&["kilobot_evolve"]) {
+        let reached = &with_tests[*krate];
+        assert!(reached.contains("serde"), "{krate}: the walk found nothing");
+        for heavy in ["plotters", "ros2-client", "rustdds", "mcap"] {
+            assert!(!reached.contains(heavy), "`cargo test -p {krate}` builds {heavy}");
+        }
+    }
 }
 
 #[test]
