@@ -6,8 +6,9 @@
 
 use clap::Parser;
 use kilobot_bag::RecordMode;
-use kilobot_evolve::exit::{BadArgument, Failure, exit_code};
-use kilobot_evolve::{Cancel, ExperimentConfig, RunOptions, Setting};
+use kilobot_evolve::exit::{BadArgument, Failure, StopSignals, exit_code};
+use kilobot_evolve::{ExperimentConfig, Hooks, RunOptions, Setting};
+use kilobot_report::checkpoint::{FolderArgs, RunFolder};
 use kilobot_report::progress::{Bars, summary};
 use kilobot_ros::args::{GraphArgs, strip_ros_args};
 use kilobot_ros::recorder::LiveRecording;
@@ -19,7 +20,8 @@ use std::process::ExitCode;
 #[command(name = "ga_node", version)]
 struct Args {
     /// A preset name or a YAML config file (the same as the other nodes').
-    experiment: String,
+    #[arg(required_unless_present = "resume")]
+    experiment: Option<String>,
     /// The one setting of this graph (default: the experiment's first).
     #[arg(long, short = 's')]
     setting: Option<Setting>,
@@ -33,37 +35,56 @@ struct Args {
     record: RecordMode,
     #[command(flatten)]
     run: RunOptions,
+    #[command(flatten)]
+    folder: FolderArgs,
 }
 
 fn run(mut args: Args) -> Result<ExitCode, Failure> {
+    let signals = StopSignals::install();
     args.run.overrides.settings = args.setting.into_iter().collect();
-    let mut cfg = ExperimentConfig::resolve(&args.experiment, &args.run.overrides).map_err(Failure::usage)?;
-    cfg.settings.truncate(1);
+    let (mut cfg, out) = match &args.folder.resume {
+        Some(dir) => (RunFolder::resumed_config(dir).map_err(Failure::usage)?, dir.clone()),
+        None => {
+            let experiment = args.experiment.as_deref().expect("clap requires it without --resume");
+            let cfg = ExperimentConfig::resolve(experiment, &args.run.overrides).map_err(Failure::usage)?;
+            let out = args.out.clone().unwrap_or_else(|| PathBuf::from("results").join(&cfg.name));
+            (cfg, out)
+        }
+    };
+    if cfg.settings.len() > 1 {
+        cfg.settings.truncate(1);
+    }
     let setting = cfg.settings[0];
     let external = args.graph.external(cfg.sim.robots.count).map_err(Failure::usage)?;
-    let out = args.out.clone().unwrap_or_else(|| PathBuf::from("results").join(&cfg.name));
     if out.exists() && !out.is_dir() {
         return Err(Failure::usage(BadArgument::new("--out", format!("{} exists and is not a folder", out.display()))));
     }
+    let folder = RunFolder::open(&out, &cfg, args.folder.mode()).map_err(Failure::usage)?;
+    let journal = folder.journal(args.folder.checkpoint_every as usize).map_err(Failure::runtime)?;
     let progress = Bars::new(cfg.trials, cfg.generations, args.run.quiet);
     let recording = LiveRecording::start(&cfg, args.graph.reach(), &args.record, &out.join("bag"))
         .map_err(|e| Failure::runtime(format!("starting the recorder: {e}")))?;
+    let hooks = Hooks { progress: &progress, journal: &journal, cancel: signals.cancel() };
     let results = kilobot_ros::graph::run_setting_on_graph(
         &cfg,
         &setting,
         &external,
         args.graph.reach(),
-        &progress,
+        hooks,
         recording.as_ref(),
-        &Cancel::new(),
     );
     if let Some(r) = recording {
         r.finish().map_err(|e| Failure::runtime(format!("writing the bag: {e}")))?;
     }
     let results = results.map_err(Failure::runtime)?;
     progress.finish();
+    journal.sync().map_err(|e| Failure::runtime(format!("syncing the checkpoints: {e}")))?;
     kilobot_report::output::write_all(&out, &cfg, &results)
         .map_err(|e| Failure::runtime(format!("writing results into {}: {e}", out.display())))?;
+    if let Some(code) = signals.exit_code() {
+        eprintln!("stopped; wrote what had run into {} (continue with --resume {})", out.display(), out.display());
+        return Ok(code);
+    }
     if !args.run.quiet {
         summary(&results);
     }

@@ -4,8 +4,9 @@
 
 use super::{RunArgs, check_out};
 use kilobot_bag::RecordMode;
-use kilobot_evolve::exit::{BadArgument, EXIT_INTERRUPTED, Failure};
-use kilobot_evolve::{Cancel, EvolveError, ExperimentConfig, Setting, TrialResult, run_experiment};
+use kilobot_evolve::exit::{BadArgument, Failure, StopSignals};
+use kilobot_evolve::{Cancel, EvolveError, ExperimentConfig, Hooks, Setting, TrialResult, run_experiment};
+use kilobot_report::checkpoint::{FileJournal, FolderArgs, RunFolder};
 use kilobot_report::output;
 use kilobot_report::progress::{Bars, summary};
 use kilobot_ros::args::GraphArgs;
@@ -19,7 +20,8 @@ use std::time::Instant;
 #[derive(clap::Args, Debug)]
 pub struct EvolveArgs {
     /// A preset name (exp1a, exp1b, exp2a, exp2b, exp1a-clonal, exp1b-k5) or a YAML config file.
-    pub experiment: String,
+    #[arg(required_unless_present = "resume")]
+    pub experiment: Option<String>,
     /// Setting(s) to run, e.g. N or O,NDM (default: the preset's list).
     #[arg(long = "setting", short = 's', value_delimiter = ',')]
     pub settings: Vec<Setting>,
@@ -39,6 +41,8 @@ pub struct EvolveArgs {
     pub record: RecordMode,
     #[command(flatten)]
     pub run: RunArgs,
+    #[command(flatten)]
+    pub folder: FolderArgs,
 }
 
 /// `--transport`.
@@ -58,29 +62,44 @@ pub enum Transport {
     Ros2 { external: Vec<usize>, reach: Reach },
 }
 
-/// First Ctrl-C: finish the current generations, write results and the bag,
-/// exit 130. A second Ctrl-C ends the process at once.
-pub fn cancel_on_ctrl_c() -> Cancel {
-    let cancel = Cancel::new();
-    let flag = cancel.clone();
-    let _ = ctrlc::set_handler(move || {
-        if flag.cancel() {
-            std::process::exit(EXIT_INTERRUPTED as i32);
+/// The config and output folder of a run: from the experiment and the
+/// flags, or, with `--resume DIR`, from DIR's checkpoints (then flags that
+/// change the config are refused).
+pub fn resolve_run(
+    experiment: Option<&str>,
+    overrides: &kilobot_evolve::Overrides,
+    out: Option<&Path>,
+    folder: &FolderArgs,
+) -> Result<(ExperimentConfig, RunFolder), Failure> {
+    let (cfg, out) = match &folder.resume {
+        Some(dir) => {
+            if experiment.is_some() || out.is_some() {
+                let why = "continues the run in DIR with DIR's config: drop the experiment and --out";
+                return Err(Failure::usage(BadArgument::new("--resume", why)));
+            }
+            let cfg = RunFolder::resumed_config(dir).map_err(Failure::usage)?;
+            let cfg = cfg.with_overrides(overrides).map_err(Failure::usage)?;
+            (cfg, dir.clone())
         }
-        eprintln!(
-            "\ninterrupted: finishing the current generation, then writing the results and the bag (Ctrl-C again to quit now)"
-        );
-    });
-    cancel
+        None => {
+            let experiment = experiment.expect("clap requires the experiment without --resume");
+            let cfg = ExperimentConfig::resolve(experiment, overrides).map_err(Failure::usage)?;
+            let out = out.map_or_else(|| PathBuf::from("results").join(&cfg.name), Path::to_path_buf);
+            (cfg, out)
+        }
+    };
+    check_out(&out)?;
+    let folder = RunFolder::open(&out, &cfg, folder.mode()).map_err(Failure::usage)?;
+    Ok((cfg, folder))
 }
 
 pub fn evolve(mut args: EvolveArgs) -> Result<ExitCode, Failure> {
-    let cancel = cancel_on_ctrl_c();
+    let signals = StopSignals::install();
     args.run.overrides.settings = std::mem::take(&mut args.settings);
-    let cfg = ExperimentConfig::resolve(&args.experiment, &args.run.overrides).map_err(Failure::usage)?;
+    let (cfg, folder) =
+        resolve_run(args.experiment.as_deref(), &args.run.overrides, args.out.as_deref(), &args.folder)?;
+    let out = folder.dir().to_path_buf();
     let jobs = args.run.jobs().map_err(Failure::usage)?;
-    let out = args.out.clone().unwrap_or_else(|| PathBuf::from("results").join(&cfg.name));
-    check_out(&out)?;
     let external = args.graph.external(cfg.sim.robots.count).map_err(Failure::usage)?;
     let transport = match args.transport {
         TransportKind::Ros2 => Transport::Ros2 { external, reach: args.graph.reach() },
@@ -89,15 +108,17 @@ pub fn evolve(mut args: EvolveArgs) -> Result<ExitCode, Failure> {
         }
         TransportKind::Embedded => Transport::Embedded { jobs },
     };
-    let results = run_and_write(&cfg, &transport, &args.record, args.run.quiet, &out, &cancel)?;
+    warn_unused_options(&cfg, &args.run.overrides);
+    let journal = folder.journal(args.folder.checkpoint_every as usize).map_err(Failure::runtime)?;
+    let results = run_and_write(&cfg, &transport, &args.record, args.run.quiet, &out, &journal, signals.cancel())?;
     // The ROS 2 transport recorded what crossed DDS while it ran.
     if let Transport::Embedded { .. } = transport {
         kilobot_ros::record::record(&out, &cfg, &results, &args.record)
             .map_err(|e| Failure::runtime(format!("writing the bag into {}/bag: {e}", out.display())))?;
     }
-    if cancel.is_cancelled() {
-        eprintln!("stopped by Ctrl-C; wrote what had run into {}", out.display());
-        return Ok(ExitCode::from(EXIT_INTERRUPTED));
+    if let Some(code) = signals.exit_code() {
+        eprintln!("stopped; wrote what had run into {} (continue with --resume {})", out.display(), out.display());
+        return Ok(code);
     }
     if !args.run.quiet {
         if args.record != RecordMode::None {
@@ -109,19 +130,29 @@ pub fn evolve(mut args: EvolveArgs) -> Result<ExitCode, Failure> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// Says so when a flag was given that none of the run's settings uses.
+pub fn warn_unused_options(cfg: &ExperimentConfig, o: &kilobot_evolve::Overrides) {
+    if o.mutation_rate.is_some() && !cfg.settings.iter().any(|s| s.mutation) {
+        let settings: Vec<String> = cfg.settings.iter().map(Setting::to_string).collect();
+        eprintln!(
+            "warning: --mutation-rate is unused: no setting of this run mutates (settings {}; an M setting does)",
+            settings.join(",")
+        );
+    }
+}
+
 /// The in-process graph, recording what crosses DDS into `out/bag` as it runs.
 fn ros_with_recording(
     cfg: &ExperimentConfig,
     external: &[usize],
     reach: Reach,
-    progress: &Bars,
+    hooks: Hooks<'_>,
     record: &RecordMode,
     out: &Path,
-    cancel: &Cancel,
 ) -> Result<Vec<TrialResult>, EvolveError> {
     let t = |e: kilobot_ros::RosError| EvolveError::Transport(Box::new(e));
     let recording = LiveRecording::start(cfg, reach, record, &out.join("bag")).map_err(t)?;
-    let results = run_experiment_in_process_graph(cfg, external, reach, progress, recording.as_ref(), cancel);
+    let results = run_experiment_in_process_graph(cfg, external, reach, hooks, recording.as_ref());
     if let Some(r) = recording {
         r.finish().map_err(t)?;
     }
@@ -135,6 +166,7 @@ pub fn run_and_write(
     record: &RecordMode,
     quiet: bool,
     out: &Path,
+    journal: &FileJournal,
     cancel: &Cancel,
 ) -> Result<Vec<TrialResult>, Failure> {
     let jobs = match transport {
@@ -159,22 +191,26 @@ pub fn run_and_write(
     }
     let started = Instant::now();
     let progress = Bars::new(cfg.settings.len() * cfg.trials, cfg.generations, quiet);
+    let resumed = journal.finished_generations();
+    if resumed > 0 && !quiet {
+        eprintln!("resuming: {resumed} generations already done in {}/checkpoints", out.display());
+    }
+    let hooks = Hooks { progress: &progress, journal, cancel };
     let results = match transport {
-        Transport::Embedded { jobs } => run_experiment(cfg, *jobs, &progress, cancel),
-        Transport::Ros2 { external, reach } => {
-            ros_with_recording(cfg, external, *reach, &progress, record, out, cancel)
-        }
+        Transport::Embedded { jobs } => run_experiment(cfg, *jobs, hooks),
+        Transport::Ros2 { external, reach } => ros_with_recording(cfg, external, *reach, hooks, record, out),
     }
     .map_err(|e| match e {
         EvolveError::Config(_) => Failure::usage(e),
         other => Failure::runtime(other),
     })?;
     progress.finish();
+    journal.sync().map_err(|e| Failure::runtime(format!("syncing the checkpoints in {}: {e}", out.display())))?;
     let secs = started.elapsed().as_secs_f64();
     output::write_all(out, cfg, &results)
         .map_err(|e| Failure::runtime(format!("writing results into {}: {e}", out.display())))?;
     if !quiet {
-        let generations: usize = results.iter().map(|r| r.generations.len()).sum();
+        let generations = results.iter().map(|r| r.generations.len()).sum::<usize>() - resumed;
         let robot_ticks = generations as f64 * cfg.robot_ticks_per_generation();
         eprintln!(
             "done in {secs:.1} s ({:.2} M robot-ticks/s); wrote {}/config.yaml, generations.csv, populations/, figures/, report.md",

@@ -2,13 +2,14 @@
 //! experiments, all six settings), `plot` (redraw a run), `compare` (runs
 //! side by side) and `presets`.
 
-use super::evolve::{Transport, cancel_on_ctrl_c, run_and_write};
+use super::evolve::{Transport, run_and_write};
 use super::{RunArgs, check_out};
 use kilobot_bag::RecordMode;
-use kilobot_evolve::exit::{BadArgument, EXIT_INTERRUPTED, Failure};
+use kilobot_evolve::exit::{BadArgument, Failure, StopSignals};
 use kilobot_evolve::experiment::{PAPER_EXPERIMENTS, PRESETS};
 use kilobot_evolve::setting::PAPER_SETTINGS;
 use kilobot_evolve::{ExperimentConfig, Setting};
+use kilobot_report::checkpoint::{OpenMode, RunFolder};
 use kilobot_report::{compare as cmp, output, report};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -23,6 +24,16 @@ pub struct ReproduceArgs {
     pub out: PathBuf,
     #[command(flatten)]
     pub run: RunArgs,
+    /// Continue a reproduction that was stopped: each experiment whose
+    /// folder holds checkpoints resumes, the others start.
+    #[arg(long, conflicts_with = "force")]
+    pub resume: bool,
+    /// Replace what the experiments' folders hold, even runs of another config.
+    #[arg(long)]
+    pub force: bool,
+    /// Sync each trial's checkpoint to disk every N generations.
+    #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
+    pub checkpoint_every: u64,
 }
 
 fn write(path: PathBuf, text: String) -> Result<(), Failure> {
@@ -46,17 +57,25 @@ pub fn reproduce(mut args: ReproduceArgs) -> Result<ExitCode, Failure> {
         .map_err(Failure::usage)?;
     let jobs = args.run.jobs().map_err(Failure::usage)?;
     check_out(&args.out)?;
-    let cancel = cancel_on_ctrl_c();
+    let signals = StopSignals::install();
     let started = Instant::now();
     let mut all = Vec::new();
     for cfg in &cfgs {
         let out = args.out.join(&cfg.name);
-        let results =
-            run_and_write(cfg, &Transport::Embedded { jobs }, &RecordMode::None, args.run.quiet, &out, &cancel)?;
+        let mode = match (args.resume, args.force) {
+            (true, _) if out.join("checkpoints/run.yaml").exists() => OpenMode::Resume,
+            (_, true) => OpenMode::Force,
+            _ => OpenMode::Fresh,
+        };
+        let folder = RunFolder::open(&out, cfg, mode).map_err(Failure::usage)?;
+        let journal = folder.journal(args.checkpoint_every as usize).map_err(Failure::runtime)?;
+        let embedded = Transport::Embedded { jobs };
+        let cancel = signals.cancel();
+        let results = run_and_write(cfg, &embedded, &RecordMode::None, args.run.quiet, &out, &journal, cancel)?;
         all.push((cfg.clone(), results));
-        if cancel.is_cancelled() {
-            eprintln!("stopped by Ctrl-C; wrote what had run into {}", out.display());
-            return Ok(ExitCode::from(EXIT_INTERRUPTED));
+        if let Some(code) = signals.exit_code() {
+            eprintln!("stopped; wrote what had run into {} (continue with --resume)", out.display());
+            return Ok(code);
         }
     }
     if cfgs.len() > 1 {

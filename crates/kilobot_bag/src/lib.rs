@@ -36,6 +36,10 @@ pub enum BagError {
     NoDefinition(String),
     #[error(transparent)]
     Cdr(#[from] CdrError),
+    #[error("{}: chunk {index} (messages from {start_ns} ns) is damaged: {why}", path.display())]
+    BadChunk { path: PathBuf, index: usize, start_ns: u64, why: String },
+    #[error("{}: no readable record at all: not a bag, or cut short before its first chunk", .0.display())]
+    NothingReadable(PathBuf),
 }
 
 struct Channel {
@@ -180,10 +184,105 @@ pub struct BagInfo {
     pub config: Option<String>,
 }
 
-/// Reads a bag's summary: a bag folder (with `bag_0.mcap`) or an `.mcap` file.
+/// Reads a bag's summary (a bag folder with `bag_0.mcap`, or an `.mcap`
+/// file), after checking every chunk: it decompresses and its CRC matches.
 pub fn inspect(path: &Path) -> Result<BagInfo, BagError> {
     let (file, bytes) = read_mcap(path)?;
-    let summary = mcap::Summary::read(&bytes)
+    verify_chunks(&file, &bytes)?;
+    summary_of(&file, &bytes)
+}
+
+/// Every chunk of the file decompresses to its recorded size and CRC, its
+/// records parse, and the message indexes after it point inside it, one
+/// entry per message.
+fn verify_chunks(file: &Path, bytes: &[u8]) -> Result<(), BagError> {
+    use mcap::records::Record;
+    struct Open {
+        index: usize,
+        start_ns: u64,
+        end_ns: u64,
+        size: u64,
+        messages: u64,
+        indexed: u64,
+    }
+    let damaged =
+        |c: &Open, why: String| BagError::BadChunk { path: file.into(), index: c.index, start_ns: c.start_ns, why };
+    let close = |c: &Open| match c.indexed == c.messages {
+        true => Ok(()),
+        false => Err(damaged(c, format!("{} messages, its indexes list {}", c.messages, c.indexed))),
+    };
+    let reader =
+        mcap::read::LinearReader::new(bytes).map_err(|source| BagError::NotMcap { path: file.into(), source })?;
+    let mut open: Option<Open> = None;
+    let mut chunks = 0;
+    for record in reader {
+        let record = record.map_err(|source| BagError::NotMcap { path: file.into(), source })?;
+        match record {
+            Record::Chunk { header, data } => {
+                if let Some(c) = open.take() {
+                    close(&c)?;
+                }
+                let mut c = Open {
+                    index: chunks,
+                    start_ns: header.message_start_time,
+                    end_ns: header.message_end_time,
+                    size: header.uncompressed_size,
+                    messages: 0,
+                    indexed: 0,
+                };
+                chunks += 1;
+                let raw = match header.compression.as_str() {
+                    "" => data.to_vec(),
+                    "zstd" => zstd::bulk::decompress(&data, header.uncompressed_size as usize)
+                        .map_err(|e| damaged(&c, format!("does not decompress ({e})")))?,
+                    other => return Err(damaged(&c, format!("unknown compression '{other}'"))),
+                };
+                if raw.len() as u64 != header.uncompressed_size {
+                    return Err(damaged(
+                        &c,
+                        format!("{} bytes, the header says {}", raw.len(), header.uncompressed_size),
+                    ));
+                }
+                let crc = crc32fast::hash(&raw);
+                if header.uncompressed_crc != 0 && crc != header.uncompressed_crc {
+                    return Err(damaged(&c, format!("CRC {crc:08x}, the header says {:08x}", header.uncompressed_crc)));
+                }
+                let records =
+                    mcap::read::ChunkReader::new(header.clone(), &data).map_err(|e| damaged(&c, e.to_string()))?;
+                for r in records {
+                    if let Record::Message { .. } = r.map_err(|e| damaged(&c, e.to_string()))? {
+                        c.messages += 1;
+                    }
+                }
+                open = Some(c);
+            }
+            Record::MessageIndex(index) => {
+                let Some(c) = open.as_mut() else { continue };
+                for e in &index.records {
+                    if e.offset >= c.size || e.log_time < c.start_ns || e.log_time > c.end_ns {
+                        let why =
+                            format!("an index entry (time {}, offset {}) points outside it", e.log_time, e.offset);
+                        return Err(damaged(c, why));
+                    }
+                }
+                c.indexed += index.records.len() as u64;
+            }
+            _ => {
+                if let Some(c) = open.take() {
+                    close(&c)?;
+                }
+            }
+        }
+    }
+    if let Some(c) = open.take() {
+        close(&c)?;
+    }
+    Ok(())
+}
+
+fn summary_of(file: &Path, bytes: &[u8]) -> Result<BagInfo, BagError> {
+    let file = file.to_path_buf();
+    let summary = mcap::Summary::read(bytes)
         .map_err(|source| BagError::NotMcap { path: file.clone(), source })?
         .ok_or_else(|| BagError::NoSummary(file.clone()))?;
     let stats = summary.stats.clone().ok_or_else(|| BagError::NoStatistics(file.clone()))?;
@@ -200,7 +299,7 @@ pub fn inspect(path: &Path) -> Result<BagInfo, BagError> {
         .metadata_indexes
         .iter()
         .filter(|m| m.name == "kilobots_config")
-        .find_map(|m| mcap::read::metadata(&bytes, m).ok())
+        .find_map(|m| mcap::read::metadata(bytes, m).ok())
         .and_then(|m| m.metadata.get("config.yaml").cloned());
     Ok(BagInfo {
         topics,
@@ -266,7 +365,7 @@ pub fn recover(path: &Path) -> Result<BagInfo, BagError> {
     use mcap::records::Record;
     let (file, bytes) = read_mcap(path)?;
     let reader = mcap::read::ChunkFlattener::new_with_options(&bytes, mcap::read::Options::IgnoreEndMagic.into())
-        .map_err(|source| BagError::NotMcap { path: file, source })?;
+        .map_err(|source| BagError::NotMcap { path: file.clone(), source })?;
     let mut channels: BTreeMap<u16, (String, u16)> = BTreeMap::new();
     let mut schemas: BTreeMap<u16, String> = BTreeMap::new();
     let mut counts: BTreeMap<u16, u64> = BTreeMap::new();
@@ -298,5 +397,8 @@ pub fn recover(path: &Path) -> Result<BagInfo, BagError> {
         .collect();
     topics.sort();
     let message_count = counts.values().sum();
+    if channels.is_empty() && config.is_none() {
+        return Err(BagError::NothingReadable(file));
+    }
     Ok(BagInfo { topics, message_count, start_ns: if message_count == 0 { 0 } else { start }, end_ns: end, config })
 }

@@ -28,6 +28,13 @@ pub enum EvolveError {
     Placement(#[from] PlacementError),
     #[error("genome {index}: {source}")]
     Genome { index: usize, source: kilobot_controller::LutError },
+    /// The run was asked to stop in the middle of an evaluation.
+    #[error("stopped")]
+    Cancelled,
+    /// The journal (a run's checkpoints) could not be written or does not
+    /// fit the run it is resumed with.
+    #[error("checkpoint: {0}")]
+    Journal(Box<dyn std::error::Error + Send + Sync>),
 }
 
 /// The master seed of trial `trial`: the same in every setting, so settings
@@ -48,29 +55,79 @@ fn mean_motor(population: &[Genome]) -> (f64, f64) {
     (l / n, r / n)
 }
 
-/// Runs one evolutionary trial; `on_generation` is called after each generation.
+/// A generation an earlier run finished, as its checkpoint holds it: the
+/// row it wrote, and the fitness its population scored (which, told to the
+/// GA in order, rebuilds the GA's state exactly).
+#[derive(Clone, Debug, PartialEq)]
+pub struct FinishedGeneration {
+    pub record: GenerationRecord,
+    pub fitness: Vec<f64>,
+}
+
+/// Where a run keeps its checkpoints: it hears of every finished
+/// generation, and gives back what an earlier run of the same config
+/// finished, so that a trial resumes instead of starting over.
+pub trait Journal: Sync {
+    /// The generations of (`setting`, `trial`) that an earlier run finished, in order.
+    fn finished(&self, _setting: Setting, _trial: usize) -> Result<Vec<FinishedGeneration>, EvolveError> {
+        Ok(Vec::new())
+    }
+
+    /// Generation `record.generation` of (`record.setting`, `record.trial`)
+    /// is finished; its population scored `fitness`.
+    fn generation_finished(&self, _record: &GenerationRecord, _fitness: &[f64]) -> Result<(), EvolveError> {
+        Ok(())
+    }
+}
+
+/// No checkpoints.
+pub struct NoJournal;
+impl Journal for NoJournal {}
+
+/// What a running trial reports to and is steered by: progress, the
+/// checkpoint journal, and the stop flag.
+#[derive(Clone, Copy)]
+pub struct Hooks<'a> {
+    pub progress: &'a dyn Progress,
+    pub journal: &'a dyn Journal,
+    pub cancel: &'a Cancel,
+}
+
+impl<'a> Hooks<'a> {
+    /// No progress, no checkpoints, stopped only by `cancel`.
+    pub fn new(cancel: &'a Cancel) -> Hooks<'a> {
+        Hooks { progress: &Quiet, journal: &NoJournal, cancel }
+    }
+}
+
+/// Runs one evolutionary trial in this process.
 pub fn run_trial(
     cfg: &ExperimentConfig,
     setting: &Setting,
     trial: usize,
-    cancel: &Cancel,
-    on_generation: impl FnMut(&GenerationRecord),
+    hooks: Hooks<'_>,
 ) -> Result<TrialResult, EvolveError> {
-    run_trial_scored(cfg, setting, trial, cancel, on_generation, |pop, seed, g| {
-        score_generation(cfg, setting, pop, seed, g)
-    })
+    run_trial_scored(
+        cfg,
+        setting,
+        trial,
+        hooks,
+        |_| {},
+        |pop, seed, g| score_generation(cfg, setting, pop, seed, g, hooks.cancel),
+    )
 }
 
-/// As [`run_trial`], each generation's evaluations run one after the other on `backend`.
+/// As [`run_trial`], each generation's evaluations run one after the other
+/// on `backend`; `on_generation` hears of each generation too.
 pub fn run_trial_with(
     cfg: &ExperimentConfig,
     setting: &Setting,
     trial: usize,
     backend: &mut dyn EvaluationBackend,
-    cancel: &Cancel,
+    hooks: Hooks<'_>,
     on_generation: impl FnMut(&GenerationRecord),
 ) -> Result<TrialResult, EvolveError> {
-    run_trial_scored(cfg, setting, trial, cancel, on_generation, |pop, seed, g| {
+    run_trial_scored(cfg, setting, trial, hooks, on_generation, |pop, seed, g| {
         score_generation_with(cfg, backend, pop, seed, g)
     })
 }
@@ -79,44 +136,69 @@ fn run_trial_scored(
     cfg: &ExperimentConfig,
     setting: &Setting,
     trial: usize,
-    cancel: &Cancel,
+    hooks: Hooks<'_>,
     mut on_generation: impl FnMut(&GenerationRecord),
     mut score: impl FnMut(&[Genome], u64, usize) -> Result<GenerationScore, EvolveError>,
 ) -> Result<TrialResult, EvolveError> {
     let seed = trial_seed(cfg.seed, trial);
+    let finished = hooks.journal.finished(*setting, trial)?;
     let mut ga = Ga::new(cfg.ga_params(setting.mutation), stream_seed(seed, Stream::Ga, 0))?;
     let mut generations = Vec::with_capacity(cfg.generations);
     let mut history = Vec::with_capacity(cfg.generations);
     let mut last_fitness = Vec::new();
     for generation in 0..cfg.generations {
-        if cancel.is_cancelled() {
+        if generation >= finished.len() && hooks.cancel.is_cancelled() {
             break;
         }
         if generation > 0 {
             ga.tell(&last_fitness)?;
         }
         let population = ga.ask();
-        let score = score(population, seed, generation)?;
         let (mean_left, mean_right) = mean_motor(population);
-        let fitness = &score.fitness;
-        let group: f64 = fitness.iter().sum();
-        let record = GenerationRecord {
-            setting: *setting,
-            trial,
-            generation,
-            group_performance: group,
-            best_fitness: fitness.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-            mean_fitness: group / fitness.len() as f64,
-            mean_left,
-            mean_right,
-            metrics: score.metrics,
+        let (record, fitness) = match finished.get(generation) {
+            Some(done) => {
+                // Replayed: the rebuilt population must be the one that scored.
+                let same = done.record.mean_left.to_bits() == mean_left.to_bits()
+                    && done.record.mean_right.to_bits() == mean_right.to_bits()
+                    && done.record.generation == generation
+                    && done.fitness.len() == population.len();
+                if !same {
+                    let why = format!(
+                        "setting {setting} trial {trial} generation {generation}: the checkpoint does not match what this config evolves (another config or build?)"
+                    );
+                    return Err(EvolveError::Journal(why.into()));
+                }
+                (done.record.clone(), done.fitness.clone())
+            }
+            None => {
+                let score = match score(population, seed, generation) {
+                    Err(EvolveError::Cancelled) => break,
+                    other => other?,
+                };
+                let fitness = score.fitness;
+                let group: f64 = fitness.iter().sum();
+                let record = GenerationRecord {
+                    setting: *setting,
+                    trial,
+                    generation,
+                    group_performance: group,
+                    best_fitness: fitness.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+                    mean_fitness: group / fitness.len() as f64,
+                    mean_left,
+                    mean_right,
+                    metrics: score.metrics,
+                    missed_ticks: score.missed_ticks,
+                };
+                hooks.journal.generation_finished(&record, &fitness)?;
+                (record, fitness)
+            }
         };
         on_generation(&record);
+        hooks.progress.generation_done(&record);
+        history
+            .push(population.iter().zip(&fitness).map(|(g, &f)| Individual { genes: g.clone(), fitness: f }).collect());
         generations.push(record);
-        history.push(
-            population.iter().zip(&score.fitness).map(|(g, &f)| Individual { genes: g.clone(), fitness: f }).collect(),
-        );
-        last_fitness = score.fitness;
+        last_fitness = fitness;
     }
     let final_population = ga
         .ask()
@@ -163,12 +245,7 @@ impl Progress for Quiet {}
 /// evaluations per generation those run in parallel too. The results come
 /// back in (setting, trial) order whatever the thread timing, and each trial
 /// depends only on its own seed, so the output is the same for any `jobs`.
-pub fn run_experiment(
-    cfg: &ExperimentConfig,
-    jobs: usize,
-    progress: &dyn Progress,
-    cancel: &Cancel,
-) -> Result<Vec<TrialResult>, EvolveError> {
+pub fn run_experiment(cfg: &ExperimentConfig, jobs: usize, hooks: Hooks<'_>) -> Result<Vec<TrialResult>, EvolveError> {
     let work: Vec<(Setting, usize)> = cfg.settings.iter().flat_map(|&s| (0..cfg.trials).map(move |t| (s, t))).collect();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs.max(1))
@@ -177,9 +254,9 @@ pub fn run_experiment(
     let all: Vec<TrialResult> = pool.install(|| {
         work.par_iter()
             .map(|(setting, trial)| {
-                let result = run_trial(cfg, setting, *trial, cancel, |r| progress.generation_done(r))?;
-                if !result.generations.is_empty() {
-                    progress.trial_done(&result);
+                let result = run_trial(cfg, setting, *trial, hooks)?;
+                if result.generations.len() == cfg.generations {
+                    hooks.progress.trial_done(&result);
                 }
                 Ok(result)
             })

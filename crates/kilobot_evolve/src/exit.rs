@@ -58,3 +58,62 @@ impl BadArgument {
 pub fn exit_code(result: Result<ExitCode, Failure>) -> ExitCode {
     result.unwrap_or_else(Failure::report)
 }
+
+/// The stop signals a run honours: SIGINT (Ctrl-C), SIGTERM (a batch
+/// scheduler) and SIGHUP (a closed terminal). The first finishes or
+/// abandons the current generation and lets the run write everything; a
+/// second ends the process at once (the checkpoints stay valid).
+pub struct StopSignals {
+    cancel: crate::Cancel,
+    first: std::sync::Arc<std::sync::atomic::AtomicI32>,
+}
+
+impl StopSignals {
+    /// Installs the handlers; the returned value's [`StopSignals::cancel`]
+    /// is raised by the first signal.
+    pub fn install() -> StopSignals {
+        use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+        use std::sync::atomic::Ordering;
+        let cancel = crate::Cancel::new();
+        let first = std::sync::Arc::new(std::sync::atomic::AtomicI32::new(0));
+        match signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP]) {
+            Ok(mut signals) => {
+                let (flag, seen) = (cancel.clone(), first.clone());
+                std::thread::spawn(move || {
+                    for sig in signals.forever() {
+                        if flag.cancel() {
+                            std::process::exit(128 + sig);
+                        }
+                        seen.store(sig, Ordering::SeqCst);
+                        eprintln!(
+                            "\nstopping ({}): finishing or abandoning the current generation, then writing the results and the bag (again to quit now; --resume continues)",
+                            signal_name(sig)
+                        );
+                    }
+                });
+            }
+            Err(e) => eprintln!("warning: cannot catch stop signals ({e}); a kill loses the current generation only"),
+        }
+        StopSignals { cancel, first }
+    }
+
+    /// The flag the first signal raises.
+    pub fn cancel(&self) -> &crate::Cancel {
+        &self.cancel
+    }
+
+    /// 128 + the first signal, once one came (130 for SIGINT, 143 for SIGTERM, 129 for SIGHUP).
+    pub fn exit_code(&self) -> Option<ExitCode> {
+        let sig = self.first.load(std::sync::atomic::Ordering::SeqCst);
+        (sig != 0).then(|| ExitCode::from((128 + sig) as u8))
+    }
+}
+
+fn signal_name(sig: i32) -> &'static str {
+    match sig {
+        signal_hook::consts::SIGINT => "SIGINT",
+        signal_hook::consts::SIGTERM => "SIGTERM",
+        signal_hook::consts::SIGHUP => "SIGHUP",
+        _ => "signal",
+    }
+}

@@ -120,6 +120,15 @@ fn yaml<T: Serialize>(section: &T) -> String {
     serde_yaml::to_string(section).expect("config sections always serialise")
 }
 
+/// The most trials one run may ask for.
+pub const MAX_TRIALS: usize = 10_000;
+/// The most generations one trial may ask for.
+pub const MAX_GENERATIONS: usize = 100_000;
+/// What a run may plan to hold in memory (populations of every generation):
+/// a sixth of the 24 GiB machines this project runs on.
+pub const MEMORY_BUDGET_BYTES: u64 = 4 << 30;
+const GIB: f64 = (1u64 << 30) as f64;
+
 /// Why a config could not be loaded.
 #[derive(Debug, thiserror::Error)]
 pub enum LoadError {
@@ -228,8 +237,12 @@ impl ExperimentConfig {
     /// Checks every field; the error names the first bad one and what is allowed.
     pub fn validate(&self) -> Result<(), ConfigError> {
         check(!self.settings.is_empty(), "settings", || "needs at least one setting, e.g. [N]".into())?;
-        check(self.trials >= 1, "trials", || "must be at least 1".into())?;
-        check(self.generations >= 1, "generations", || "must be at least 1".into())?;
+        check((1..=MAX_TRIALS).contains(&self.trials), "trials", || {
+            format!("must be between 1 and {MAX_TRIALS}, got {}", self.trials)
+        })?;
+        check((1..=MAX_GENERATIONS).contains(&self.generations), "generations", || {
+            format!("must be between 1 and {MAX_GENERATIONS}, got {}", self.generations)
+        })?;
         check((1..=1000).contains(&self.evaluations_per_generation), "evaluations_per_generation", || {
             format!("must be between 1 and 1000, got {}", self.evaluations_per_generation)
         })?;
@@ -239,9 +252,28 @@ impl ExperimentConfig {
         })?;
         self.metrics.validate().map_err(|e| e.within("metrics"))?;
         self.fitness.validate().map_err(|e| e.within("fitness"))?;
-        self.ga_params(false)
+        let planned = self.planned_memory_bytes();
+        check(planned <= MEMORY_BUDGET_BYTES, "generations", || {
+            format!(
+                "settings x trials x generations x robots is too large: the run would hold {:.1} GiB of populations, more than the {:.0} GiB budget; run fewer trials or generations per invocation",
+                planned as f64 / GIB,
+                MEMORY_BUDGET_BYTES as f64 / GIB
+            )
+        })?;
+        // Validated with mutation on, so that a rate no setting uses is still a probability.
+        self.ga_params(true)
             .validate()
             .map_err(|e| ConfigError::new(e.field().unwrap_or_else(|| "ga".into()), e.requirement()))
+    }
+
+    /// What a run keeps in memory until it writes its results: every
+    /// generation's population and fitness, per setting and trial.
+    pub fn planned_memory_bytes(&self) -> u64 {
+        let per_generation = self.sim.robots.count as u64 * (GENOME_LEN as u64 + 1) * 8 + 256;
+        (self.settings.len() as u64)
+            .saturating_mul(self.trials as u64)
+            .saturating_mul(self.generations as u64)
+            .saturating_mul(per_generation)
     }
 
     /// The snapshot ticks that fall inside an evaluation, with the last tick, sorted.

@@ -4,7 +4,7 @@
 //! outcomes aggregated into each individual's fitness ([`score_generation`],
 //! in parallel, or [`score_generation_with`] on any [`EvaluationBackend`]).
 
-use crate::evolve::EvolveError;
+use crate::evolve::{Cancel, EvolveError};
 use crate::experiment::{EvaluationMode, ExperimentConfig};
 use crate::results::{Individual, MeanMetrics};
 use crate::setting::Setting;
@@ -12,25 +12,36 @@ use kilobot_controller::{Lut, LutController, MotorCommand, Sensors, SituationInd
 use kilobot_ga::Genome;
 use kilobot_sim::{ConfigError, EvaluationMetrics, EvaluationOutcome, EvaluationSeed, Simulation};
 use rayon::prelude::*;
+use std::ops::ControlFlow;
 
 /// Runs one heterogeneous evaluation: robot i runs individual i.
 pub struct Evaluator {
     sim: Simulation,
     index: SituationIndex,
     controllers: Vec<LutController>,
+    cancel: Cancel,
 }
+
+/// Ticks between two looks at the cancel flag (a fraction of a millisecond).
+const CANCEL_EVERY: u64 = 64;
 
 impl Evaluator {
     pub fn new(cfg: &ExperimentConfig, setting: &Setting) -> Result<Evaluator, ConfigError> {
         let index = cfg.index(setting);
         let sim = cfg.simulation(setting)?;
-        Ok(Evaluator { sim, index, controllers: Vec::new() })
+        Ok(Evaluator { sim, index, controllers: Vec::new(), cancel: Cancel::new() })
+    }
+
+    /// The same evaluator, stopping an evaluation within a few ticks once
+    /// `cancel` is raised (the evaluation then fails with `Cancelled`).
+    pub fn with_cancel(mut self, cancel: &Cancel) -> Evaluator {
+        self.cancel = cancel.clone();
+        self
     }
 
     /// Evaluates `population` (one genome per robot) in the evaluation seeded `seed`.
     pub fn evaluate(&mut self, population: &[Genome], seed: EvaluationSeed) -> Result<EvaluationOutcome, EvolveError> {
-        self.load(population, seed)?;
-        Ok(self.sim.run(&mut self.controllers))
+        self.evaluate_traced(population, seed, |_, _, _| {}, |_| {})
     }
 
     /// As [`Evaluator::evaluate`], calling `observe` with the simulation at
@@ -53,11 +64,19 @@ impl Evaluator {
         &mut self,
         population: &[Genome],
         seed: EvaluationSeed,
-        on_tick: impl FnMut(&Simulation, &[Sensors], &[MotorCommand]),
+        mut on_tick: impl FnMut(&Simulation, &[Sensors], &[MotorCommand]),
         mut on_end: impl FnMut(&Simulation),
     ) -> Result<EvaluationOutcome, EvolveError> {
         self.load(population, seed)?;
-        let outcome = self.sim.run_observed(&mut self.controllers, on_tick);
+        let cancel = &self.cancel;
+        let outcome = self.sim.run_observed(&mut self.controllers, |sim, s, c| {
+            if sim.tick() % CANCEL_EVERY == 0 && cancel.is_cancelled() {
+                return ControlFlow::Break(());
+            }
+            on_tick(sim, s, c);
+            ControlFlow::Continue(())
+        });
+        let outcome = outcome.ok_or(EvolveError::Cancelled)?;
         on_end(&self.sim);
         Ok(outcome)
     }
@@ -84,6 +103,8 @@ impl Evaluator {
 pub struct GenerationScore {
     pub fitness: Vec<f64>,
     pub metrics: MeanMetrics,
+    /// Robot-ticks its evaluations lost to a lockstep timeout.
+    pub missed_ticks: u64,
 }
 
 /// Evaluates one generation as the config says (SPEC 7, and SPEC 10's options):
@@ -103,11 +124,12 @@ pub fn score_generation(
     population: &[Genome],
     trial_seed: u64,
     generation: usize,
+    cancel: &Cancel,
 ) -> Result<GenerationScore, EvolveError> {
     // Fails only on an invalid config; checked once here so that the
     // per-thread evaluators below cannot fail.
     Evaluator::new(cfg, setting)?;
-    let new_evaluator = || Evaluator::new(cfg, setting).expect("config validated above");
+    let new_evaluator = || Evaluator::new(cfg, setting).expect("config validated above").with_cancel(cancel);
     let jobs = generation_jobs(cfg, trial_seed, generation);
     let outcomes: Vec<EvaluationOutcome> = jobs
         .into_par_iter()
@@ -127,14 +149,22 @@ pub fn score_generation_with(
     generation: usize,
 ) -> Result<GenerationScore, EvolveError> {
     let jobs = generation_jobs(cfg, trial_seed, generation);
+    let missed_before = backend.missed_ticks();
     let outcomes: Vec<EvaluationOutcome> =
         jobs.iter().map(|job| backend.evaluate(&job.swarm(population), job.seed)).collect::<Result<_, _>>()?;
-    Ok(aggregate(cfg, population.len(), &outcomes))
+    let mut score = aggregate(cfg, population.len(), &outcomes);
+    score.missed_ticks = backend.missed_ticks() - missed_before;
+    Ok(score)
 }
 
 /// Something that runs one evaluation: robot i runs `swarm[i]`.
 pub trait EvaluationBackend {
     fn evaluate(&mut self, swarm: &[Genome], seed: EvaluationSeed) -> Result<EvaluationOutcome, EvolveError>;
+
+    /// Robot-ticks lost so far (a lockstep that timed out on a robot); 0 in-process.
+    fn missed_ticks(&self) -> u64 {
+        0
+    }
 }
 
 impl EvaluationBackend for Evaluator {
@@ -230,5 +260,5 @@ fn aggregate(cfg: &ExperimentConfig, n: usize, outcomes: &[EvaluationOutcome]) -
             .collect(),
     };
     let metrics: Vec<EvaluationMetrics> = outcomes.iter().map(|o| o.metrics).collect();
-    GenerationScore { fitness, metrics: MeanMetrics::mean_of(&metrics) }
+    GenerationScore { fitness, metrics: MeanMetrics::mean_of(&metrics), missed_ticks: 0 }
 }

@@ -17,7 +17,10 @@ pub mod overrides;
 pub mod results;
 pub mod setting;
 
-pub use evolve::{Cancel, EvolveError, Progress, Quiet, run_experiment, run_trial, trial_seed};
+pub use evolve::{
+    Cancel, EvolveError, FinishedGeneration, Hooks, Journal, NoJournal, Progress, Quiet, run_experiment, run_trial,
+    trial_seed,
+};
 pub use experiment::{EvaluationMode, ExperimentConfig, LoadError};
 pub use generation::{EvaluationBackend, Evaluator};
 pub use overrides::{Overrides, RunOptions, SimOverrides};

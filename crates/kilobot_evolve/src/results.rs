@@ -48,10 +48,15 @@ pub struct GenerationRecord {
     pub mean_right: f64,
     #[serde(flatten)]
     pub metrics: MeanMetrics,
+    /// Robot-ticks the ROS 2 lockstep lost to its timeout in this
+    /// generation's evaluations (a robot's motors were zero for that tick);
+    /// 0 means the run is deterministic. Always 0 embedded.
+    #[serde(default)]
+    pub missed_ticks: u64,
 }
 
 /// The header of `generations.csv`, in column order.
-pub const CSV_HEADER: &str = "setting,trial,generation,group_performance,best_fitness,mean_fitness,mean_left,mean_right,mean_light_distance_m,phototaxis_fraction,clusters,largest_cluster_fraction";
+pub const CSV_HEADER: &str = "setting,trial,generation,group_performance,best_fitness,mean_fitness,mean_left,mean_right,mean_light_distance_m,phototaxis_fraction,clusters,largest_cluster_fraction,missed_ticks";
 
 /// `generations.csv`: the header, then one line per setting, trial and generation.
 pub fn generations_csv(results: &[TrialResult]) -> String {
@@ -71,7 +76,7 @@ impl GenerationRecord {
     pub fn csv_line(&self) -> String {
         let m = &self.metrics;
         format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{}",
             self.setting,
             self.trial,
             self.generation,
@@ -83,8 +88,76 @@ impl GenerationRecord {
             m.mean_light_distance_m,
             m.phototaxis_fraction,
             m.clusters,
-            m.largest_cluster_fraction
+            m.largest_cluster_fraction,
+            self.missed_ticks
         )
+    }
+
+    /// The record of a [`GenerationRecord::csv_line`], exactly (every float
+    /// is written in its shortest round-trip form).
+    pub fn from_csv_line(line: &str) -> Result<GenerationRecord, CsvError> {
+        let bad = |why: &str| CsvError(format!("'{line}': {why}"));
+        let fields: Vec<&str> = line.split(',').collect();
+        let columns = CSV_HEADER.split(',').count();
+        if fields.len() != columns {
+            return Err(bad(&format!("{} fields, expected {columns}", fields.len())));
+        }
+        let float = |i: usize| fields[i].parse::<f64>().map_err(|_| bad(&format!("field {i} is not a number")));
+        let int = |i: usize| fields[i].parse::<u64>().map_err(|_| bad(&format!("field {i} is not a count")));
+        Ok(GenerationRecord {
+            setting: fields[0].parse().map_err(|e: crate::setting::SettingError| bad(&e.to_string()))?,
+            trial: int(1)? as usize,
+            generation: int(2)? as usize,
+            group_performance: float(3)?,
+            best_fitness: float(4)?,
+            mean_fitness: float(5)?,
+            mean_left: float(6)?,
+            mean_right: float(7)?,
+            metrics: MeanMetrics {
+                mean_light_distance_m: float(8)?,
+                phototaxis_fraction: float(9)?,
+                clusters: float(10)?,
+                largest_cluster_fraction: float(11)?,
+            },
+            missed_ticks: int(12)?,
+        })
+    }
+}
+
+/// A line that is not a row of `generations.csv`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("not a generations.csv row: {0}")]
+pub struct CsvError(String);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_row_reads_back_bit_for_bit() {
+        let r = GenerationRecord {
+            setting: "NDM".parse().unwrap(),
+            trial: 3,
+            generation: 17,
+            group_performance: 1234.5678901234567,
+            best_fitness: f64::NEG_INFINITY,
+            mean_fitness: 0.1 + 0.2,
+            mean_left: 1e-300,
+            mean_right: 0.5,
+            metrics: MeanMetrics {
+                mean_light_distance_m: f64::NAN,
+                phototaxis_fraction: 0.0,
+                clusters: 3.0,
+                largest_cluster_fraction: 2.0 / 3.0,
+            },
+            missed_ticks: 7,
+        };
+        let back = GenerationRecord::from_csv_line(&r.csv_line()).unwrap();
+        assert_eq!(back.csv_line(), r.csv_line());
+        assert_eq!(back.group_performance.to_bits(), r.group_performance.to_bits());
+        assert!(back.metrics.mean_light_distance_m.is_nan());
+        assert!(GenerationRecord::from_csv_line("N,1,2").unwrap_err().to_string().contains("3 fields"));
+        assert!(GenerationRecord::from_csv_line(&r.csv_line().replace("NDM", "Q")).is_err());
     }
 }
 

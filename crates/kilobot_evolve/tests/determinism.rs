@@ -4,7 +4,7 @@
 
 use kilobot_controller::{Controller, GENOME_LEN, Lut, LutController, MotorCommand};
 use kilobot_evolve::generations_csv;
-use kilobot_evolve::{Cancel, Quiet, run_experiment};
+use kilobot_evolve::{Cancel, Hooks, run_experiment};
 use kilobot_evolve::{ExperimentConfig, Overrides, Setting, SimOverrides};
 use kilobot_sim::EvaluationSeed;
 
@@ -23,13 +23,13 @@ fn small(seed: u64) -> ExperimentConfig {
 #[test]
 fn generations_csv_is_byte_identical_for_any_jobs() {
     let cfg = small(7);
-    let one = generations_csv(&run_experiment(&cfg, 1, &Quiet, &Cancel::new()).unwrap());
-    let two = generations_csv(&run_experiment(&cfg, 2, &Quiet, &Cancel::new()).unwrap());
-    let four = generations_csv(&run_experiment(&cfg, 4, &Quiet, &Cancel::new()).unwrap());
+    let one = generations_csv(&run_experiment(&cfg, 1, Hooks::new(&Cancel::new())).unwrap());
+    let two = generations_csv(&run_experiment(&cfg, 2, Hooks::new(&Cancel::new())).unwrap());
+    let four = generations_csv(&run_experiment(&cfg, 4, Hooks::new(&Cancel::new())).unwrap());
     assert_eq!(one, two);
     assert_eq!(one, four);
     assert_eq!(one.lines().count(), 1 + 2 * 3 * 4, "header plus settings x trials x generations rows");
-    let other = generations_csv(&run_experiment(&small(8), 2, &Quiet, &Cancel::new()).unwrap());
+    let other = generations_csv(&run_experiment(&small(8), 2, Hooks::new(&Cancel::new())).unwrap());
     assert_ne!(one, other, "a different seed must give different results");
 }
 

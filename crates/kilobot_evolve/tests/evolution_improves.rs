@@ -68,7 +68,8 @@ fn selection_raises_group_performance_beyond_what_random_breeding_gives() {
                 let cfg = &cfg;
                 s.spawn(move || {
                     let first = reevaluate(cfg, &setting, first_population(cfg, &setting, t).ask());
-                    let r = run_trial(cfg, &setting, t, &kilobot_evolve::Cancel::new(), |_| {}).unwrap();
+                    let r = run_trial(cfg, &setting, t, kilobot_evolve::Hooks::new(&kilobot_evolve::Cancel::new()))
+                        .unwrap();
                     let last: Vec<Vec<f64>> = r.final_population.into_iter().map(|i| i.genes).collect();
                     let evolved = reevaluate(cfg, &setting, &last);
                     let drifted = reevaluate(cfg, &setting, &without_selection(cfg, &setting, t));

@@ -2,8 +2,10 @@
 //! `generations.csv`, `populations/` (written and read back), the figures
 //! (plotters, PNG and SVG), `report.md`, arena snapshots re-run from their
 //! seed, runs compared side by side, frames drawn from a bag, and the
-//! progress bars of a run.
+//! progress bars of a run; and the run folder itself: its lock and its
+//! checkpoints.
 
+pub mod checkpoint;
 pub mod compare;
 pub mod output;
 pub mod plot;

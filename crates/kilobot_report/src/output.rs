@@ -17,6 +17,8 @@ pub enum WriteError {
     Plot(#[from] PlotError),
     #[error("snapshots: {0}")]
     Snapshot(#[from] EvolveError),
+    #[error(transparent)]
+    Folder(#[from] crate::checkpoint::FolderError),
 }
 
 /// Why a run folder could not be read back.
@@ -49,7 +51,8 @@ pub fn write_all(dir: &Path, cfg: &ExperimentConfig, results: &[TrialResult]) ->
         cfg.to_yaml()
     );
     write(dir.join("config.yaml"), yaml)?;
-    write(dir.join("generations.csv"), generations_csv(results))?;
+    // Atomically: it replaces the rows a run appended as it went.
+    crate::checkpoint::write_atomically(&dir.join("generations.csv"), generations_csv(results).as_bytes())?;
     for r in results {
         let json = serde_json::to_string_pretty(r)?;
         write(pops.join(format!("{}_trial{:02}.json", r.setting, r.trial)), json)?;

@@ -10,8 +10,7 @@ use crate::recorder::LiveRecording;
 use crate::sim_node::{SimNode, SimNodeOptions};
 use kilobot_evolve::evolve::run_trial_with;
 use kilobot_evolve::{
-    Cancel, EvaluationBackend, EvolveError, ExperimentConfig, GenerationRecord, Individual, Progress, Setting,
-    TrialResult,
+    EvaluationBackend, EvolveError, ExperimentConfig, GenerationRecord, Hooks, Individual, Setting, TrialResult,
 };
 use kilobot_ga::Genome;
 use kilobot_msgs::topics::Topic;
@@ -41,6 +40,10 @@ impl RosBackend {
 }
 
 impl EvaluationBackend for RosBackend {
+    fn missed_ticks(&self) -> u64 {
+        self.missed_ticks
+    }
+
     fn evaluate(&mut self, swarm: &[Genome], seed: EvaluationSeed) -> Result<EvaluationOutcome, EvolveError> {
         for i in self.client.lut_robots() {
             if self.loaded[i].as_ref() != Some(&swarm[i]) {
@@ -112,9 +115,8 @@ pub fn run_setting_on_graph(
     setting: &Setting,
     external: &[usize],
     reach: Reach,
-    progress: &dyn Progress,
+    hooks: Hooks<'_>,
     recording: Option<&LiveRecording>,
-    cancel: &Cancel,
 ) -> Result<Vec<TrialResult>, EvolveError> {
     let ctx = context(reach).map_err(transport)?;
     let client = GraphClient::new(&ctx, &lut_robots(cfg, external)).map_err(transport)?;
@@ -125,8 +127,7 @@ pub fn run_setting_on_graph(
         if let Some(rec) = recording {
             rec.before_generation(0, cfg.generations).map_err(transport)?;
         }
-        let r = run_trial_with(cfg, setting, trial, &mut backend, cancel, |g| {
-            progress.generation_done(g);
+        let r = run_trial_with(cfg, setting, trial, &mut backend, hooks, |g| {
             if let Err(e) = stats.publish(generation_stats(g)) {
                 eprintln!("warning: {e}");
             }
@@ -155,8 +156,14 @@ pub fn run_setting_on_graph(
                 eprintln!("warning: {e}");
             }
         }
-        progress.trial_done(&r);
+        let complete = r.generations.len() == cfg.generations;
+        if complete {
+            hooks.progress.trial_done(&r);
+        }
         out.push(r);
+        if !complete {
+            break; // stopped in this trial
+        }
     }
     Ok(out)
 }
@@ -217,14 +224,13 @@ pub fn run_experiment_in_process_graph(
     cfg: &ExperimentConfig,
     external: &[usize],
     reach: Reach,
-    progress: &dyn Progress,
+    hooks: Hooks<'_>,
     recording: Option<&LiveRecording>,
-    cancel: &Cancel,
 ) -> Result<Vec<TrialResult>, EvolveError> {
     let mut all = Vec::new();
     for setting in &cfg.settings {
         let nodes = start_graph(cfg, setting, external, reach)?;
-        let results = run_setting_on_graph(cfg, setting, external, reach, progress, recording, cancel);
+        let results = run_setting_on_graph(cfg, setting, external, reach, hooks, recording);
         nodes.finish()?;
         all.extend(results?);
     }

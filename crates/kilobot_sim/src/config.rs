@@ -30,6 +30,15 @@ impl ConfigError {
     }
 }
 
+/// The largest arena side: the grids over it are capped, but sensing,
+/// placement and plots assume a lab-sized world.
+pub const MAX_ARENA_M: f64 = 1000.0;
+/// The largest swarm a run may ask for (the neighbour lists and the bag's
+/// per-robot topics are sized for it).
+pub const MAX_ROBOTS: usize = 10_000;
+/// The longest evaluation, in ticks (10^8 ticks of 0.1 s: 116 days).
+pub const MAX_TICKS: u64 = 100_000_000;
+
 pub(crate) fn check(ok: bool, field: &str, message: impl FnOnce() -> String) -> Result<(), ConfigError> {
     if ok { Ok(()) } else { Err(ConfigError::new(field, message())) }
 }
@@ -209,6 +218,9 @@ impl SimConfig {
     /// Checks every field; the error names the first bad one and what is allowed.
     pub fn validate(&self) -> Result<(), ConfigError> {
         positive(self.arena.size_m, "arena.size_m")?;
+        check(self.arena.size_m <= MAX_ARENA_M, "arena.size_m", || {
+            format!("must be at most {MAX_ARENA_M} m, got {}", self.arena.size_m)
+        })?;
         let r = &self.robots;
         positive(r.radius_m, "robots.radius_m")?;
         check(2.0 * r.radius_m < self.arena.size_m, "robots.radius_m", || {
@@ -218,6 +230,7 @@ impl SimConfig {
         positive(r.wheelbase_m, "robots.wheelbase_m")?;
         positive(r.max_speed_m_s, "robots.max_speed_m_s")?;
         let max = self.max_robots();
+        check(r.count <= MAX_ROBOTS, "robots.count", || format!("must be at most {MAX_ROBOTS}, got {}", r.count))?;
         check((1..=max).contains(&r.count), "robots.count", || {
             format!(
                 "must be between 1 and {max} (robots of radius {} m fill at most {:.0}% of a {} m arena), got {}",
@@ -228,7 +241,9 @@ impl SimConfig {
             )
         })?;
         positive(self.tick_s, "tick_s")?;
-        check(self.ticks > 0, "ticks", || "must be at least 1".into())?;
+        check((1..=MAX_TICKS).contains(&self.ticks), "ticks", || {
+            format!("must be between 1 and {MAX_TICKS}, got {}", self.ticks)
+        })?;
         non_negative(self.light.height_m, "light.height_m")?;
         positive(self.light.intensity, "light.intensity")?;
         check(self.light.sensor_angle_deg.is_finite(), "light.sensor_angle_deg", || "must be a number".into())?;

@@ -22,8 +22,8 @@ mod scenario;
 mod sim;
 
 pub use config::{
-    ArenaConfig, CommConfig, ConfigError, FitnessConfig, LightConfig, NoiseConfig, PhysicsBackend, PhysicsConfig,
-    RobotConfig, SimConfig, UnknownBackend,
+    ArenaConfig, CommConfig, ConfigError, FitnessConfig, LightConfig, MAX_ARENA_M, MAX_ROBOTS, MAX_TICKS, NoiseConfig,
+    PhysicsBackend, PhysicsConfig, RobotConfig, SimConfig, UnknownBackend,
 };
 pub use light::{Light, light_reading};
 pub use metrics::{EvaluationMetrics, MetricsConfig, cluster_labels, cluster_sizes};

@@ -11,6 +11,7 @@ use rand::{Rng, SeedableRng};
 use rand_distr::StandardNormal;
 use rand_pcg::Pcg64Mcg;
 use std::f64::consts::PI;
+use std::ops::ControlFlow;
 
 /// The robots could not be placed without overlaps.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -180,17 +181,19 @@ impl Simulation {
     /// Runs a whole evaluation (from the current state to `ticks`) with one
     /// controller per robot and returns the fitness and the end metrics.
     pub fn run<C: Controller>(&mut self, controllers: &mut [C]) -> EvaluationOutcome {
-        self.run_observed(controllers, |_, _, _| {})
+        self.run_observed(controllers, |_, _, _| ControlFlow::Continue(())).expect("a run that is never stopped ends")
     }
 
     /// As [`Simulation::run`], calling `observe(sim, readings, commands)`
     /// every tick, after the controllers answered and before the step: the
     /// one sense-control-step loop, for plain runs, recordings and snapshots.
+    /// `observe` may stop the evaluation early (`ControlFlow::Break`), which
+    /// gives `None`.
     pub fn run_observed<C: Controller>(
         &mut self,
         controllers: &mut [C],
-        mut observe: impl FnMut(&Simulation, &[Sensors], &[MotorCommand]),
-    ) -> EvaluationOutcome {
+        mut observe: impl FnMut(&Simulation, &[Sensors], &[MotorCommand]) -> ControlFlow<()>,
+    ) -> Option<EvaluationOutcome> {
         assert_eq!(controllers.len(), self.poses.len(), "one controller per robot");
         let mut commands = vec![MotorCommand::STOP; controllers.len()];
         while self.tick < self.cfg.ticks {
@@ -198,10 +201,12 @@ impl Simulation {
             for ((c, s), cmd) in controllers.iter_mut().zip(&self.sensors).zip(commands.iter_mut()) {
                 *cmd = c.step(s);
             }
-            observe(self, &self.sensors, &commands);
+            if observe(self, &self.sensors, &commands).is_break() {
+                return None;
+            }
             self.step(&commands);
         }
-        self.outcome()
+        Some(self.outcome())
     }
 
     /// Fitness so far and the metrics of the current state.
@@ -317,7 +322,10 @@ fn place(poses: &mut [Pose], arena_m: f64, radius: f64, rng: &mut Pcg64Mcg) -> R
     let lim = arena_m / 2.0 - radius;
     let min2 = (2.0 * radius) * (2.0 * radius);
     let cell = 2.0 * radius;
-    let dim = ((arena_m / cell).floor() as usize).max(1);
+    // Cells at least a diameter wide, so that the 3x3 cells around a spot
+    // hold every robot it could overlap; at most 4096 a side, so that a huge
+    // arena costs no more memory (wider cells find the same overlaps).
+    let dim = ((arena_m / cell).floor() as usize).clamp(1, 4096);
     let cell_of = |v: f64| (((v + arena_m / 2.0) / arena_m * dim as f64).floor().max(0.0) as usize).min(dim - 1);
     let mut cells: Vec<Vec<usize>> = vec![Vec::new(); dim * dim];
     for placed in 0..count {
