@@ -42,7 +42,7 @@ fn evolve_writes_config_csv_populations_and_figures() {
     let mut lines = csv.lines();
     assert_eq!(
         lines.next().unwrap(),
-        "setting,trial,generation,group_performance,best_fitness,mean_fitness,mean_left,mean_right,mean_light_distance_m,phototaxis_fraction,clusters,largest_cluster_fraction"
+        "setting,trial,generation,group_performance,best_fitness,mean_fitness,mean_left,mean_right,mean_light_distance_m,phototaxis_fraction,clusters,largest_cluster_fraction,missed_ticks"
     );
     assert_eq!(lines.count(), 2 * 2 * 3);
     for f in ["N_trial00.json", "N_trial01.json", "O_trial00.json", "O_trial01.json"] {
@@ -137,8 +137,8 @@ fn bad_input_is_one_clear_line_and_exit_code_2() {
     );
     refused_by_clap(&["evolve", "exp1a", "--transport", "dds"], "--transport");
     refused(&["evolve", "exp1a", "--robots", "5000"], "sim.robots.count: must be between 1 and");
-    refused(&["evolve", "exp1a", "--ticks", "0"], "sim.ticks: must be at least 1");
-    refused(&["evolve", "exp1a", "--generations", "0"], "generations: must be at least 1");
+    refused(&["evolve", "exp1a", "--ticks", "0"], "sim.ticks: must be between 1 and 100000000, got 0");
+    refused(&["evolve", "exp1a", "--generations", "0"], "generations: must be between 1 and 100000, got 0");
     refused(&["evolve", "exp1a", "--jobs", "0"], "--jobs");
     refused_by_clap(&["evolve", "exp1a", "--trials=-1"], "--trials");
     refused_by_clap(&["evolve", "exp1a", "--robots", "many"], "--robots");

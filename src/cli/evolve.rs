@@ -70,7 +70,7 @@ pub fn resolve_run(
     overrides: &kilobot_evolve::Overrides,
     out: Option<&Path>,
     folder: &FolderArgs,
-) -> Result<(ExperimentConfig, RunFolder), Failure> {
+) -> Result<(ExperimentConfig, PathBuf), Failure> {
     let (cfg, out) = match &folder.resume {
         Some(dir) => {
             if experiment.is_some() || out.is_some() {
@@ -89,16 +89,13 @@ pub fn resolve_run(
         }
     };
     check_out(&out)?;
-    let folder = RunFolder::open(&out, &cfg, folder.mode()).map_err(Failure::usage)?;
-    Ok((cfg, folder))
+    Ok((cfg, out))
 }
 
 pub fn evolve(mut args: EvolveArgs) -> Result<ExitCode, Failure> {
     let signals = StopSignals::install();
     args.run.overrides.settings = std::mem::take(&mut args.settings);
-    let (cfg, folder) =
-        resolve_run(args.experiment.as_deref(), &args.run.overrides, args.out.as_deref(), &args.folder)?;
-    let out = folder.dir().to_path_buf();
+    let (cfg, out) = resolve_run(args.experiment.as_deref(), &args.run.overrides, args.out.as_deref(), &args.folder)?;
     let jobs = args.run.jobs().map_err(Failure::usage)?;
     let external = args.graph.external(cfg.sim.robots.count).map_err(Failure::usage)?;
     let transport = match args.transport {
@@ -109,6 +106,8 @@ pub fn evolve(mut args: EvolveArgs) -> Result<ExitCode, Failure> {
         TransportKind::Embedded => Transport::Embedded { jobs },
     };
     warn_unused_options(&cfg, &args.run.overrides);
+    // Last of the checks, first of the writes: nothing is written before it.
+    let folder = RunFolder::open(&out, &cfg, args.folder.mode()).map_err(Failure::usage)?;
     let journal = folder.journal(args.folder.checkpoint_every as usize).map_err(Failure::runtime)?;
     let results = run_and_write(&cfg, &transport, &args.record, args.run.quiet, &out, &journal, signals.cancel())?;
     // The ROS 2 transport recorded what crossed DDS while it ran.

@@ -226,7 +226,10 @@ pub struct FileJournal {
     every: usize,
     finished: BTreeMap<(String, usize), Vec<FinishedGeneration>>,
     logs: Mutex<BTreeMap<(String, usize), TrialLog>>,
-    csv: Mutex<File>,
+    /// `generations.csv`, opened at the first finished generation (so that
+    /// a run that finishes none leaves none).
+    csv: Mutex<Option<File>>,
+    csv_path: PathBuf,
 }
 
 fn journal_name(setting: Setting, trial: usize) -> String {
@@ -269,12 +272,7 @@ impl FileJournal {
             logs.insert((setting.to_string(), trial), TrialLog { file, unsynced: 0 });
         }
         let csv_path = dir.join("generations.csv");
-        let fresh = !csv_path.exists();
-        let mut csv = OpenOptions::new().create(true).append(true).open(&csv_path).map_err(io_at(&csv_path))?;
-        if fresh {
-            writeln!(csv, "{}", kilobot_evolve::results::CSV_HEADER).map_err(io_at(&csv_path))?;
-        }
-        Ok(FileJournal { dir: checkpoints, every, finished, logs: Mutex::new(logs), csv: Mutex::new(csv) })
+        Ok(FileJournal { dir: checkpoints, every, finished, logs: Mutex::new(logs), csv: Mutex::new(None), csv_path })
     }
 
     /// Generations the checkpoints hold, over all trials.
@@ -289,7 +287,23 @@ impl FileJournal {
             log.file.sync_data()?;
             log.unsynced = 0;
         }
-        self.csv.lock().unwrap_or_else(|e| e.into_inner()).sync_data()
+        match self.csv.lock().unwrap_or_else(|e| e.into_inner()).as_ref() {
+            Some(csv) => csv.sync_data(),
+            None => Ok(()),
+        }
+    }
+
+    fn append_row(&self, record: &GenerationRecord) -> io::Result<()> {
+        let mut csv = self.csv.lock().unwrap_or_else(|e| e.into_inner());
+        if csv.is_none() {
+            let fresh = !self.csv_path.exists();
+            let mut f = OpenOptions::new().create(true).append(true).open(&self.csv_path)?;
+            if fresh {
+                writeln!(f, "{}", kilobot_evolve::results::CSV_HEADER)?;
+            }
+            *csv = Some(f);
+        }
+        writeln!(csv.as_mut().expect("opened above"), "{}", record.csv_line())
     }
 }
 
@@ -336,8 +350,7 @@ impl Journal for FileJournal {
             log.unsynced = 0;
         }
         drop(logs);
-        let mut csv = self.csv.lock().unwrap_or_else(|e| e.into_inner());
-        writeln!(csv, "{}", record.csv_line()).map_err(journal_error)
+        self.append_row(record).map_err(journal_error)
     }
 }
 
