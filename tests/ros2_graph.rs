@@ -3,7 +3,8 @@
 //! domain would hear each other): the same evolution
 //! through three transports gives byte-identical results; two robots driven
 //! by an external, non-LUT controller process; and every topic of the graph
-//! carries messages, seen from a separate process (this test's).
+//! carries messages, seen from a separate process (this test's); and a
+//! killed ga_node resumes over the running graph.
 
 use kilobot_msgs as wire;
 use kilobot_msgs::WireType;
@@ -365,4 +366,65 @@ fn a_simulator_and_a_ga_started_with_different_flags_say_so() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("the simulator runs another configuration"), "{err}");
     assert!(!dir.path().join("ga/generations.csv").exists(), "nothing written from a mismatched graph");
+}
+
+#[test]
+fn a_killed_ga_node_resumes_over_the_running_graph_to_the_embedded_bytes() {
+    const DOMAIN: u16 = 78;
+    let flags = ["exp1a", "--setting", "N", "--trials", "1", "--generations", "8", "--ticks", "300", "--robots", "8"];
+    let node = |bin: &str, extra: &[&str]| {
+        Killed(
+            Command::new(bin_dir().join(bin))
+                .args(flags)
+                .args(extra)
+                .env("ROS_DOMAIN_ID", DOMAIN.to_string())
+                .stderr(Stdio::null())
+                .spawn()
+                .unwrap(),
+        )
+    };
+    let _sim = node("kilobot_sim_node", &[]);
+    // The controller node takes the robot count as --robot-count.
+    let _ctl = Killed(
+        Command::new(bin_dir().join("kilobot_controller_node"))
+            .args(["exp1a", "--setting", "N", "--robot-count", "8"])
+            .env("ROS_DOMAIN_ID", DOMAIN.to_string())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap(),
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let (emb, ros) = (dir.path().join("emb"), dir.path().join("ros"));
+    run(Command::new(env!("CARGO_BIN_EXE_kilobots"))
+        .arg("evolve")
+        .args(flags)
+        .args(["-q", "--record", "none", "--out", emb.to_str().unwrap()]));
+    let ga = |extra: &[&str]| {
+        let mut c = Command::new(bin_dir().join("ga_node"));
+        c.args(["-q", "--record", "none"]).args(extra).env("ROS_DOMAIN_ID", DOMAIN.to_string());
+        c
+    };
+    let mut first = Killed(ga(&flags).args(["--out", ros.to_str().unwrap()]).stderr(Stdio::null()).spawn().unwrap());
+    // Kill it once it has checkpointed a few generations, in the middle of the run.
+    let journal = ros.join("checkpoints/N_trial00.log");
+    let deadline = Instant::now() + Duration::from_secs(120);
+    loop {
+        let lines = std::fs::read_to_string(&journal).map(|t| t.lines().count()).unwrap_or(0);
+        if lines >= 3 {
+            break;
+        }
+        assert!(first.0.try_wait().unwrap().is_none(), "ga_node ended before it was killed");
+        assert!(Instant::now() < deadline, "ga_node checkpointed nothing in 120 s");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    first.0.kill().unwrap();
+    first.0.wait().unwrap();
+    let done = std::fs::read_to_string(&journal).unwrap().lines().count();
+    assert!(done < 8, "ga_node finished before the kill");
+    let o = run(ga(&["--resume", ros.to_str().unwrap()]));
+    assert!(o.status.success());
+    let read = |p: &Path| std::fs::read(p.join("generations.csv")).unwrap();
+    assert_eq!(read(&emb), read(&ros), "a resumed ga_node wrote other rows than the embedded run");
+    // It continued: the journal holds each generation once (a restart would have added its own).
+    assert_eq!(std::fs::read_to_string(&journal).unwrap().lines().count(), 8);
 }
