@@ -163,10 +163,12 @@ fn sigterm_writes_what_ran_exits_143_and_resumes_to_the_same_bytes() {
     finished(start(&reference_dir).wait_with_output().unwrap());
     let took = began.elapsed();
     let reference = outputs(&reference_dir);
-    for (k, at) in [0.2, 0.45].into_iter().enumerate() {
+    for (k, (at, signal, code)) in
+        [(0.2, "-TERM", 143), (0.45, "-TERM", 143), (0.3, "-HUP", 129)].into_iter().enumerate()
+    {
         let dir = tmp.path().join(format!("term{k}"));
-        let status = kill_at(start(&dir), took.mul_f64(at), "-TERM");
-        assert_eq!(status.code(), Some(143), "SIGTERM at {at}");
+        let status = kill_at(start(&dir), took.mul_f64(at), signal);
+        assert_eq!(status.code(), Some(code), "{signal} at {at}");
         let csv = std::fs::read_to_string(dir.join("generations.csv")).unwrap();
         let rows = csv.lines().count() - 1;
         assert!(rows > 0 && rows < ROWS, "{rows} rows written after SIGTERM at {at}");
@@ -174,6 +176,48 @@ fn sigterm_writes_what_ran_exits_143_and_resumes_to_the_same_bytes() {
         resume_to_the_end(&dir);
         assert_same(&reference, &dir, &format!("SIGTERM at {at}"));
     }
+}
+
+#[test]
+fn a_second_signal_quits_at_once_and_the_checkpoints_still_resume() {
+    let tmp = tempfile::tempdir().unwrap();
+    let reference_dir = tmp.path().join("reference");
+    let began = Instant::now();
+    finished(start(&reference_dir).wait_with_output().unwrap());
+    let took = began.elapsed();
+    let dir = tmp.path().join("twice");
+    let child = start(&dir);
+    std::thread::sleep(took.mul_f64(0.3));
+    let pid = child.id().to_string();
+    let _ = Command::new("kill").args(["-TERM", &pid]).status();
+    std::thread::sleep(Duration::from_millis(20));
+    let quit = Instant::now();
+    let status = kill_at(child, Duration::ZERO, "-TERM");
+    assert_eq!(status.code(), Some(143));
+    assert!(quit.elapsed() < Duration::from_millis(500), "the second signal did not quit at once");
+    resume_to_the_end(&dir);
+    assert_same(&outputs(&reference_dir), &dir, "two SIGTERMs");
+}
+
+#[test]
+fn a_stopped_reproduction_resumes_experiment_by_experiment() {
+    let tmp = tempfile::tempdir().unwrap();
+    let args =
+        ["reproduce", "exp1a", "--trials", "1", "--generations", "40", "--ticks", "1500", "--robots", "20", "-q"];
+    let go = |out: &Path| kilobots().args(args).arg("--out").arg(out).stderr(Stdio::null()).spawn().unwrap();
+    let began = Instant::now();
+    let reference = tmp.path().join("reference");
+    finished(go(&reference).wait_with_output().unwrap());
+    let took = began.elapsed();
+    let dir = tmp.path().join("stopped");
+    kill_at(go(&dir), took.mul_f64(0.3), "-KILL");
+    let done = journal_lines(&dir.join("exp1a"));
+    assert!(done > 0 && done < 6 * 40, "{done} generations checkpointed before the kill");
+    let o = finished(kilobots().args(&args[..args.len() - 1]).arg("--out").arg(&dir).arg("--resume").output().unwrap());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains(&format!("resuming: {done} generations already done")), "{err}");
+    let read = |d: &Path| std::fs::read(d.join("exp1a/generations.csv")).unwrap();
+    assert_eq!(read(&reference), read(&dir));
 }
 
 #[test]

@@ -395,10 +395,13 @@ fn a_killed_ga_node_resumes_over_the_running_graph_to_the_embedded_bytes() {
     );
     let dir = tempfile::tempdir().unwrap();
     let (emb, ros) = (dir.path().join("emb"), dir.path().join("ros"));
-    run(Command::new(env!("CARGO_BIN_EXE_kilobots"))
-        .arg("evolve")
-        .args(flags)
-        .args(["-q", "--record", "none", "--out", emb.to_str().unwrap()]));
+    run(Command::new(env!("CARGO_BIN_EXE_kilobots")).arg("evolve").args(flags).args([
+        "-q",
+        "--record",
+        "none",
+        "--out",
+        emb.to_str().unwrap(),
+    ]));
     let ga = |extra: &[&str]| {
         let mut c = Command::new(bin_dir().join("ga_node"));
         c.args(["-q", "--record", "none"]).args(extra).env("ROS_DOMAIN_ID", DOMAIN.to_string());
