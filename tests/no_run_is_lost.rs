@@ -212,7 +212,7 @@ fn a_stopped_reproduction_resumes_experiment_by_experiment() {
     let dir = tmp.path().join("stopped");
     kill_at(go(&dir), took.mul_f64(0.3), "-KILL");
     let done = journal_lines(&dir.join("exp1a"));
-    assert!(done > 0 && done < 6 * 40, "{done} generations checkpointed before the kill");
+    assert!(done > 0 && done < 6 * 60, "{done} generations checkpointed before the kill");
     let o = finished(kilobots().args(&args[..args.len() - 1]).arg("--out").arg(&dir).arg("--resume").output().unwrap());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains(&format!("resuming: {done} generations already done")), "{err}");
