@@ -203,7 +203,7 @@ fn a_second_signal_quits_at_once_and_the_checkpoints_still_resume() {
 fn a_stopped_reproduction_resumes_experiment_by_experiment() {
     let tmp = tempfile::tempdir().unwrap();
     let args =
-        ["reproduce", "exp1a", "--trials", "1", "--generations", "40", "--ticks", "1500", "--robots", "20", "-q"];
+        ["reproduce", "exp1a", "--trials", "1", "--generations", "60", "--ticks", "3000", "--robots", "20", "-q"];
     let go = |out: &Path| kilobots().args(args).arg("--out").arg(out).stderr(Stdio::null()).spawn().unwrap();
     let began = Instant::now();
     let reference = tmp.path().join("reference");
