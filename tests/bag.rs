@@ -2,7 +2,8 @@
 //! readers rosbags (AnyReader) and mcap-ros2-support decode every message of
 //! every topic from the definitions stored in the file alone, and the counts
 //! match metadata.yaml (tests/read_bag.py; the readers are installed with
-//! pip when missing). The bag is
+//! pip when missing); so do Foxglove's own TypeScript readers
+//! (tests/read_bag_foxglove.mjs, installed with npm when missing). The bag is
 //! deterministic like the rest of the run, and `--record` chooses what goes in.
 
 use std::path::Path;
@@ -57,6 +58,56 @@ fn read_with_python(bag: &Path) -> serde_json::Value {
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(o.status.success(), "the Python readers failed:\n{stdout}\n{}", String::from_utf8_lossy(&o.stderr));
     serde_json::from_str(&stdout).unwrap()
+}
+
+/// Foxglove's readers (@mcap/core, @mcap/support, @foxglove/rosmsg,
+/// @foxglove/rosmsg2-serialization), installed with npm into the target
+/// folder once; the folder that holds them and the reader script.
+fn foxglove_readers() -> std::path::PathBuf {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("foxglove-readers");
+    ONCE.call_once(|| {
+        std::fs::create_dir_all(&dir).unwrap();
+        let installed = ["@mcap/core", "@mcap/support", "@foxglove/rosmsg", "@foxglove/rosmsg2-serialization"];
+        if !installed.iter().all(|p| dir.join("node_modules").join(p).is_dir()) {
+            let o = Command::new("npm")
+                .args(["install", "--silent", "--no-audit", "--no-fund", "--prefix"])
+                .arg(&dir)
+                .args(installed)
+                .output()
+                .expect("npm runs (node and npm are on the machine image)");
+            assert!(
+                o.status.success(),
+                "installing Foxglove's readers failed:\n{}",
+                String::from_utf8_lossy(&o.stderr)
+            );
+        }
+        // ES modules resolve their imports next to the script: it goes beside node_modules.
+        std::fs::copy(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/read_bag_foxglove.mjs"), dir.join("read.mjs"))
+            .unwrap();
+    });
+    dir
+}
+
+#[test]
+fn foxglove_decodes_every_message_of_every_topic() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    // The bag: 43 topics, every generation's traffic.
+    let o = Command::new(env!("CARGO_BIN_EXE_kilobots"))
+        .args(["evolve", "exp2a", "--setting", "NDM", "--trials", "1", "--generations", "2", "--ticks", "300"])
+        .args(["--robots", "12", "--seed", "3", "-q", "--record", "all", "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let readers = foxglove_readers();
+    let o = Command::new("node").arg(readers.join("read.mjs")).arg(out.join("bag/bag_0.mcap")).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let read: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(read["errors"], serde_json::json!([]), "Foxglove could not decode");
+    let stated = read_with_python(&out.join("bag"))["stated"].clone();
+    assert_eq!(stated.as_object().unwrap().len(), 43);
+    assert_eq!(read["counts"], stated, "Foxglove's counts against metadata.yaml");
 }
 
 #[test]

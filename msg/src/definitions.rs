@@ -47,43 +47,53 @@ pub fn text(ros_type: &str) -> Option<&'static str> {
     OURS.iter().chain(STANDARD).find(|(n, _)| *n == ros_type).map(|(_, t)| *t)
 }
 
-/// `pkg/msg/Type` of a field type written inside package `pkg`
-/// (`Point`, `geometry_msgs/Point`, `Marker[]`), or None for a primitive.
-fn resolve(field_type: &str, pkg: &str) -> Option<String> {
+/// The type a field refers to, as rosbag2 names a dependency: as written
+/// when it names its package (`std_msgs/Header`), else in the package of
+/// the definition (`Point` in geometry_msgs: `geometry_msgs/Point`); None
+/// for a primitive.
+fn dependency(field_type: &str, pkg: &str) -> Option<String> {
     let base = field_type.split('[').next().unwrap_or(field_type);
     let base = base.split("<=").next().unwrap_or(base);
     if PRIMITIVES.contains(&base) {
         return None;
     }
-    Some(match base.split_once('/') {
-        Some((p, t)) => format!("{p}/msg/{}", t.trim_start_matches("msg/")),
-        None => format!("{pkg}/msg/{base}"),
-    })
+    Some(if base.contains('/') { base.to_string() } else { format!("{pkg}/{base}") })
 }
 
-/// The `ros2msg` schema of `ros_type` as rosbag2 writes it: its own text,
-/// then every type it depends on, each after a line of 80 `=` and
-/// `MSG: pkg/msg/Type`. None if a definition is missing.
+/// `pkg/msg/Type` of a dependency name (`pkg/Type` or `pkg/msg/Type`).
+fn full_name(dep: &str) -> String {
+    match dep.split('/').collect::<Vec<_>>()[..] {
+        [pkg, ty] => format!("{pkg}/msg/{ty}"),
+        _ => dep.to_string(),
+    }
+}
+
+/// The `ros2msg` schema of `ros_type` exactly as rosbag2 writes it
+/// (`LocalMessageDefinitionSource::get_full_text`): its own text, then,
+/// depth first, each type it refers to that was not written yet, in sorted
+/// order of the names as referenced, each after an empty line, a line of
+/// 80 `=` and `MSG: pkg/Type`. None if a definition is missing.
 pub fn ros2msg_schema(ros_type: &str) -> Option<String> {
-    let mut out = text(ros_type)?.trim_end().to_string();
-    out.push('\n');
-    let mut seen = vec![ros_type.to_string()];
-    let mut queue = vec![ros_type.to_string()];
-    while let Some(t) = queue.pop() {
-        let pkg = t.split('/').next().unwrap_or("").to_string();
-        for (_, ty) in fields(text(&t)?) {
-            if let Some(dep) = resolve(&ty, &pkg)
-                && !seen.contains(&dep)
-            {
-                let body = text(&dep)?;
+    fn append(full: &str, seen: &mut std::collections::BTreeSet<String>, depth: u32) -> Option<String> {
+        if depth == 0 {
+            return None;
+        }
+        let text = text(full)?;
+        let pkg = full.split('/').next().unwrap_or("");
+        let deps: std::collections::BTreeSet<String> =
+            fields(text).iter().filter_map(|(_, ty)| dependency(ty, pkg)).collect();
+        let mut out = text.to_string();
+        for dep in deps {
+            if seen.insert(dep.clone()) {
+                out.push('\n');
                 out.push_str(&"=".repeat(80));
-                out.push_str(&format!("\nMSG: {dep}\n{}\n", body.trim_end()));
-                seen.push(dep.clone());
-                queue.push(dep);
+                out.push_str(&format!("\nMSG: {dep}\n"));
+                out.push_str(&append(&full_name(&dep), seen, depth - 1)?);
             }
         }
+        Some(out)
     }
-    Some(out)
+    append(ros_type, &mut std::collections::BTreeSet::new(), 50)
 }
 
 /// The fields of a definition text: (name, type) per line, skipping

@@ -92,24 +92,39 @@ fn sim_time_of_a_tick() {
 fn schemas_carry_every_dependency_once() {
     use kilobot_msgs::definitions::ros2msg_schema;
     let s = ros2msg_schema("visualization_msgs/msg/MarkerArray").unwrap();
+    // As rosbag2 writes them: each dependency named as its field refers to it.
     for dep in [
-        "visualization_msgs/msg/Marker",
-        "std_msgs/msg/Header",
-        "builtin_interfaces/msg/Time",
-        "geometry_msgs/msg/Pose",
-        "geometry_msgs/msg/Point",
-        "geometry_msgs/msg/Quaternion",
-        "geometry_msgs/msg/Vector3",
-        "std_msgs/msg/ColorRGBA",
-        "builtin_interfaces/msg/Duration",
-        "sensor_msgs/msg/CompressedImage",
-        "visualization_msgs/msg/UVCoordinate",
-        "visualization_msgs/msg/MeshFile",
+        "visualization_msgs/Marker",
+        "std_msgs/Header",
+        "builtin_interfaces/Time",
+        "geometry_msgs/Pose",
+        "geometry_msgs/Point",
+        "geometry_msgs/Quaternion",
+        "geometry_msgs/Vector3",
+        "std_msgs/ColorRGBA",
+        "builtin_interfaces/Duration",
+        "sensor_msgs/CompressedImage",
+        "visualization_msgs/UVCoordinate",
+        "visualization_msgs/MeshFile",
     ] {
-        assert_eq!(s.matches(&format!("MSG: {dep}\n")).count(), 1, "{dep} in:\n{s}");
+        assert_eq!(s.matches(&format!("\n\n{}\nMSG: {dep}\n", "=".repeat(80))).count(), 1, "{dep} in:\n{s}");
     }
-    assert!(s.starts_with("Marker[] markers\n"));
+    assert!(!s.contains("/msg/"), "no dependency named pkg/msg/Type:\n{s}");
+    assert!(s.starts_with("Marker[] markers\n\n===="));
     let light = ros2msg_schema("kilobot_msgs/msg/LightReading").unwrap();
     assert!(!light.contains("MSG:"), "primitives need no dependencies");
-    assert!(ros2msg_schema("rosgraph_msgs/msg/Clock").unwrap().contains("MSG: builtin_interfaces/msg/Time\nint32 sec"));
+    let clock = ros2msg_schema("rosgraph_msgs/msg/Clock").unwrap();
+    assert_eq!(
+        clock,
+        format!(
+            "builtin_interfaces/Time clock\n\n{}\nMSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n",
+            "=".repeat(80)
+        )
+    );
+    // Depth first, sorted at each level: Pose's Point and Quaternion follow Pose at once.
+    let poses = ros2msg_schema("geometry_msgs/msg/PoseArray").unwrap();
+    let at = |name: &str| poses.find(&format!("MSG: {name}\n")).unwrap();
+    assert!(at("geometry_msgs/Pose") < at("geometry_msgs/Point"));
+    assert!(at("geometry_msgs/Quaternion") < at("std_msgs/Header"));
+    assert!(at("std_msgs/Header") < at("builtin_interfaces/Time"));
 }
