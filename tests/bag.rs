@@ -130,6 +130,13 @@ fn a_recorded_bag_is_read_whole_by_rosbags_and_mcap_ros2() {
     assert_eq!(summary["rosbags"], summary["stated"]);
     assert_eq!(summary["mcap_ros2"], summary["stated"]);
     assert_eq!(summary["types"]["/kilobots/markers"], "visualization_msgs__msg__MarkerArray");
+    // Each topic's QoS, as the live graph offers it, in metadata.yaml and in the channel alike.
+    assert_eq!(summary["qos_metadata"], summary["qos_channels"], "metadata.yaml and the channels disagree");
+    let qos = |t: &str| summary["qos_metadata"][t].clone();
+    assert_eq!(qos("/kilobots/arena"), serde_json::json!([["keep_last", 1, "reliable", "transient_local"]]));
+    assert_eq!(qos("/kilobot_3/motor_cmd"), serde_json::json!([["keep_last", 16, "reliable", "volatile"]]));
+    assert_eq!(qos("/kilobots/poses"), serde_json::json!([["keep_last", 100, "reliable", "volatile"]]));
+    assert_eq!(summary["ros_distro"], "jazzy", "the rosbag2 metadata record");
 
     // The same run writes the same bag, byte for byte.
     let again = dir.path().join("again");
@@ -254,4 +261,53 @@ fn a_replayed_bag_published_and_recorded_again_holds_the_same_messages() {
         assert_eq!(msgs.len(), b[topic].len(), "{topic}: message count");
         assert!(msgs == &b[topic], "{topic}: the messages differ");
     }
+}
+
+#[test]
+fn the_replayed_arena_reaches_a_latched_subscriber_that_joins_late() {
+    const DOMAIN: u16 = 82;
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let o = evolve_n(&out, "exp1a", 100, 6);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // 2 x 100 ticks of 0.1 s at 4x: five seconds of replay after a 0.5 s settle.
+    let mut player = Command::new(env!("CARGO_BIN_EXE_kilobots"))
+        .args(["replay", out.join("bag").to_str().unwrap(), "--publish", "--rate", "4", "--settle-ms", "500"])
+        .env("ROS_DOMAIN_ID", DOMAIN.to_string())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_secs(2));
+    // Joins 2 s later, long after the arena (log time 0) went out, as RViz started late would.
+    let ctx = kilobot_ros::net::context_on(kilobot_ros::net::Reach::Localhost, DOMAIN).unwrap();
+    let mut node = ctx
+        .new_node(
+            ros2_client::NodeName::new("/", "late_viewer").unwrap(),
+            ros2_client::NodeOptions::new().enable_rosout(false),
+        )
+        .unwrap();
+    let latched = ros2_client::QosProfile::publisher_default()
+        .reliability_reliable(ros2_client::qos::WhenFull::DEFAULT)
+        .durability(ros2_client::qos::Durability::TransientLocal)
+        .history(ros2_client::qos::History::KeepLast { depth: 1 });
+    let (pkg, ty) = kilobot_msgs::package_and_name(kilobot_msgs::MarkerArray::ROS_TYPE).unwrap();
+    let topic = node
+        .create_topic(
+            &ros2_client::Name::new("/kilobots", "arena").unwrap(),
+            ros2_client::MessageTypeName::new(pkg, ty),
+            &latched,
+        )
+        .unwrap();
+    let arena: ros2_client::Subscription<kilobot_msgs::MarkerArray> = node.create_subscription(&topic, None).unwrap();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(3);
+    let mut got = None;
+    while got.is_none() && std::time::Instant::now() < deadline {
+        got = arena.take().unwrap().map(|(m, _)| m);
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    assert!(player.try_wait().unwrap().is_none(), "the replay ended before the late subscriber looked");
+    let _ = player.kill();
+    let _ = player.wait();
+    let arena = got.expect("the late transient-local subscriber never got the arena");
+    assert_eq!(arena.markers[0].ns, "arena");
 }

@@ -5,7 +5,10 @@ using only the message definitions stored in the file:
 - mcap-ros2-support's read_ros2_messages on the .mcap file.
 
 Decodes every message of every topic with both and prints a JSON summary:
-per topic, the count each reader decoded and the count metadata.yaml states.
+per topic, the count each reader decoded and the count metadata.yaml states,
+and each topic's offered QoS as rosbags reads it from metadata.yaml and as
+the MCAP channel metadata holds it (parsed with PyYAML), with the
+`rosbag2` metadata record's ROS_DISTRO.
 Exits non-zero if a reader fails or a count differs.
 
     python3 tests/read_bag.py results/exp1a/bag
@@ -16,8 +19,23 @@ from collections import Counter
 from pathlib import Path
 
 import yaml
+from mcap.reader import make_reader
 from mcap_ros2.reader import read_ros2_messages
 from rosbags.highlevel import AnyReader
+from rosbags.rosbag2 import Reader
+
+
+def qos_of(profiles):
+    """(history, depth, reliability, durability) of each profile, as names."""
+    def name(v):
+        return v.name.lower() if hasattr(v, "name") else str(v)
+    out = []
+    for q in profiles:
+        if isinstance(q, dict):
+            out.append([q["history"], q["depth"], q["reliability"], q["durability"]])
+        else:
+            out.append([name(q.history), q.depth, name(q.reliability), name(q.durability)])
+    return out
 
 
 def main(bag_dir: str) -> int:
@@ -41,7 +59,25 @@ def main(bag_dir: str) -> int:
         if m.channel.topic == "/kilobot_0/light":
             light_ticks.append(m.ros_msg.tick)
 
+    qos_metadata = {}
+    with Reader(bag) as reader:
+        for c in reader.connections:
+            qos_metadata[c.topic] = qos_of(c.ext.offered_qos_profiles)
+    qos_channels = {}
+    distro = None
+    with open(bag / "bag_0.mcap", "rb") as f:
+        summary_section = make_reader(f).get_summary()
+        for c in summary_section.channels.values():
+            qos_channels[c.topic] = qos_of(yaml.safe_load(c.metadata.get("offered_qos_profiles", "[]")) or [])
+        f.seek(0)
+        for record in make_reader(f).iter_metadata():
+            if record.name == "rosbag2":
+                distro = record.metadata.get("ROS_DISTRO")
+
     summary = {
+        "qos_metadata": qos_metadata,
+        "qos_channels": qos_channels,
+        "ros_distro": distro,
         "stated": stated,
         "rosbags": dict(rosbags_counts),
         "mcap_ros2": dict(mcap_counts),

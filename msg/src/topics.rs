@@ -45,6 +45,36 @@ pub enum Delivery {
     Latched,
 }
 
+impl Delivery {
+    /// The history depth both ends keep (KeepLast).
+    pub fn depth(self) -> usize {
+        match self {
+            Delivery::Lockstep => 16,
+            Delivery::Stream => 100,
+            Delivery::Latched => 1,
+        }
+    }
+
+    /// Whether late joiners get the last samples (transient local) or only new ones (volatile).
+    pub fn transient_local(self) -> bool {
+        self == Delivery::Latched
+    }
+
+    /// The profile as rosbag2 (metadata version 9, Jazzy) records an
+    /// offered QoS: a YAML list of one profile, every line indented by
+    /// `indent` spaces. Reliable always; deadline, lifespan and lease infinite.
+    pub fn rosbag2_qos_yaml(self, indent: usize) -> String {
+        const INFINITE: &str = "sec: 9223372036\n{i}    nsec: 854775807";
+        let durability = if self.transient_local() { "transient_local" } else { "volatile" };
+        let text = format!(
+            "- history: keep_last\n{{i}}  depth: {}\n{{i}}  reliability: reliable\n{{i}}  durability: {durability}\n{{i}}  deadline:\n{{i}}    {INFINITE}\n{{i}}  lifespan:\n{{i}}    {INFINITE}\n{{i}}  liveliness: automatic\n{{i}}  liveliness_lease_duration:\n{{i}}    {INFINITE}\n{{i}}  avoid_ros_namespace_conventions: false\n",
+            self.depth()
+        );
+        let pad = " ".repeat(indent);
+        format!("{pad}{}", text.replace("{i}", &pad))
+    }
+}
+
 /// A robot's own topics.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum RobotTopic {
@@ -177,6 +207,24 @@ impl Topic {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn qos_is_written_as_rosbag2_writes_it() {
+        let q = Delivery::Latched.rosbag2_qos_yaml(2);
+        assert!(
+            q.starts_with(
+                "  - history: keep_last\n    depth: 1\n    reliability: reliable\n    durability: transient_local\n"
+            ),
+            "{q}"
+        );
+        assert!(q.contains("    deadline:\n      sec: 9223372036\n      nsec: 854775807\n"), "{q}");
+        assert!(q.ends_with("    avoid_ros_namespace_conventions: false\n"), "{q}");
+        assert!(
+            Delivery::Lockstep
+                .rosbag2_qos_yaml(0)
+                .contains("depth: 16\n  reliability: reliable\n  durability: volatile")
+        );
+    }
 
     #[test]
     fn every_topic_parses_back_from_its_name() {

@@ -10,10 +10,14 @@ pub use mode::{RecordMode, RecordModeError};
 use kilobot_msgs::WireType;
 use kilobot_msgs::cdr::CdrError;
 use kilobot_msgs::definitions::ros2msg_schema;
+use kilobot_msgs::topics::Topic;
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::{self, BufWriter};
 use std::path::{Path, PathBuf};
+
+/// The ROS 2 distribution whose layouts our wire types follow.
+pub const ROS_DISTRO: &str = "jazzy";
 
 /// What went wrong writing or reading a bag.
 #[derive(Debug, thiserror::Error)]
@@ -110,7 +114,13 @@ impl Bag {
                 id
             }
         };
-        let id = self.writer.add_channel(schema, topic, "cdr", &BTreeMap::new())?;
+        // As rosbag2 writes a channel: its offered QoS (where the topic table
+        // knows the topic) and its type hash (none computed yet).
+        let mut metadata = BTreeMap::from([("topic_type_hash".to_string(), String::new())]);
+        if let Some(t) = Topic::parse(topic) {
+            metadata.insert("offered_qos_profiles".to_string(), t.delivery().rosbag2_qos_yaml(0));
+        }
+        let id = self.writer.add_channel(schema, topic, "cdr", &metadata)?;
         self.channels.insert(topic.to_string(), Channel { id, ros_type: ros_type.to_string(), count: 0 });
         Ok(id)
     }
@@ -148,7 +158,22 @@ impl Bag {
 
     /// Writes the MCAP summary and `metadata.yaml`.
     pub fn finish(mut self) -> Result<(), BagError> {
+        let yaml = self.metadata_yaml();
+        // As rosbag2's MCAP storage does, so that the file alone says what `ros2 bag info` says.
+        let record = mcap::records::Metadata {
+            name: "rosbag2".into(),
+            metadata: BTreeMap::from([
+                ("serialized_metadata".to_string(), yaml.clone()),
+                ("ROS_DISTRO".to_string(), ROS_DISTRO.to_string()),
+            ]),
+        };
+        self.writer.write_metadata(&record)?;
         self.writer.finish()?;
+        Ok(std::fs::write(self.dir.join("metadata.yaml"), yaml)?)
+    }
+
+    /// `metadata.yaml` (rosbag2 version 9) of what was written.
+    fn metadata_yaml(&self) -> String {
         let start = self.first_ns.unwrap_or(0);
         let mut y = String::new();
         y.push_str("rosbag2_bagfile_information:\n  version: 9\n  storage_identifier: mcap\n");
@@ -156,8 +181,12 @@ impl Bag {
         y.push_str(&format!("  starting_time:\n    nanoseconds_since_epoch: {start}\n"));
         y.push_str(&format!("  message_count: {}\n  topics_with_message_count:\n", self.message_count()));
         for (topic, c) in &self.channels {
+            let qos = match Topic::parse(topic) {
+                Some(t) => format!("\n{}", t.delivery().rosbag2_qos_yaml(10)),
+                None => " []\n".to_string(),
+            };
             y.push_str(&format!(
-                "    - topic_metadata:\n        name: {topic}\n        type: {}\n        serialization_format: cdr\n        offered_qos_profiles: []\n        type_description_hash: \"\"\n      message_count: {}\n",
+                "    - topic_metadata:\n        name: {topic}\n        type: {}\n        serialization_format: cdr\n        offered_qos_profiles:{qos}        type_description_hash: \"\"\n      message_count: {}\n",
                 c.ros_type, c.count
             ));
         }
@@ -167,8 +196,8 @@ impl Bag {
             self.last_ns.saturating_sub(start),
             self.message_count()
         ));
-        y.push_str("  custom_data: {}\n  ros_distro: jazzy\n");
-        Ok(std::fs::write(self.dir.join("metadata.yaml"), y)?)
+        y.push_str(&format!("  custom_data: {{}}\n  ros_distro: {ROS_DISTRO}\n"));
+        y
     }
 }
 

@@ -1,5 +1,7 @@
 //! QoS set explicitly everywhere: ros2-client's defaults (KeepLast 1, best
 //! effort subscriptions) differ from ROS 2's and lose lockstep messages.
+//! Depths and durability come from the topic table (`Delivery`), the same
+//! values a bag records as each topic's offered QoS.
 
 use kilobot_msgs::topics::Delivery;
 use ros2_client::QosProfile;
@@ -18,20 +20,14 @@ pub fn latched() -> QosProfile {
     QosProfile::publisher_default()
         .reliability_reliable(WhenFull::DEFAULT)
         .durability(Durability::TransientLocal)
-        .history(History::KeepLast { depth: 1 })
+        .history(History::KeepLast { depth: Delivery::Latched.depth() })
 }
-
-/// Lockstep depth: one message per topic per tick, so a small depth loses nothing.
-pub const LOCKSTEP_DEPTH: usize = 16;
-/// Streaming topics a viewer or recorder reads (poses, markers, clock).
-pub const STREAM_DEPTH: usize = 100;
 
 /// The QoS both ends of a topic of `delivery` use.
 pub fn of(delivery: Delivery) -> QosProfile {
-    match delivery {
-        Delivery::Lockstep => reliable(LOCKSTEP_DEPTH),
-        Delivery::Stream => reliable(STREAM_DEPTH),
-        Delivery::Latched => latched(),
+    match delivery.transient_local() {
+        true => latched(),
+        false => reliable(delivery.depth()),
     }
 }
 
@@ -39,8 +35,8 @@ pub fn of(delivery: Delivery) -> QosProfile {
 /// topic's own durability, and deep enough that nothing is lost while a
 /// recorder drains (ROS2_NOTES: a reliable reader silently drops beyond its cache).
 pub fn recording(delivery: Delivery) -> QosProfile {
-    match delivery {
-        Delivery::Latched => latched(),
-        Delivery::Lockstep | Delivery::Stream => reliable(STREAM_DEPTH * 10),
+    match delivery.transient_local() {
+        true => latched(),
+        false => reliable(Delivery::Stream.depth() * 10),
     }
 }
