@@ -18,9 +18,11 @@ use std::time::{Duration, Instant};
 const SMALL: [&str; 11] =
     ["exp1a", "--setting", "N", "--trials", "1", "--generations", "3", "--ticks", "300", "--robots", "10"];
 
-/// The folder of the node binaries (the `kilobots` binary's own), with the
-/// three node packages built there first: they are other packages of the
-/// workspace, so cargo builds them for this test only when asked.
+/// The folder of the node binaries (the `kilobots` binary's own). They are
+/// other packages of the workspace: `cargo test --workspace` builds them
+/// (each node package has tests of its own), and so does this, once, with
+/// the same targets and so the same features: a no-op after the workspace
+/// build, a fresh build when this test runs alone.
 fn bin_dir() -> PathBuf {
     static BUILT: std::sync::Once = std::sync::Once::new();
     let dir = Path::new(env!("CARGO_BIN_EXE_kilobots")).parent().unwrap().to_path_buf();
@@ -29,17 +31,7 @@ fn bin_dir() -> PathBuf {
             if dir.ends_with("debug") { "dev".to_string() } else { dir.file_name().unwrap().to_string_lossy().into() };
         let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
         let status = Command::new(cargo)
-            .args([
-                "build",
-                "--profile",
-                &profile,
-                "-p",
-                "kilobot_sim_node",
-                "-p",
-                "kilobot_controller_node",
-                "-p",
-                "ga_node",
-            ])
+            .args(["build", "--profile", &profile, "--workspace", "--lib", "--bins", "--tests", "--examples"])
             .current_dir(env!("CARGO_MANIFEST_DIR"))
             .status()
             .expect("cargo runs");
