@@ -1,6 +1,6 @@
 //! The ROS 2 graph as users run it, on loopback DDS, each test on a DDS
-//! domain of its own (tests run at the same time, and two graphs on one
-//! domain would hear each other): the same evolution
+//! domain of its own (two graphs on one domain would hear each other) and
+//! one graph at a time (see `one_graph_at_a_time`): the same evolution
 //! through three transports gives byte-identical results; two robots driven
 //! by an external, non-LUT controller process; and every topic of the graph
 //! carries messages, seen from a separate process (this test's); and a
@@ -59,6 +59,14 @@ const DOMAIN_TOPICS: u16 = 73;
 const DOMAIN_CLONAL: u16 = 74;
 const DOMAIN_REALTIME: u16 = 75;
 
+/// One graph at a time: on a 2-core machine, several lockstep graphs at
+/// once starve each other's recorders (a reliable writer keeps only its
+/// last 16 samples to resend), which made recordings lose messages.
+fn one_graph_at_a_time() -> std::sync::MutexGuard<'static, ()> {
+    static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    LOCK.lock().unwrap_or_else(|e| e.into_inner())
+}
+
 /// Kills the child when dropped, so that a failing test leaves no process behind.
 struct Killed(Child);
 impl Drop for Killed {
@@ -70,6 +78,7 @@ impl Drop for Killed {
 
 #[test]
 fn three_transports_give_byte_identical_generations_csv() {
+    let _serial = one_graph_at_a_time();
     let dir = tempfile::tempdir().unwrap();
     let (emb, ros, sh) = (dir.path().join("embedded"), dir.path().join("ros2"), dir.path().join("shell"));
     run(kilobots(DOMAIN_TRANSPORTS, &["--out", emb.to_str().unwrap()]).arg("--jobs").arg("2"));
@@ -94,6 +103,7 @@ fn three_transports_give_byte_identical_generations_csv() {
 
 #[test]
 fn an_external_controller_drives_two_robots_in_lockstep() {
+    let _serial = one_graph_at_a_time();
     let dir = tempfile::tempdir().unwrap();
     let _rule = Killed(
         Command::new(bin_dir().join("kilobot_rule_controller"))
@@ -161,6 +171,7 @@ fn counter<T: WireType>(node: &mut ros2_client::Node, ns: &str, name: &'static s
 
 #[test]
 fn every_topic_carries_messages_seen_from_another_process() {
+    let _serial = one_graph_at_a_time();
     let ctx = kilobot_ros::net::context_on(kilobot_ros::net::Reach::Localhost, DOMAIN_TOPICS).unwrap();
     let mut node =
         ctx.new_node(NodeName::new("/", "topic_probe").unwrap(), NodeOptions::new().enable_rosout(false)).unwrap();
@@ -225,6 +236,7 @@ fn every_topic_carries_messages_seen_from_another_process() {
 
 #[test]
 fn clonal_evaluation_over_the_graph_matches_the_embedded_run() {
+    let _serial = one_graph_at_a_time();
     // Clonal evaluation loads the same LUT on every robot before each evaluation.
     let dir = tempfile::tempdir().unwrap();
     let args = ["exp1a", "--setting", "NDM", "--trials", "1", "--generations", "2", "--ticks", "100", "--robots", "6"];
@@ -246,6 +258,7 @@ fn clonal_evaluation_over_the_graph_matches_the_embedded_run() {
 
 #[test]
 fn realtime_mode_free_runs_and_reset_moves_the_light() {
+    let _serial = one_graph_at_a_time();
     let node = |bin: &str, extra: &[&str]| {
         Killed(
             Command::new(bin_dir().join(bin))
@@ -287,6 +300,7 @@ fn realtime_mode_free_runs_and_reset_moves_the_light() {
 
 #[test]
 fn the_graph_records_what_crossed_dds_and_it_is_what_the_embedded_run_records() {
+    let _serial = one_graph_at_a_time();
     const DOMAIN: u16 = 76;
     let dir = tempfile::tempdir().unwrap();
     let (emb, ros) = (dir.path().join("emb"), dir.path().join("ros"));
@@ -317,6 +331,7 @@ fn the_graph_records_what_crossed_dds_and_it_is_what_the_embedded_run_records() 
 
 #[test]
 fn a_simulator_and_a_ga_started_with_different_flags_say_so() {
+    let _serial = one_graph_at_a_time();
     const DOMAIN: u16 = 77;
     let _sim = Killed(
         Command::new(bin_dir().join("kilobot_sim_node"))
@@ -362,6 +377,7 @@ fn a_simulator_and_a_ga_started_with_different_flags_say_so() {
 
 #[test]
 fn a_killed_ga_node_resumes_over_the_running_graph_to_the_embedded_bytes() {
+    let _serial = one_graph_at_a_time();
     const DOMAIN: u16 = 78;
     let flags = ["exp1a", "--setting", "N", "--trials", "1", "--generations", "8", "--ticks", "300", "--robots", "8"];
     let node = |bin: &str, extra: &[&str]| {
