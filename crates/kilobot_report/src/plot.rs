@@ -105,6 +105,23 @@ fn setting_color(i: usize) -> RGBColor {
     COLORS[i % COLORS.len()]
 }
 
+/// A generation axis label: the generation, or nothing between two of them.
+fn generation_label(g: f64) -> String {
+    if (g - g.round()).abs() < 1e-9 { format!("{}", g.round() as i64) } else { String::new() }
+}
+
+/// A value axis label as a reader writes it: 1.6 M, 25 k, 0.35, 12.
+fn readable(v: f64) -> String {
+    let trim = |s: String| if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s };
+    match v.abs() {
+        a if a >= 1e6 => format!("{} M", trim(format!("{:.2}", v / 1e6))),
+        a if a >= 1e4 => format!("{} k", trim(format!("{:.1}", v / 1e3))),
+        a if a >= 100.0 => format!("{v:.0}"),
+        0.0 => "0".into(),
+        _ => trim(format!("{v:.3}")),
+    }
+}
+
 /// One panel of per-generation curves.
 struct Curves<'a> {
     title: String,
@@ -145,6 +162,8 @@ impl Curves<'_> {
             .light_line_style(TRANSPARENT)
             .x_desc("generation")
             .y_desc(self.y_label)
+            .x_label_formatter(&|g| generation_label(*g))
+            .y_label_formatter(&|v| readable(*v))
             .draw()
             .map_err(err)?;
         for (i, (setting, stats)) in self.data.iter().enumerate() {
@@ -340,4 +359,22 @@ pub fn draw_comparison(dir: &Path, title: &str, runs: &[(&str, &[TrialResult])])
             Curves { title: "mean individual fitness".into(), y_label: "fitness", data: &group, y_range: None },
         ]),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn axis_labels_read_as_a_paper_prints_them() {
+        assert_eq!(generation_label(20.0), "20");
+        assert_eq!(generation_label(20.5), "");
+        assert_eq!(readable(1_600_000.0), "1.6 M");
+        assert_eq!(readable(25_000.0), "25 k");
+        assert_eq!(readable(2188.4), "2188");
+        assert_eq!(readable(0.35), "0.35");
+        assert_eq!(readable(12.0), "12");
+        assert_eq!(readable(-0.125), "-0.125");
+        assert_eq!(readable(0.0), "0");
+    }
 }
