@@ -137,6 +137,10 @@ fn a_recorded_bag_is_read_whole_by_rosbags_and_mcap_ros2() {
     assert_eq!(qos("/kilobot_3/motor_cmd"), serde_json::json!([["keep_last", 16, "reliable", "volatile"]]));
     assert_eq!(qos("/kilobots/poses"), serde_json::json!([["keep_last", 100, "reliable", "volatile"]]));
     assert_eq!(summary["ros_distro"], "jazzy", "the rosbag2 metadata record");
+    // RIHS01 type hashes, in metadata.yaml and the channels alike.
+    assert_eq!(summary["hashes"], summary["channel_hashes"]);
+    assert_eq!(summary["hashes"]["/clock"], kilobot_msgs::type_hash::rihs01(kilobot_msgs::Clock::ROS_TYPE).unwrap());
+    assert!(summary["hashes"]["/kilobot_0/light"].as_str().unwrap().starts_with("RIHS01_"));
 
     // The same run writes the same bag, byte for byte.
     let again = dir.path().join("again");

@@ -60,21 +60,26 @@ def main(bag_dir: str) -> int:
             light_ticks.append(m.ros_msg.tick)
 
     qos_metadata = {}
+    hashes = {t["topic_metadata"]["name"]: t["topic_metadata"]["type_description_hash"] for t in meta["topics_with_message_count"]}
     with Reader(bag) as reader:
         for c in reader.connections:
             qos_metadata[c.topic] = qos_of(c.ext.offered_qos_profiles)
     qos_channels = {}
+    channel_hashes = {}
     distro = None
     with open(bag / "bag_0.mcap", "rb") as f:
         summary_section = make_reader(f).get_summary()
         for c in summary_section.channels.values():
             qos_channels[c.topic] = qos_of(yaml.safe_load(c.metadata.get("offered_qos_profiles", "[]")) or [])
+            channel_hashes[c.topic] = c.metadata.get("topic_type_hash")
         f.seek(0)
         for record in make_reader(f).iter_metadata():
             if record.name == "rosbag2":
                 distro = record.metadata.get("ROS_DISTRO")
 
     summary = {
+        "hashes": hashes,
+        "channel_hashes": channel_hashes,
         "qos_metadata": qos_metadata,
         "qos_channels": qos_channels,
         "ros_distro": distro,

@@ -14,6 +14,7 @@
 pub mod cdr;
 pub mod definitions;
 pub mod topics;
+pub mod type_hash;
 
 use serde::{Deserialize, Serialize};
 

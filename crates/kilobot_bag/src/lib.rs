@@ -115,8 +115,9 @@ impl Bag {
             }
         };
         // As rosbag2 writes a channel: its offered QoS (where the topic table
-        // knows the topic) and its type hash (none computed yet).
-        let mut metadata = BTreeMap::from([("topic_type_hash".to_string(), String::new())]);
+        // knows the topic) and its type's RIHS01 hash.
+        let hash = kilobot_msgs::type_hash::rihs01(ros_type).unwrap_or_default();
+        let mut metadata = BTreeMap::from([("topic_type_hash".to_string(), hash)]);
         if let Some(t) = Topic::parse(topic) {
             metadata.insert("offered_qos_profiles".to_string(), t.delivery().rosbag2_qos_yaml(0));
         }
@@ -185,8 +186,9 @@ impl Bag {
                 Some(t) => format!("\n{}", t.delivery().rosbag2_qos_yaml(10)),
                 None => " []\n".to_string(),
             };
+            let hash = kilobot_msgs::type_hash::rihs01(&c.ros_type).unwrap_or_else(|| "\"\"".into());
             y.push_str(&format!(
-                "    - topic_metadata:\n        name: {topic}\n        type: {}\n        serialization_format: cdr\n        offered_qos_profiles:{qos}        type_description_hash: \"\"\n      message_count: {}\n",
+                "    - topic_metadata:\n        name: {topic}\n        type: {}\n        serialization_format: cdr\n        offered_qos_profiles:{qos}        type_description_hash: {hash}\n      message_count: {}\n",
                 c.ros_type, c.count
             ));
         }
