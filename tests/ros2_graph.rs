@@ -4,7 +4,8 @@
 //! through three transports gives byte-identical results; two robots driven
 //! by an external, non-LUT controller process; and every topic of the graph
 //! carries messages, seen from a separate process (this test's); and a
-//! killed ga_node resumes over the running graph.
+//! killed ga_node resumes over the running graph; and a hostile peer's
+//! malformed samples are dropped without changing a result.
 
 use kilobot_msgs as wire;
 use kilobot_msgs::WireType;
@@ -438,4 +439,53 @@ fn a_killed_ga_node_resumes_over_the_running_graph_to_the_embedded_bytes() {
     assert_eq!(read(&emb), read(&ros), "a resumed ga_node wrote other rows than the embedded run");
     // It continued: the journal holds each generation once (a restart would have added its own).
     assert_eq!(std::fs::read_to_string(&journal).unwrap().lines().count(), 8);
+}
+
+/// A sample of someone else's layout, 1 byte long, under our type names.
+#[derive(serde::Serialize, serde::Deserialize, Debug, Clone)]
+struct Garbage {
+    byte: u8,
+}
+impl ros2_client::Message for Garbage {}
+
+#[test]
+fn malformed_samples_from_a_hostile_peer_are_dropped_and_the_run_is_unchanged() {
+    let _serial = one_graph_at_a_time();
+    const DOMAIN: u16 = 79;
+    let dir = tempfile::tempdir().unwrap();
+    let (emb, ros) = (dir.path().join("emb"), dir.path().join("ros"));
+    run(kilobots(DOMAIN, &["--out", emb.to_str().unwrap()]));
+    // The peer: 1-byte samples typed as our commands and readings, on robot 0's topics.
+    let ctx = kilobot_ros::net::context_on(kilobot_ros::net::Reach::Localhost, DOMAIN).unwrap();
+    let mut node =
+        ctx.new_node(NodeName::new("/", "hostile").unwrap(), NodeOptions::new().enable_rosout(false)).unwrap();
+    let publisher = |node: &mut ros2_client::Node, name: &str, ty: MessageTypeName| {
+        let t = node.create_topic(&Name::new("/kilobot_0", name).unwrap(), ty, &qos(false)).unwrap();
+        node.create_publisher::<Garbage>(&t, None).unwrap()
+    };
+    let cmd = publisher(&mut node, "motor_cmd", type_name::<wire::MotorCommand>());
+    let light = publisher(&mut node, "light", type_name::<wire::LightReading>());
+    let mut graph = Killed(
+        kilobots(DOMAIN, &["--transport", "ros2", "--out", ros.to_str().unwrap()])
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap(),
+    );
+    let deadline = Instant::now() + Duration::from_secs(120);
+    let mut sent = 0;
+    while graph.0.try_wait().unwrap().is_none() {
+        assert!(Instant::now() < deadline, "the graph did not finish under a stream of malformed samples");
+        let _ = cmd.publish(Garbage { byte: 0xff });
+        let _ = light.publish(Garbage { byte: 0xff });
+        sent += 1;
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let status = graph.0.wait().unwrap();
+    let mut err = String::new();
+    std::io::Read::read_to_string(graph.0.stderr.as_mut().unwrap(), &mut err).unwrap();
+    assert!(status.success(), "the run ended on a malformed sample: {err}");
+    assert!(sent > 20, "only {sent} malformed samples went out");
+    assert!(err.contains("malformed samples on /kilobot_0/motor_cmd"), "the simulator did not say: {err}");
+    let read = |p: &Path| std::fs::read(p.join("generations.csv")).unwrap();
+    assert_eq!(read(&emb), read(&ros), "malformed samples changed the results");
 }

@@ -37,7 +37,8 @@ fn call<Req: Message + Clone + 'static, Resp: Message + 'static>(
             ids.push(client.send_request(req.clone()).map_err(ctx(what))?);
             last_send = Some(Instant::now());
         }
-        while let Some((id, resp)) = client.receive_response().map_err(ctx(what))? {
+        // An answer that does not decode is not ours to wait for: skip it.
+        while let Ok(Some((id, resp))) = client.receive_response() {
             if ids.contains(&id) {
                 return Ok(resp);
             }

@@ -15,6 +15,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 struct RobotController {
+    /// The node's name, for warnings (`/kilobot_3/controller`).
+    name: String,
     _node: Node,
     light: Subscription<wire::LightReading>,
     neighbours: Subscription<wire::Neighbours>,
@@ -23,6 +25,9 @@ struct RobotController {
     controller: LutController,
     last_light: Option<(u64, f64)>,
     last_neighbours: Option<(u64, Vec<f64>)>,
+    /// Malformed samples and requests dropped, and how many were reported.
+    dropped: u64,
+    reported: u64,
 }
 
 /// LUT controllers for a set of robots. Until `set_lut` is called a robot's
@@ -54,6 +59,7 @@ impl ControllerHost {
                 .map_err(ctx("registering"))?;
             let zeros = Lut::from_genes(&[0.0; GENOME_LEN]).expect("zeros are a valid LUT");
             out.push(RobotController {
+                name: format!("{ns}/controller"),
                 _node: node,
                 light,
                 neighbours,
@@ -62,6 +68,8 @@ impl ControllerHost {
                 controller: LutController::new(zeros, index),
                 last_light: None,
                 last_neighbours: None,
+                dropped: 0,
+                reported: 0,
             });
         }
         Ok(ControllerHost { robots: out, poll })
@@ -80,9 +88,14 @@ impl ControllerHost {
     /// Handles whatever has arrived, without blocking.
     pub fn serve_once(&mut self) -> Result<()> {
         for r in &mut self.robots {
-            while let Some((req, id)) =
-                r.set_lut.receive_request().map_err(ctx("reading set_lut"))?.map(|(id, req)| (req, id))
-            {
+            while let Some((req, id)) = match r.set_lut.receive_request() {
+                Ok(request) => request.map(|(id, req)| (req, id)),
+                Err(_) => {
+                    // A request that does not decode carries no id to answer.
+                    r.dropped += 1;
+                    None
+                }
+            } {
                 let resp = match Lut::from_genes(&req.genes) {
                     Ok(lut) => {
                         r.controller.lut = lut;
@@ -97,12 +110,12 @@ impl ControllerHost {
             // first tick of an evaluation until everyone has answered.
             loop {
                 let mut progressed = false;
-                if let Some((m, _)) = r.light.take().map_err(ctx("reading light"))? {
+                if let Some((m, _)) = endpoint::take_valid(&r.light, &mut r.dropped) {
                     r.last_light = Some((m.tick, m.light));
                     progressed = true;
                     r.answer_if_paired()?;
                 }
-                if let Some((m, _)) = r.neighbours.take().map_err(ctx("reading neighbours"))? {
+                if let Some((m, _)) = endpoint::take_valid(&r.neighbours, &mut r.dropped) {
                     r.last_neighbours = Some((m.tick, m.distances_mm));
                     progressed = true;
                     r.answer_if_paired()?;
@@ -110,6 +123,10 @@ impl ControllerHost {
                 if !progressed {
                     break;
                 }
+            }
+            if r.dropped > r.reported && (r.reported == 0 || r.dropped - r.reported >= 1000) {
+                eprintln!("warning: {}: dropped {} malformed samples or requests", r.name, r.dropped - r.reported);
+                r.reported = r.dropped;
             }
         }
         Ok(())

@@ -6,7 +6,8 @@ use crate::{Result, RosError, ctx};
 use kilobot_msgs::Service;
 use kilobot_msgs::topics::Topic;
 use ros2_client::{
-    Client, MessageTypeName, Name, Node, NodeName, NodeOptions, QosProfile, Server, ServiceMapping, ServiceTypeName,
+    Client, MessageInfo, MessageTypeName, Name, Node, NodeName, NodeOptions, QosProfile, Server, ServiceMapping,
+    ServiceTypeName, Subscription,
 };
 
 /// A node without rosout and parameter services (our nodes need neither).
@@ -91,4 +92,22 @@ where
         qos.clone(),
     )
     .map_err(ctx(&what))
+}
+
+/// The next sample of `sub` that decodes. A sample that does not (a peer's
+/// malformed message: too short, another layout) is dropped and counted in
+/// `dropped`, never the end of the node: rustdds moves past a sample it
+/// could not decode, so the next take reads the next one.
+pub fn take_valid<T: serde::de::DeserializeOwned + 'static>(
+    sub: &Subscription<T>,
+    dropped: &mut u64,
+) -> Option<(T, MessageInfo)> {
+    // Bounded, so that a flood of bad samples cannot hold the caller here.
+    for _ in 0..1024 {
+        match sub.take() {
+            Ok(sample) => return sample,
+            Err(_) => *dropped += 1,
+        }
+    }
+    None
 }

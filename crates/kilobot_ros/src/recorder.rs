@@ -25,7 +25,9 @@ struct TypedSub<T>(ros2_client::Subscription<T>);
 
 impl<T: Stamped> CdrTake for TypedSub<T> {
     fn take_cdr(&self, tick_s: f64) -> Result<Option<(Vec<u8>, Option<u64>)>> {
-        match self.0.take().map_err(ctx("reading a recorded topic"))? {
+        // A sample that does not decode is not ours (a peer's other layout): not recorded.
+        let mut dropped = 0;
+        match crate::endpoint::take_valid(&self.0, &mut dropped) {
             None => Ok(None),
             Some((msg, _)) => {
                 let data = kilobot_msgs::cdr::encode(&msg).map_err(kilobot_bag::BagError::from)?;

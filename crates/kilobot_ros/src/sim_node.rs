@@ -57,6 +57,9 @@ struct Robot {
     light: Publisher<wire::LightReading>,
     neighbours: Publisher<wire::Neighbours>,
     motor_cmd: Subscription<wire::MotorCommand>,
+    /// Malformed samples dropped from `motor_cmd`, and how many were reported.
+    dropped: u64,
+    reported: u64,
 }
 
 /// The simulator node. Build it with [`SimNode::new`], then [`SimNode::spin`].
@@ -100,7 +103,7 @@ impl SimNode {
             poll.registry()
                 .register(&mut motor_cmd, Token(i), Interest::READABLE)
                 .map_err(ctx("registering a subscription"))?;
-            robots.push(Robot { light, neighbours, motor_cmd });
+            robots.push(Robot { light, neighbours, motor_cmd, dropped: 0, reported: 0 });
         }
         let clock = publisher(&mut node, Topic::Clock)?;
         let poses = publisher(&mut node, Topic::Poses)?;
@@ -207,8 +210,8 @@ impl SimNode {
             next += period;
             let mut events = Events::with_capacity(64);
             loop {
-                for (i, r) in self.robots.iter().enumerate() {
-                    while let Some((cmd, _)) = r.motor_cmd.take().map_err(ctx("reading motor_cmd"))? {
+                for (i, r) in self.robots.iter_mut().enumerate() {
+                    while let Some((cmd, _)) = endpoint::take_valid(&r.motor_cmd, &mut r.dropped) {
                         self.commands[i] = MotorCommand { left: cmd.left, right: cmd.right };
                     }
                 }
@@ -248,6 +251,7 @@ impl SimNode {
                 Err(e) => return fail(e.to_string()),
             }
         }
+        self.report_dropped();
         let out = self.sim.outcome();
         let _ = self.diagnostics.publish(wire::Diagnostics { tick: self.tick, missed_ticks: missed.clone() });
         let m = out.metrics;
@@ -295,8 +299,8 @@ impl SimNode {
         let mut last_send = start;
         let mut events = Events::with_capacity(n.max(8));
         loop {
-            for (i, r) in self.robots.iter().enumerate() {
-                while let Some((cmd, _)) = r.motor_cmd.take().map_err(ctx("reading motor_cmd"))? {
+            for (i, r) in self.robots.iter_mut().enumerate() {
+                while let Some((cmd, _)) = endpoint::take_valid(&r.motor_cmd, &mut r.dropped) {
                     if cmd.tick == self.tick && !got[i] {
                         got[i] = true;
                         remaining -= 1;
@@ -335,6 +339,18 @@ impl SimNode {
         self.commands = commands;
         self.tick += 1;
         Ok(())
+    }
+
+    /// Says on stderr which robots' command topics carried malformed samples since the last report.
+    fn report_dropped(&mut self) {
+        for (i, r) in self.robots.iter_mut().enumerate().filter(|(_, r)| r.dropped > r.reported) {
+            eprintln!(
+                "warning: dropped {} malformed samples on {} (a peer publishes another layout there)",
+                r.dropped - r.reported,
+                Topic::Robot(i, RobotTopic::MotorCmd).name()
+            );
+            r.reported = r.dropped;
+        }
     }
 
     pub fn robot_count(&self) -> usize {
