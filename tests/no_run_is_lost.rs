@@ -93,6 +93,14 @@ fn assert_same(reference: &[(String, Vec<u8>)], dir: &Path, how: &str) {
     }
 }
 
+/// An uninterrupted run in `tmp/reference`: what it wrote, and how long it took.
+fn uninterrupted(tmp: &Path) -> (Vec<(String, Vec<u8>)>, Duration) {
+    let dir = tmp.join("reference");
+    let began = Instant::now();
+    finished(start(&dir).wait_with_output().unwrap());
+    (outputs(&dir), began.elapsed())
+}
+
 /// Moments of a run (as shares of its duration, inside its evolution), spread and repeatable.
 fn moments(n: usize) -> Vec<f64> {
     let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
@@ -123,11 +131,7 @@ fn journal_lines(dir: &Path) -> usize {
 #[test]
 fn sigkill_at_any_moment_then_resume_writes_the_same_bytes() {
     let tmp = tempfile::tempdir().unwrap();
-    let reference_dir = tmp.path().join("reference");
-    let began = Instant::now();
-    finished(start(&reference_dir).wait_with_output().unwrap());
-    let took = began.elapsed();
-    let reference = outputs(&reference_dir);
+    let (reference, took) = uninterrupted(tmp.path());
     let mut partial_seen = false;
     for (k, at) in moments(5).into_iter().enumerate() {
         let dir = tmp.path().join(format!("killed{k}"));
@@ -158,11 +162,7 @@ fn sigkill_at_any_moment_then_resume_writes_the_same_bytes() {
 #[test]
 fn sigterm_writes_what_ran_exits_143_and_resumes_to_the_same_bytes() {
     let tmp = tempfile::tempdir().unwrap();
-    let reference_dir = tmp.path().join("reference");
-    let began = Instant::now();
-    finished(start(&reference_dir).wait_with_output().unwrap());
-    let took = began.elapsed();
-    let reference = outputs(&reference_dir);
+    let (reference, took) = uninterrupted(tmp.path());
     for (k, (at, signal, code)) in
         [(0.2, "-TERM", 143), (0.45, "-TERM", 143), (0.3, "-HUP", 129)].into_iter().enumerate()
     {
@@ -181,10 +181,7 @@ fn sigterm_writes_what_ran_exits_143_and_resumes_to_the_same_bytes() {
 #[test]
 fn a_second_signal_quits_at_once_and_the_checkpoints_still_resume() {
     let tmp = tempfile::tempdir().unwrap();
-    let reference_dir = tmp.path().join("reference");
-    let began = Instant::now();
-    finished(start(&reference_dir).wait_with_output().unwrap());
-    let took = began.elapsed();
+    let (reference, took) = uninterrupted(tmp.path());
     let dir = tmp.path().join("twice");
     let child = start(&dir);
     std::thread::sleep(took.mul_f64(0.3));
@@ -196,7 +193,7 @@ fn a_second_signal_quits_at_once_and_the_checkpoints_still_resume() {
     assert_eq!(status.code(), Some(143));
     assert!(quit.elapsed() < Duration::from_millis(500), "the second signal did not quit at once");
     resume_to_the_end(&dir);
-    assert_same(&outputs(&reference_dir), &dir, "two SIGTERMs");
+    assert_same(&reference, &dir, "two SIGTERMs");
 }
 
 #[test]

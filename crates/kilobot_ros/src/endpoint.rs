@@ -44,10 +44,12 @@ pub fn named_topic(node: &mut Node, full: &str, ros_type: &str, qos: &QosProfile
         .map_err(ctx(&format!("creating topic {full}")))
 }
 
-fn service_type_name<S: Service>() -> Result<ServiceTypeName> {
-    let (pkg, name) = kilobot_msgs::package_and_name(S::ROS_TYPE)
+/// The name, type name and a description of service `S` at `namespace/name`.
+fn service<S: Service>(namespace: &str, name: &str) -> Result<(Name, ServiceTypeName, String)> {
+    let (pkg, ty) = kilobot_msgs::package_and_name(S::ROS_TYPE)
         .ok_or_else(|| RosError::Protocol(format!("service type '{}' is not pkg/srv/Type", S::ROS_TYPE)))?;
-    Ok(ServiceTypeName::new(pkg, name))
+    let full = Name::new(namespace, name).map_err(ctx("service name"))?;
+    Ok((full, ServiceTypeName::new(pkg, ty), format!("{namespace}/{name}")))
 }
 
 /// A server of service `S` at `namespace/name`.
@@ -61,15 +63,9 @@ where
     S::Request: ros2_client::Message,
     S::Response: ros2_client::Message,
 {
-    let what = format!("{namespace}/{name} service");
-    node.create_server(
-        ServiceMapping::Enhanced,
-        &Name::new(namespace, name).map_err(ctx("service name"))?,
-        &service_type_name::<S>()?,
-        qos.clone(),
-        qos.clone(),
-    )
-    .map_err(ctx(&what))
+    let (full, ty, what) = service::<S>(namespace, name)?;
+    node.create_server(ServiceMapping::Enhanced, &full, &ty, qos.clone(), qos.clone())
+        .map_err(ctx(&format!("{what} service")))
 }
 
 /// A client of service `S` at `namespace/name`.
@@ -83,15 +79,9 @@ where
     S::Request: ros2_client::Message,
     S::Response: ros2_client::Message,
 {
-    let what = format!("{namespace}/{name} client");
-    node.create_client(
-        ServiceMapping::Enhanced,
-        &Name::new(namespace, name).map_err(ctx("service name"))?,
-        &service_type_name::<S>()?,
-        qos.clone(),
-        qos.clone(),
-    )
-    .map_err(ctx(&what))
+    let (full, ty, what) = service::<S>(namespace, name)?;
+    node.create_client(ServiceMapping::Enhanced, &full, &ty, qos.clone(), qos.clone())
+        .map_err(ctx(&format!("{what} client")))
 }
 
 /// The next sample of `sub` that decodes. A sample that does not (a peer's
