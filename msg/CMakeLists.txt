@@ -10,6 +10,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/LightReading.msg"
   "msg/Neighbours.msg"
   "msg/MotorCommand.msg"
+  "msg/SwarmReadings.msg"
+  "msg/SwarmCommands.msg"
   "msg/GenerationStats.msg"
   "msg/Diagnostics.msg"
   "msg/Lights.msg"

@@ -244,7 +244,7 @@ fn a_replayed_bag_published_and_recorded_again_holds_the_same_messages() {
     // The recorder is this test's process; the player is another.
     let ctx = kilobot_ros::net::context_on(kilobot_ros::net::Reach::Localhost, DOMAIN).unwrap();
     let again = dir.path().join("again");
-    let mut recorder = kilobot_ros::recorder::DdsRecorder::new(&ctx, &topics, &again, "", 0.1).unwrap();
+    let mut recorder = kilobot_ros::recorder::DdsRecorder::new(&ctx, &topics, &again, "", 0.1, 0).unwrap();
     let mut player = Command::new(env!("CARGO_BIN_EXE_kilobots"))
         .args(["replay", original.to_str().unwrap(), "--publish", "--rate", "200", "--settle-ms", "2000"])
         .env("ROS_DOMAIN_ID", DOMAIN.to_string())

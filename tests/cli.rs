@@ -42,7 +42,7 @@ fn evolve_writes_config_csv_populations_and_figures() {
     let mut lines = csv.lines();
     assert_eq!(
         lines.next().unwrap(),
-        "setting,trial,generation,group_performance,best_fitness,mean_fitness,mean_left,mean_right,mean_light_distance_m,phototaxis_fraction,clusters,largest_cluster_fraction,missed_ticks"
+        "setting,trial,generation,group_performance,best_fitness,mean_fitness,mean_left,mean_right,mean_light_distance_m,phototaxis_fraction,clusters,largest_cluster_fraction"
     );
     assert_eq!(lines.count(), 2 * 2 * 3);
     for f in ["N_trial00.json", "N_trial01.json", "O_trial00.json", "O_trial01.json"] {

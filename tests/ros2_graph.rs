@@ -170,6 +170,11 @@ fn counter<T: WireType>(node: &mut ros2_client::Node, ns: &str, name: &'static s
     }
 }
 
+/// A probe in another process subscribes to every topic, as `ros2 topic
+/// echo` would. Each robot's own readings are published because the probe
+/// reads them (nobody reading them costs nothing); on the default swarm
+/// path our controllers answer in bulk, so a robot's own motor_cmd stays
+/// silent and /kilobots/swarm_commands carries its commands.
 #[test]
 fn every_topic_carries_messages_seen_from_another_process() {
     let _serial = one_graph_at_a_time();
@@ -187,6 +192,9 @@ fn every_topic_carries_messages_seen_from_another_process() {
         counter::<wire::LightReading>(&mut node, "/kilobot_0", "light"),
         counter::<wire::Neighbours>(&mut node, "/kilobot_9", "neighbours"),
         counter::<wire::MotorCommand>(&mut node, "/kilobot_5", "motor_cmd"),
+        counter::<wire::SwarmReadings>(&mut node, "/kilobots", "swarm_readings"),
+        counter::<wire::SwarmCommands>(&mut node, "/kilobots", "swarm_commands"),
+        counter::<wire::Diagnostics>(&mut node, "/kilobots", "heartbeat"),
     ];
     let dir = tempfile::tempdir().unwrap();
     // Longer evaluations, so that the probe has matched well before the end.
@@ -231,7 +239,10 @@ fn every_topic_carries_messages_seen_from_another_process() {
     let report: Vec<(&str, usize)> = counters.iter().map(|c| (c.name, c.count)).collect();
     eprintln!("messages seen: {report:?}");
     for (name, count) in report {
-        assert!(count > 0, "no message on {name}");
+        match name {
+            "motor_cmd" => assert_eq!(count, 0, "the swarm path answered on a robot's own topic"),
+            _ => assert!(count > 0, "no message on {name}"),
+        }
     }
 }
 
@@ -485,7 +496,7 @@ fn malformed_samples_from_a_hostile_peer_are_dropped_and_the_run_is_unchanged() 
     std::io::Read::read_to_string(graph.0.stderr.as_mut().unwrap(), &mut err).unwrap();
     assert!(status.success(), "the run ended on a malformed sample: {err}");
     assert!(sent > 20, "only {sent} malformed samples went out");
-    assert!(err.contains("malformed samples on /kilobot_0/motor_cmd"), "the simulator did not say: {err}");
+    assert!(err.contains("on /kilobot_0/motor_cmd (malformed sample)"), "the simulator did not say: {err}");
     let read = |p: &Path| std::fs::read(p.join("generations.csv")).unwrap();
     assert_eq!(read(&emb), read(&ros), "malformed samples changed the results");
 }

@@ -10,7 +10,9 @@ use kilobot_evolve::exit::{BadArgument, Failure, StopSignals, exit_code};
 use kilobot_evolve::{ExperimentConfig, Hooks, RunOptions, Setting};
 use kilobot_report::checkpoint::{FolderArgs, RunFolder};
 use kilobot_report::progress::{Bars, summary};
-use kilobot_ros::args::{GraphArgs, strip_ros_args};
+use kilobot_ros::args::{GraphArgs, RejoinArgs, strip_ros_args};
+use kilobot_ros::controller_node::Lockstep;
+use kilobot_ros::graph::GraphOptions;
 use kilobot_ros::recorder::LiveRecording;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -30,6 +32,8 @@ struct Args {
     out: Option<PathBuf>,
     #[command(flatten)]
     graph: GraphArgs,
+    #[command(flatten)]
+    rejoin: RejoinArgs,
     /// What goes into OUT/bag, as recorded from DDS: none, stats, final, all or gens=LIST.
     #[arg(long, default_value = "final")]
     record: RecordMode,
@@ -65,14 +69,13 @@ fn run(mut args: Args) -> Result<ExitCode, Failure> {
     let recording = LiveRecording::start(&cfg, args.graph.reach(), &args.record, &out.join("bag"))
         .map_err(|e| Failure::runtime(format!("starting the recorder: {e}")))?;
     let hooks = Hooks { progress: &progress, journal: &journal, cancel: signals.cancel() };
-    let results = kilobot_ros::graph::run_setting_on_graph(
-        &cfg,
-        &setting,
-        &external,
-        args.graph.reach(),
-        hooks,
-        recording.as_ref(),
-    );
+    let graph = GraphOptions {
+        external,
+        reach: args.graph.reach(),
+        lockstep: Lockstep::default(),
+        patience: args.rejoin.patience(),
+    };
+    let results = kilobot_ros::graph::run_setting_on_graph(&cfg, &setting, &graph, hooks, recording.as_ref());
     if let Some(r) = recording {
         r.finish().map_err(|e| Failure::runtime(format!("writing the bag: {e}")))?;
     }

@@ -5,7 +5,7 @@ use clap::Parser;
 use kilobot_evolve::exit::{BadArgument, Failure, exit_code};
 use kilobot_evolve::{ExperimentConfig, Overrides, Setting, SimOverrides};
 use kilobot_ros::args::{parse_robots, strip_ros_args};
-use kilobot_ros::controller_node::ControllerHost;
+use kilobot_ros::controller_node::{ControllerHost, Lockstep};
 use std::process::ExitCode;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
@@ -31,6 +31,10 @@ struct Args {
     /// Let DDS use every network interface (default: loopback only).
     #[arg(long)]
     lan: bool,
+    /// How to talk to the simulator: one message per tick for all these
+    /// robots (swarm), or each robot on its own topics (per-robot).
+    #[arg(long, value_enum, default_value_t = Lockstep::Swarm)]
+    lockstep: Lockstep,
 }
 
 fn run(args: Args) -> Result<ExitCode, Failure> {
@@ -52,7 +56,7 @@ fn run(args: Args) -> Result<ExitCode, Failure> {
     }
     let index = cfg.index(&cfg.settings[0]);
     let ctx = kilobot_ros::net::context(kilobot_ros::net::Reach::from_env(args.lan)).map_err(Failure::runtime)?;
-    let mut host = ControllerHost::new(&ctx, &robots, index).map_err(Failure::runtime)?;
+    let mut host = ControllerHost::new(&ctx, &robots, index, args.lockstep).map_err(Failure::runtime)?;
     eprintln!("kilobot_controller_node: controlling {} robots", robots.len());
     host.spin(&Arc::new(AtomicBool::new(false))).map_err(Failure::runtime)?;
     Ok(ExitCode::SUCCESS)

@@ -1,3 +1,8 @@
-# Lockstep health, on /kilobots/diagnostics after each evaluation.
+# Lockstep health, on /kilobots/diagnostics after each evaluation: the
+# samples the simulator dropped since it started, per topic and reason
+# ("malformed sample", "out-of-range command", ...), so that a hostile or
+# broken peer is seen, not guessed.
 uint64 tick
-uint32[] missed_ticks   # per robot: ticks whose command came too late (motors were zero)
+string[] dropped_topics
+string[] dropped_reasons
+uint64[] dropped_counts

@@ -31,6 +31,8 @@ pub const OURS: &[(&str, &str)] = &[
     ("kilobot_msgs/msg/LightReading", include_str!("../msg/LightReading.msg")),
     ("kilobot_msgs/msg/Neighbours", include_str!("../msg/Neighbours.msg")),
     ("kilobot_msgs/msg/MotorCommand", include_str!("../msg/MotorCommand.msg")),
+    ("kilobot_msgs/msg/SwarmReadings", include_str!("../msg/SwarmReadings.msg")),
+    ("kilobot_msgs/msg/SwarmCommands", include_str!("../msg/SwarmCommands.msg")),
     ("kilobot_msgs/msg/GenerationStats", include_str!("../msg/GenerationStats.msg")),
     ("kilobot_msgs/msg/Diagnostics", include_str!("../msg/Diagnostics.msg")),
     ("kilobot_msgs/msg/Lights", include_str!("../msg/Lights.msg")),

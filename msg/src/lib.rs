@@ -207,6 +207,26 @@ wire!(
     MotorCommand = "kilobot_msgs/msg/MotorCommand" { tick: u64 = "uint64", left: f64 = "float64", right: f64 = "float64" }
 );
 wire!(
+    /// kilobot_msgs/msg/SwarmReadings, on /kilobots/swarm_readings: every
+    /// robot's readings of one tick (the swarm fast path).
+    SwarmReadings = "kilobot_msgs/msg/SwarmReadings" {
+        tick: u64 = "uint64",
+        light: Vec<f64> = "float64[]",
+        neighbour_counts: Vec<u32> = "uint32[]",
+        distances_mm: Vec<f64> = "float64[]",
+    }
+);
+wire!(
+    /// kilobot_msgs/msg/SwarmCommands, on /kilobots/swarm_commands: one
+    /// controller host's commands for one tick (the swarm fast path).
+    SwarmCommands = "kilobot_msgs/msg/SwarmCommands" {
+        tick: u64 = "uint64",
+        robots: Vec<u32> = "uint32[]",
+        left: Vec<f64> = "float64[]",
+        right: Vec<f64> = "float64[]",
+    }
+);
+wire!(
     /// kilobot_msgs/msg/GenerationStats, on /ga/generation.
     GenerationStats = "kilobot_msgs/msg/GenerationStats" {
         setting: String = "string",
@@ -225,7 +245,12 @@ wire!(
 );
 wire!(
     /// kilobot_msgs/msg/Diagnostics, on /kilobots/diagnostics.
-    Diagnostics = "kilobot_msgs/msg/Diagnostics" { tick: u64 = "uint64", missed_ticks: Vec<u32> = "uint32[]" }
+    Diagnostics = "kilobot_msgs/msg/Diagnostics" {
+        tick: u64 = "uint64",
+        dropped_topics: Vec<String> = "string[]",
+        dropped_reasons: Vec<String> = "string[]",
+        dropped_counts: Vec<u64> = "uint64[]",
+    }
 );
 wire!(
     /// kilobot_msgs/msg/Lights, on /kilobots/lights.
@@ -280,7 +305,11 @@ wire!(
         phototaxis_fraction: f64 = "float64",
         clusters: u32 = "uint32",
         largest_cluster_fraction: f64 = "float64",
-        missed_ticks: Vec<u32> = "uint32[]",
+        silent_robots: Vec<u32> = "uint32[]",
+        silent_since_tick: u64 = "uint64",
+        dropped_topics: Vec<String> = "string[]",
+        dropped_reasons: Vec<String> = "string[]",
+        dropped_counts: Vec<u64> = "uint64[]",
     }
 );
 

@@ -14,7 +14,13 @@ pub const MARKERS: &str = "/kilobots/markers";
 pub const ARENA: &str = "/kilobots/arena";
 /// Where the lights are and which are on.
 pub const LIGHTS: &str = "/kilobots/lights";
-/// Missed ticks per robot, after each evaluation.
+/// Every robot's readings of a tick, in one message (the swarm fast path).
+pub const SWARM_READINGS: &str = "/kilobots/swarm_readings";
+/// One controller host's commands of a tick, in one message (the swarm fast path).
+pub const SWARM_COMMANDS: &str = "/kilobots/swarm_commands";
+/// The simulator's health once a second while it evaluates: a heartbeat.
+pub const HEARTBEAT: &str = "/kilobots/heartbeat";
+/// Dropped samples per topic and reason, after each evaluation.
 pub const DIAGNOSTICS: &str = "/kilobots/diagnostics";
 /// The GA's statistics of each generation.
 pub const GENERATION: &str = "/ga/generation";
@@ -110,6 +116,15 @@ pub enum Topic {
     Diagnostics,
     Generation,
     Population,
+    /// Every robot's readings in one message: the same values as the
+    /// robots' light and neighbours topics, in bulk.
+    SwarmReadings,
+    /// One controller host's commands in one message: the same values as
+    /// its robots' motor_cmd topics, in bulk.
+    SwarmCommands,
+    /// The diagnostics so far, once a second of wall-clock time while an
+    /// evaluation runs: a running simulator is never quiet for long.
+    Heartbeat,
     /// Robot i's topic.
     Robot(usize, RobotTopic),
 }
@@ -127,8 +142,13 @@ impl Topic {
         Topic::Population,
     ];
 
-    /// Every topic of a graph of `robots` robots: the shared ones, then
-    /// each robot's light, neighbours and motor_cmd.
+    /// Topics a bag does not record: the swarm fast path's (bulk copies of
+    /// the per-robot traffic: a bag keeps the per-robot view, whichever
+    /// path carried it) and the heartbeat (paced by the wall clock).
+    pub const UNRECORDED: [Topic; 3] = [Topic::SwarmReadings, Topic::SwarmCommands, Topic::Heartbeat];
+
+    /// Every topic a bag of a graph of `robots` robots records: the shared
+    /// ones, then each robot's light, neighbours and motor_cmd.
     pub fn of_graph(robots: usize) -> Vec<Topic> {
         let mut t = Topic::SHARED.to_vec();
         for i in 0..robots {
@@ -155,13 +175,16 @@ impl Topic {
             Topic::Diagnostics => DIAGNOSTICS,
             Topic::Generation => GENERATION,
             Topic::Population => POPULATION,
+            Topic::SwarmReadings => SWARM_READINGS,
+            Topic::SwarmCommands => SWARM_COMMANDS,
+            Topic::Heartbeat => HEARTBEAT,
             Topic::Robot(..) => unreachable!("robot topics have no shared name"),
         }
     }
 
     /// The topic of a full name, if the graph has one of that name.
     pub fn parse(name: &str) -> Option<Topic> {
-        if let Some(t) = Topic::SHARED.into_iter().find(|t| t.shared_name() == name) {
+        if let Some(t) = Topic::SHARED.into_iter().chain(Topic::UNRECORDED).find(|t| t.shared_name() == name) {
             return Some(t);
         }
         let (ns, base) = name.strip_prefix("/kilobot_")?.split_once('/')?;
@@ -178,9 +201,11 @@ impl Topic {
             Topic::Poses => PoseArray::ROS_TYPE,
             Topic::Markers | Topic::Arena => MarkerArray::ROS_TYPE,
             Topic::Lights => Lights::ROS_TYPE,
-            Topic::Diagnostics => Diagnostics::ROS_TYPE,
+            Topic::Diagnostics | Topic::Heartbeat => Diagnostics::ROS_TYPE,
             Topic::Generation => GenerationStats::ROS_TYPE,
             Topic::Population => Population::ROS_TYPE,
+            Topic::SwarmReadings => SwarmReadings::ROS_TYPE,
+            Topic::SwarmCommands => SwarmCommands::ROS_TYPE,
             Topic::Robot(_, RobotTopic::Light) => LightReading::ROS_TYPE,
             Topic::Robot(_, RobotTopic::Neighbours) => Neighbours::ROS_TYPE,
             Topic::Robot(_, RobotTopic::MotorCmd) => MotorCommand::ROS_TYPE,
@@ -191,7 +216,7 @@ impl Topic {
     pub fn delivery(self) -> Delivery {
         match self {
             Topic::Arena => Delivery::Latched,
-            Topic::Robot(..) => Delivery::Lockstep,
+            Topic::Robot(..) | Topic::SwarmReadings | Topic::SwarmCommands => Delivery::Lockstep,
             _ => Delivery::Stream,
         }
     }
@@ -228,7 +253,7 @@ mod tests {
 
     #[test]
     fn every_topic_parses_back_from_its_name() {
-        for t in Topic::of_graph(12) {
+        for t in Topic::of_graph(12).into_iter().chain(Topic::UNRECORDED) {
             assert_eq!(Topic::parse(&t.name()), Some(t), "{}", t.name());
             assert!(crate::definitions::ros2msg_schema(t.ros_type()).is_some(), "{t:?}: no definition");
         }

@@ -28,6 +28,8 @@ fn kilobot_msgs_match_their_msg_and_srv_files() {
     check(LightReading::ROS_TYPE, LightReading::FIELDS, &ours("msg/LightReading.msg"));
     check(Neighbours::ROS_TYPE, Neighbours::FIELDS, &ours("msg/Neighbours.msg"));
     check(MotorCommand::ROS_TYPE, MotorCommand::FIELDS, &ours("msg/MotorCommand.msg"));
+    check(SwarmReadings::ROS_TYPE, SwarmReadings::FIELDS, &ours("msg/SwarmReadings.msg"));
+    check(SwarmCommands::ROS_TYPE, SwarmCommands::FIELDS, &ours("msg/SwarmCommands.msg"));
     check(GenerationStats::ROS_TYPE, GenerationStats::FIELDS, &ours("msg/GenerationStats.msg"));
     check(Diagnostics::ROS_TYPE, Diagnostics::FIELDS, &ours("msg/Diagnostics.msg"));
     check(Lights::ROS_TYPE, Lights::FIELDS, &ours("msg/Lights.msg"));

@@ -9,8 +9,9 @@ use kilobot_evolve::{Cancel, EvolveError, ExperimentConfig, Hooks, Setting, Tria
 use kilobot_report::checkpoint::{FileJournal, FolderArgs, RunFolder};
 use kilobot_report::output;
 use kilobot_report::progress::{Bars, summary};
-use kilobot_ros::args::GraphArgs;
-use kilobot_ros::graph::run_experiment_in_process_graph;
+use kilobot_ros::args::{GraphArgs, RejoinArgs};
+use kilobot_ros::controller_node::Lockstep;
+use kilobot_ros::graph::{GraphOptions, run_experiment_in_process_graph};
 use kilobot_ros::net::Reach;
 use kilobot_ros::recorder::LiveRecording;
 use std::path::{Path, PathBuf};
@@ -33,6 +34,12 @@ pub struct EvolveArgs {
     pub transport: TransportKind,
     #[command(flatten)]
     pub graph: GraphArgs,
+    /// With --transport ros2: how our controllers talk to the simulator,
+    /// one message per tick for the whole swarm, or each robot on its own topics.
+    #[arg(long, value_enum, default_value_t = Lockstep::Swarm)]
+    pub lockstep: Lockstep,
+    #[command(flatten)]
+    pub rejoin: RejoinArgs,
     /// What goes into the rosbag2 bag OUT/bag: none, stats (GA statistics
     /// and LUTs of every generation), final (stats, plus the full traffic
     /// of each trial's final generation), all (every generation's traffic)
@@ -59,7 +66,7 @@ pub enum Transport {
     /// In this process, `jobs` threads.
     Embedded { jobs: usize },
     /// Over a ROS 2 graph started in this process.
-    Ros2 { external: Vec<usize>, reach: Reach },
+    Ros2(GraphOptions),
 }
 
 /// The config and output folder of a run: from the experiment and the
@@ -99,7 +106,12 @@ pub fn evolve(mut args: EvolveArgs) -> Result<ExitCode, Failure> {
     let jobs = args.run.jobs().map_err(Failure::usage)?;
     let external = args.graph.external(cfg.sim.robots.count).map_err(Failure::usage)?;
     let transport = match args.transport {
-        TransportKind::Ros2 => Transport::Ros2 { external, reach: args.graph.reach() },
+        TransportKind::Ros2 => Transport::Ros2(GraphOptions {
+            external,
+            reach: args.graph.reach(),
+            lockstep: args.lockstep,
+            patience: args.rejoin.patience(),
+        }),
         TransportKind::Embedded if !external.is_empty() => {
             return Err(Failure::usage(BadArgument::new("--external-robots", "needs --transport ros2")));
         }
@@ -143,15 +155,14 @@ pub fn warn_unused_options(cfg: &ExperimentConfig, o: &kilobot_evolve::Overrides
 /// The in-process graph, recording what crosses DDS into `out/bag` as it runs.
 fn ros_with_recording(
     cfg: &ExperimentConfig,
-    external: &[usize],
-    reach: Reach,
+    graph: &GraphOptions,
     hooks: Hooks<'_>,
     record: &RecordMode,
     out: &Path,
 ) -> Result<Vec<TrialResult>, EvolveError> {
     let t = |e: kilobot_ros::RosError| EvolveError::Transport(Box::new(e));
-    let recording = LiveRecording::start(cfg, reach, record, &out.join("bag")).map_err(t)?;
-    let results = run_experiment_in_process_graph(cfg, external, reach, hooks, recording.as_ref());
+    let recording = LiveRecording::start(cfg, graph.reach, record, &out.join("bag")).map_err(t)?;
+    let results = run_experiment_in_process_graph(cfg, graph, hooks, recording.as_ref());
     if let Some(r) = recording {
         r.finish().map_err(t)?;
     }
@@ -170,7 +181,7 @@ pub fn run_and_write(
 ) -> Result<Vec<TrialResult>, Failure> {
     let jobs = match transport {
         Transport::Embedded { jobs } => *jobs,
-        Transport::Ros2 { .. } => 1,
+        Transport::Ros2(_) => 1,
     };
     if !quiet {
         let settings: Vec<String> = cfg.settings.iter().map(Setting::to_string).collect();
@@ -197,7 +208,7 @@ pub fn run_and_write(
     let hooks = Hooks { progress: &progress, journal, cancel };
     let results = match transport {
         Transport::Embedded { jobs } => run_experiment(cfg, *jobs, hooks),
-        Transport::Ros2 { external, reach } => ros_with_recording(cfg, external, *reach, hooks, record, out),
+        Transport::Ros2(graph) => ros_with_recording(cfg, graph, hooks, record, out),
     }
     .map_err(|e| match e {
         EvolveError::Config(_) => Failure::usage(e),

@@ -187,7 +187,6 @@ fn run_trial_scored(
                     mean_left,
                     mean_right,
                     metrics: score.metrics,
-                    missed_ticks: score.missed_ticks,
                 };
                 hooks.journal.generation_finished(&record, &fitness)?;
                 (record, fitness)

@@ -103,8 +103,6 @@ impl Evaluator {
 pub struct GenerationScore {
     pub fitness: Vec<f64>,
     pub metrics: MeanMetrics,
-    /// Robot-ticks its evaluations lost to a lockstep timeout.
-    pub missed_ticks: u64,
 }
 
 /// Evaluates one generation as the config says (SPEC 7, and SPEC 10's options):
@@ -149,22 +147,14 @@ pub fn score_generation_with(
     generation: usize,
 ) -> Result<GenerationScore, EvolveError> {
     let jobs = generation_jobs(cfg, trial_seed, generation);
-    let missed_before = backend.missed_ticks();
     let outcomes: Vec<EvaluationOutcome> =
         jobs.iter().map(|job| backend.evaluate(&job.swarm(population), job.seed)).collect::<Result<_, _>>()?;
-    let mut score = aggregate(cfg, population.len(), &outcomes);
-    score.missed_ticks = backend.missed_ticks() - missed_before;
-    Ok(score)
+    Ok(aggregate(cfg, population.len(), &outcomes))
 }
 
 /// Something that runs one evaluation: robot i runs `swarm[i]`.
 pub trait EvaluationBackend {
     fn evaluate(&mut self, swarm: &[Genome], seed: EvaluationSeed) -> Result<EvaluationOutcome, EvolveError>;
-
-    /// Robot-ticks lost so far (a lockstep that timed out on a robot); 0 in-process.
-    fn missed_ticks(&self) -> u64 {
-        0
-    }
 }
 
 impl EvaluationBackend for Evaluator {
@@ -260,5 +250,5 @@ fn aggregate(cfg: &ExperimentConfig, n: usize, outcomes: &[EvaluationOutcome]) -
             .collect(),
     };
     let metrics: Vec<EvaluationMetrics> = outcomes.iter().map(|o| o.metrics).collect();
-    GenerationScore { fitness, metrics: MeanMetrics::mean_of(&metrics), missed_ticks: 0 }
+    GenerationScore { fitness, metrics: MeanMetrics::mean_of(&metrics) }
 }

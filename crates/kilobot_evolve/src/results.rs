@@ -48,15 +48,10 @@ pub struct GenerationRecord {
     pub mean_right: f64,
     #[serde(flatten)]
     pub metrics: MeanMetrics,
-    /// Robot-ticks the ROS 2 lockstep lost to its timeout in this
-    /// generation's evaluations (a robot's motors were zero for that tick);
-    /// 0 means the run is deterministic. Always 0 embedded.
-    #[serde(default)]
-    pub missed_ticks: u64,
 }
 
 /// The header of `generations.csv`, in column order.
-pub const CSV_HEADER: &str = "setting,trial,generation,group_performance,best_fitness,mean_fitness,mean_left,mean_right,mean_light_distance_m,phototaxis_fraction,clusters,largest_cluster_fraction,missed_ticks";
+pub const CSV_HEADER: &str = "setting,trial,generation,group_performance,best_fitness,mean_fitness,mean_left,mean_right,mean_light_distance_m,phototaxis_fraction,clusters,largest_cluster_fraction";
 
 /// `generations.csv`: the header, then one line per setting, trial and generation.
 pub fn generations_csv(results: &[TrialResult]) -> String {
@@ -76,7 +71,7 @@ impl GenerationRecord {
     pub fn csv_line(&self) -> String {
         let m = &self.metrics;
         format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{}",
             self.setting,
             self.trial,
             self.generation,
@@ -89,7 +84,6 @@ impl GenerationRecord {
             m.phototaxis_fraction,
             m.clusters,
             m.largest_cluster_fraction,
-            self.missed_ticks
         )
     }
 
@@ -119,7 +113,6 @@ impl GenerationRecord {
                 clusters: float(10)?,
                 largest_cluster_fraction: float(11)?,
             },
-            missed_ticks: int(12)?,
         })
     }
 }
@@ -150,7 +143,6 @@ mod tests {
                 clusters: 3.0,
                 largest_cluster_fraction: 2.0 / 3.0,
             },
-            missed_ticks: 7,
         };
         let back = GenerationRecord::from_csv_line(&r.csv_line()).unwrap();
         assert_eq!(back.csv_line(), r.csv_line());

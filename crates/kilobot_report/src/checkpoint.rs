@@ -370,7 +370,6 @@ mod tests {
             mean_left: 0.5,
             mean_right: 0.25,
             metrics: MeanMetrics::default(),
-            missed_ticks: 0,
         }
     }
 

@@ -124,15 +124,6 @@ pub fn experiment_report(cfg: &ExperimentConfig, results: &[TrialResult], figure
     );
     let _ = writeln!(out, "## Final generation (generation {}), mean ± sd over trials\n", cfg.generations - 1);
     out.push_str(&final_table(cfg, results));
-    let missed: u64 = results.iter().flat_map(|r| &r.generations).map(|g| g.missed_ticks).sum();
-    let hit = results.iter().flat_map(|r| &r.generations).filter(|g| g.missed_ticks > 0).count();
-    let _ = match missed {
-        0 => writeln!(out, "\nLockstep ticks missed: none (the run is deterministic).\n"),
-        _ => writeln!(
-            out,
-            "\n**Lockstep ticks missed: {missed} robot-ticks in {hit} generations** (`missed_ticks` in generations.csv): those robots stood still for those ticks, so this run does not repeat bit for bit.\n"
-        ),
-    };
     let _ = writeln!(
         out,
         "\nConvergence generation: the first generation whose trailing 5-generation mean group performance reaches 95% of the rise from generations 0-4 to the last 10% of the run.\n"

@@ -27,6 +27,25 @@ impl GraphArgs {
     }
 }
 
+/// How long the GA waits for a node that fell silent, for every binary that runs the GA over a graph.
+#[derive(clap::Args, Debug, Clone)]
+pub struct RejoinArgs {
+    /// Seconds a controller or simulator that fell silent has to answer
+    /// again before the run ends naming it.
+    #[arg(long, default_value_t = 90, value_parser = clap::value_parser!(u64).range(1..=86_400))]
+    pub rejoin_timeout: u64,
+}
+
+impl RejoinArgs {
+    /// The GA's waits, with this rejoin bound.
+    pub fn patience(&self) -> crate::client::Patience {
+        crate::client::Patience {
+            rejoin: std::time::Duration::from_secs(self.rejoin_timeout),
+            ..Default::default()
+        }
+    }
+}
+
 /// A robot list that cannot be used, e.g. `--robots 0-60` with 50 robots.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error("{flag}robot list '{spec}': {why} (write e.g. 0-49 or 0-4,7)")]
@@ -87,6 +106,22 @@ pub fn parse_robots(spec: &str, count: usize) -> Result<Vec<usize>, RobotListErr
     Ok(out)
 }
 
+/// Sorted robot indices written back as a robot list, the inverse of
+/// [`parse_robots`]: `[0, 1, 2, 5]` is `0-2,5`.
+pub fn robot_ranges(robots: &[usize]) -> String {
+    let mut parts: Vec<String> = Vec::new();
+    let mut i = 0;
+    while i < robots.len() {
+        let mut j = i;
+        while j + 1 < robots.len() && robots[j + 1] == robots[j] + 1 {
+            j += 1;
+        }
+        parts.push(if i == j { robots[i].to_string() } else { format!("{}-{}", robots[i], robots[j]) });
+        i = j + 1;
+    }
+    parts.join(",")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -104,5 +139,7 @@ mod tests {
         assert!(parse_robots("0-10", 10).unwrap_err().to_string().contains("robot 10 does not exist"));
         assert!(parse_robots("5-2", 10).unwrap_err().to_string().contains("backwards"));
         assert!(parse_robots("x", 10).is_err());
+        assert_eq!(robot_ranges(&[0, 1, 2, 5, 7, 8]), "0-2,5,7-8");
+        assert_eq!(parse_robots(&robot_ranges(&[3, 4, 9]), 10).unwrap(), [3, 4, 9]);
     }
 }

@@ -3,14 +3,44 @@
 //! (volatile DDS), so every call is repeated until it is answered; both
 //! services are idempotent (the simulator answers a repeated evaluate from
 //! its cache instead of running it again).
+//!
+//! Every wait has a bound that fits what is awaited ([`Patience`]): the
+//! first contact with a graph that may still be starting, a running
+//! simulator (which publishes a heartbeat every second: silence means it stopped),
+//! and a peer that fell silent coming back.
 
 use crate::endpoint;
 use crate::qos;
 use crate::{Result, RosError, ctx};
 use kilobot_msgs as wire;
 use kilobot_msgs::topics::{self, Delivery, Topic};
-use ros2_client::{Client, Context, Message, Node};
+use ros2_client::{Client, Context, Message, Node, Subscription};
+use rustdds::mio1::{Events, Interest, Poll, Token};
 use std::time::{Duration, Instant};
+
+/// How long the GA waits, and for what.
+#[derive(Clone, Copy, Debug)]
+pub struct Patience {
+    /// For the first answer of a node (the graph may still be starting): 60 s.
+    pub first_contact: Duration,
+    /// A running simulator that publishes no heartbeat (one a second) for
+    /// this long is named silent: 5 s.
+    pub silence: Duration,
+    /// A node that fell silent has this long to answer again before the run
+    /// ends with its name (a restarted peer needs DDS to forget the dead
+    /// one first, up to its 50 s lease): 90 s.
+    pub rejoin: Duration,
+}
+
+impl Default for Patience {
+    fn default() -> Self {
+        Patience {
+            first_contact: Duration::from_secs(60),
+            silence: Duration::from_secs(5),
+            rejoin: Duration::from_secs(90),
+        }
+    }
+}
 
 /// Clients of every robot's `set_lut` and of the simulator's `evaluate`.
 pub struct GraphClient {
@@ -18,8 +48,14 @@ pub struct GraphClient {
     set_lut: Vec<(usize, Client<wire::SetLutRequest, wire::SetLutResponse>)>,
     evaluate: Client<wire::EvaluateRequest, wire::EvaluateResponse>,
     reset: Client<wire::ResetRequest, wire::ResetResponse>,
-    /// How long to wait for any answer before giving up (evaluations are long).
-    pub call_timeout: Duration,
+    heartbeat: Subscription<wire::Diagnostics>,
+    /// Wakes the wait for an evaluation on its answer or a heartbeat.
+    poll: Poll,
+    events: Events,
+    pub patience: Patience,
+    /// Whether each node has answered once (then waits are no longer first contact).
+    luts_answered: bool,
+    sim_answered: bool,
 }
 
 fn call<Req: Message + Clone + 'static, Resp: Message + 'static>(
@@ -34,7 +70,10 @@ fn call<Req: Message + Clone + 'static, Resp: Message + 'static>(
     let mut last_send = None::<Instant>;
     loop {
         if last_send.is_none_or(|t| t.elapsed() >= resend) {
-            ids.push(client.send_request(req.clone()).map_err(ctx(what))?);
+            // A request that cannot go out now (a full window) goes out at the next resend.
+            if let Ok(id) = client.send_request(req.clone()) {
+                ids.push(id);
+            }
             last_send = Some(Instant::now());
         }
         // An answer that does not decode is not ours to wait for: skip it.
@@ -63,25 +102,91 @@ impl GraphClient {
         let sim = topics::SIMULATOR_NAMESPACE;
         let evaluate = endpoint::client::<wire::Evaluate>(&mut node, sim, topics::EVALUATE, &qos)?;
         let reset = endpoint::client::<wire::Reset>(&mut node, sim, topics::RESET, &qos)?;
-        Ok(GraphClient { _node: node, set_lut, evaluate, reset, call_timeout: Duration::from_secs(600) })
+        let t = endpoint::topic(&mut node, Topic::Heartbeat, &qos::of(Topic::Heartbeat.delivery()))?;
+        let mut heartbeat = node.create_subscription(&t, None).map_err(ctx("heartbeat subscription"))?;
+        let mut evaluate = evaluate;
+        let poll = Poll::new().map_err(ctx("mio poll"))?;
+        poll.registry().register(&mut evaluate, Token(0), Interest::READABLE).map_err(ctx("registering"))?;
+        poll.registry().register(&mut heartbeat, Token(1), Interest::READABLE).map_err(ctx("registering"))?;
+        Ok(GraphClient {
+            _node: node,
+            set_lut,
+            evaluate,
+            reset,
+            heartbeat,
+            poll,
+            events: Events::with_capacity(8),
+            patience: Patience::default(),
+            luts_answered: false,
+            sim_answered: false,
+        })
     }
 
     /// Loads `genes` into robot `robot`'s controller.
-    pub fn set_lut(&self, robot: usize, genes: &[f64]) -> Result<()> {
-        let (_, client) = self
-            .set_lut
-            .iter()
-            .find(|(i, _)| *i == robot)
-            .ok_or_else(|| RosError::Protocol(format!("robot {robot} has no LUT controller in this graph")))?;
-        let what = format!("set_lut of robot {robot}");
-        let resp = call(
-            client,
-            wire::SetLutRequest { genes: genes.to_vec() },
-            Duration::from_millis(500),
-            Duration::from_secs(60),
-            &what,
-        )?;
-        if resp.success { Ok(()) } else { Err(RosError::Protocol(format!("{what}: refused: {}", resp.message))) }
+    pub fn set_lut(&mut self, robot: usize, genes: &[f64]) -> Result<()> {
+        self.set_luts(&[(robot, genes)], false)
+    }
+
+    /// Loads each `(robot, genes)` into that robot's controller: every
+    /// request out at once, then the answers collected (one round trip for
+    /// the whole swarm). `rejoining`: the controllers fell silent and get
+    /// [`Patience::rejoin`] to answer again.
+    pub fn set_luts(&mut self, luts: &[(usize, &[f64])], rejoining: bool) -> Result<()> {
+        let timeout = match (rejoining, self.luts_answered) {
+            (true, _) => self.patience.rejoin,
+            (false, true) => self.patience.silence,
+            (false, false) => self.patience.first_contact,
+        };
+        let mut pending = Vec::with_capacity(luts.len());
+        for &(robot, genes) in luts {
+            let client = self
+                .set_lut
+                .iter()
+                .position(|(i, _)| *i == robot)
+                .ok_or_else(|| RosError::Protocol(format!("robot {robot} has no LUT controller in this graph")))?;
+            pending.push((robot, client, wire::SetLutRequest { genes: genes.to_vec() }, Vec::new()));
+        }
+        let start = Instant::now();
+        let resend = Duration::from_millis(500);
+        let mut last_send: Option<Instant> = None;
+        while !pending.is_empty() {
+            if last_send.is_none_or(|t| t.elapsed() >= resend) {
+                for (_, c, req, ids) in &mut pending {
+                    if let Ok(id) = self.set_lut[*c].1.send_request(req.clone()) {
+                        ids.push(id);
+                    }
+                }
+                last_send = Some(Instant::now());
+            }
+            let mut refused = None;
+            pending.retain(|(robot, c, _, ids)| {
+                while let Ok(Some((id, resp))) = self.set_lut[*c].1.receive_response() {
+                    if ids.contains(&id) {
+                        if !resp.success {
+                            refused = Some(format!("set_lut of robot {robot}: refused: {}", resp.message));
+                        }
+                        return false;
+                    }
+                }
+                true
+            });
+            if let Some(why) = refused {
+                return Err(RosError::Protocol(why));
+            }
+            if pending.is_empty() {
+                break;
+            }
+            if start.elapsed() > timeout {
+                let robots: Vec<usize> = pending.iter().map(|p| p.0).collect();
+                return Err(RosError::Protocol(format!(
+                    "the controller for robots {} did not answer set_lut within {timeout:?}; is kilobot_controller_node running?",
+                    crate::args::robot_ranges(&robots)
+                )));
+            }
+            std::thread::sleep(Duration::from_micros(100));
+        }
+        self.luts_answered = true;
+        Ok(())
     }
 
     /// The robots whose LUT this client sets.
@@ -92,21 +197,84 @@ impl GraphClient {
     /// Places the robots anew; `scenario` (YAML, may be empty) replaces the lights.
     pub fn reset(&self, trial_seed: u64, evaluation_index: u64, scenario: &str) -> Result<()> {
         let req = wire::ResetRequest { trial_seed, evaluation_index, scenario: scenario.to_string() };
-        let resp = call(&self.reset, req, Duration::from_millis(500), Duration::from_secs(60), "reset")?;
+        let resp = call(&self.reset, req, Duration::from_millis(500), self.patience.first_contact, "reset")?;
         if resp.success { Ok(()) } else { Err(RosError::Protocol(format!("reset refused: {}", resp.message))) }
     }
 
     /// Runs one evaluation on the simulator, which checks that it runs the
-    /// configuration `fingerprint` names (empty: no check).
+    /// configuration `fingerprint` names (empty: no check). The answer may
+    /// be a failure (see [`wire::EvaluateResponse::silent_robots`]); an
+    /// error means no simulator answered: none came at first contact, or a
+    /// running one stopped its heartbeat and did not come back.
     pub fn evaluate(
-        &self,
+        &mut self,
         trial_seed: u64,
         evaluation_index: u64,
         fingerprint: &str,
     ) -> Result<wire::EvaluateResponse> {
         let req = wire::EvaluateRequest { trial_seed, evaluation_index, fingerprint: fingerprint.to_string() };
-        let resp = call(&self.evaluate, req, Duration::from_secs(3), self.call_timeout, "evaluate")?;
-        if resp.success { Ok(resp) } else { Err(RosError::Protocol(format!("evaluate failed: {}", resp.message))) }
+        let resend = Duration::from_secs(3);
+        let mut ids = Vec::new();
+        let mut last_send: Option<Instant> = None;
+        let mut last_life = Instant::now();
+        let mut last_tick: Option<u64> = None;
+        let mut warned = false;
+        loop {
+            if last_send.is_none_or(|t| t.elapsed() >= resend) {
+                if let Ok(id) = self.evaluate.send_request(req.clone()) {
+                    ids.push(id);
+                }
+                last_send = Some(Instant::now());
+            }
+            while let Ok(Some((id, resp))) = self.evaluate.receive_response() {
+                if ids.contains(&id) {
+                    self.sim_answered = true;
+                    if warned {
+                        eprintln!("kilobot_ga: the simulator answers again");
+                    }
+                    return Ok(resp);
+                }
+            }
+            let mut dropped = 0;
+            while let Some((h, _)) = endpoint::take_valid(&self.heartbeat, &mut dropped) {
+                last_tick = Some(h.tick);
+                last_life = Instant::now();
+                if warned {
+                    eprintln!("kilobot_ga: the simulator runs again");
+                    warned = false;
+                }
+            }
+            let quiet = last_life.elapsed();
+            let since = || match last_tick {
+                Some(tick) => format!("since tick {tick}"),
+                None => "since the request".to_string(),
+            };
+            if !self.sim_answered && last_tick.is_none() {
+                if quiet > self.patience.first_contact {
+                    return Err(RosError::Protocol(format!(
+                        "evaluate: no simulator answered /kilobots/evaluate within {:?}; is kilobot_sim_node running?",
+                        self.patience.first_contact
+                    )));
+                }
+            } else if quiet > self.patience.rejoin {
+                return Err(RosError::Protocol(format!(
+                    "evaluate: the simulator has been silent {} (no heartbeat for {} s); is kilobot_sim_node running?",
+                    since(),
+                    quiet.as_secs()
+                )));
+            } else if quiet > self.patience.silence && !warned {
+                eprintln!(
+                    "warning: kilobot_ga: the simulator has been silent {} (no heartbeat for {} s); waiting up to {:?} for it to come back",
+                    since(),
+                    quiet.as_secs(),
+                    self.patience.rejoin
+                );
+                warned = true;
+            }
+            // Woken by an answer or a heartbeat: an evaluation takes seconds,
+            // and a busy wait here would take CPU from the lockstep.
+            self.poll.poll(&mut self.events, Some(Duration::from_millis(100))).map_err(ctx("waiting for the simulator"))?;
+        }
     }
 }
 

@@ -1,157 +1,279 @@
 //! LUT controllers as ROS 2 nodes: one node per robot (namespace
-//! `/kilobot_<i>`), all sharing one Context and one polling loop, which
-//! measured far cheaper than a Context each (see ROS2_NOTES.md).
+//! `/kilobot_<i>`, with its `set_lut` service), all sharing one Context and
+//! one polling loop, which measured far cheaper than a Context each (see
+//! ROS2_NOTES.md).
+//!
+//! Two ways to talk to the simulator ([`Lockstep`]): the swarm fast path (one
+//! `/kilobots/swarm_readings` message in, one `/kilobots/swarm_commands`
+//! message out per tick for every hosted robot), or each robot's own
+//! `light`, `neighbours` and `motor_cmd` topics, as a foreign controller
+//! uses them. Both give the same commands for the same readings.
+//!
+//! A robot whose LUT has not been loaded does not answer: a controller that
+//! restarted mid-run is silent (and the simulator says so) rather than
+//! driving with a LUT the GA never gave it.
 
-use crate::endpoint;
+use crate::endpoint::{self, Drops};
 use crate::qos;
+use crate::traffic;
 use crate::{Result, ctx};
-use kilobot_controller::{Controller, GENOME_LEN, Lut, LutController, MAX_MESSAGES, Sensors, SituationIndex};
+use kilobot_controller::{Controller, Lut, LutController, MAX_MESSAGES, Sensors, SituationIndex};
 use kilobot_msgs as wire;
 use kilobot_msgs::topics::{self, Delivery, RobotTopic, Topic};
 use ros2_client::{Context, Node, Publisher, Server, Subscription};
 use rustdds::mio1::{Events, Interest, Poll, Token};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
-struct RobotController {
-    /// The node's name, for warnings (`/kilobot_3/controller`).
-    name: String,
-    _node: Node,
+/// How a controller host exchanges readings and commands with the simulator.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum Lockstep {
+    /// One message per tick for all hosted robots each way (fast).
+    #[default]
+    Swarm,
+    /// Each robot's own light, neighbours and motor_cmd topics.
+    PerRobot,
+}
+
+/// A robot's own topics, on the per-robot path.
+struct RobotIo {
     light: Subscription<wire::LightReading>,
     neighbours: Subscription<wire::Neighbours>,
     motor_cmd: Publisher<wire::MotorCommand>,
-    set_lut: Server<wire::SetLutRequest, wire::SetLutResponse>,
-    controller: LutController,
     last_light: Option<(u64, f64)>,
     last_neighbours: Option<(u64, Vec<f64>)>,
-    /// Malformed samples and requests dropped, and how many were reported.
-    dropped: u64,
-    reported: u64,
 }
 
-/// LUT controllers for a set of robots. Until `set_lut` is called a robot's
-/// LUT is all zeros: it answers every tick, standing still.
-pub struct ControllerHost {
-    robots: Vec<RobotController>,
-    poll: Poll,
+struct HostedRobot {
+    robot: usize,
+    _node: Node,
+    set_lut: Server<wire::SetLutRequest, wire::SetLutResponse>,
+    /// None until the GA loads a LUT: the robot does not answer.
+    controller: Option<LutController>,
+    io: Option<RobotIo>,
 }
+
+/// The swarm path's two topics.
+struct SwarmIo {
+    _node: Node,
+    readings: Subscription<wire::SwarmReadings>,
+    commands: Publisher<wire::SwarmCommands>,
+    out: wire::SwarmCommands,
+}
+
+/// LUT controllers for a set of robots.
+pub struct ControllerHost {
+    robots: Vec<HostedRobot>,
+    swarm: Option<SwarmIo>,
+    index: SituationIndex,
+    poll: Poll,
+    drops: Drops,
+    /// Answers that could not be sent (a full reliable window: a peer that
+    /// died and is not yet forgotten); the simulator sees a silent robot.
+    unsent: u64,
+    last_sweep: Instant,
+}
+
+/// Tokens: swarm readings, then per robot k its set_lut (3k+1), light (3k+2), neighbours (3k+3).
+const SWARM: Token = Token(0);
 
 impl ControllerHost {
-    /// Controllers for `robots` (indices), picking their rows with `index`.
-    pub fn new(context: &Context, robots: &[usize], index: SituationIndex) -> Result<ControllerHost> {
+    /// Controllers for `robots` (indices), picking their rows with `index`, on `lockstep`.
+    pub fn new(context: &Context, robots: &[usize], index: SituationIndex, lockstep: Lockstep) -> Result<ControllerHost> {
         let lock = qos::of(Delivery::Lockstep);
         let poll = Poll::new().map_err(ctx("mio poll"))?;
         let mut out = Vec::with_capacity(robots.len());
         for (k, &i) in robots.iter().enumerate() {
             let ns = topics::robot_namespace(i);
             let mut node = endpoint::node(context, &ns, "controller")?;
-            let t = endpoint::topic(&mut node, Topic::Robot(i, RobotTopic::Light), &lock)?;
-            let mut light = node.create_subscription(&t, None).map_err(ctx("light subscription"))?;
-            let t = endpoint::topic(&mut node, Topic::Robot(i, RobotTopic::Neighbours), &lock)?;
-            let mut neighbours = node.create_subscription(&t, None).map_err(ctx("neighbours subscription"))?;
-            let t = endpoint::topic(&mut node, Topic::Robot(i, RobotTopic::MotorCmd), &lock)?;
-            let motor_cmd = node.create_publisher(&t, None).map_err(ctx("motor_cmd publisher"))?;
-            let set_lut = endpoint::server::<wire::SetLut>(&mut node, &ns, topics::SET_LUT, &lock)?;
-            poll.registry().register(&mut light, Token(2 * k), Interest::READABLE).map_err(ctx("registering"))?;
-            poll.registry()
-                .register(&mut neighbours, Token(2 * k + 1), Interest::READABLE)
-                .map_err(ctx("registering"))?;
-            let zeros = Lut::from_genes(&[0.0; GENOME_LEN]).expect("zeros are a valid LUT");
-            out.push(RobotController {
-                name: format!("{ns}/controller"),
-                _node: node,
-                light,
-                neighbours,
-                motor_cmd,
-                set_lut,
-                controller: LutController::new(zeros, index),
-                last_light: None,
-                last_neighbours: None,
-                dropped: 0,
-                reported: 0,
-            });
+            let mut set_lut = endpoint::server::<wire::SetLut>(&mut node, &ns, topics::SET_LUT, &lock)?;
+            poll.registry().register(&mut set_lut, Token(3 * k + 1), Interest::READABLE).map_err(ctx("registering"))?;
+            let io = match lockstep {
+                Lockstep::Swarm => None,
+                Lockstep::PerRobot => {
+                    let t = endpoint::topic(&mut node, Topic::Robot(i, RobotTopic::Light), &lock)?;
+                    let mut light = node.create_subscription(&t, None).map_err(ctx("light subscription"))?;
+                    let t = endpoint::topic(&mut node, Topic::Robot(i, RobotTopic::Neighbours), &lock)?;
+                    let mut neighbours = node.create_subscription(&t, None).map_err(ctx("neighbours subscription"))?;
+                    let t = endpoint::topic(&mut node, Topic::Robot(i, RobotTopic::MotorCmd), &lock)?;
+                    let motor_cmd = node.create_publisher(&t, None).map_err(ctx("motor_cmd publisher"))?;
+                    let reg = poll.registry();
+                    reg.register(&mut light, Token(3 * k + 2), Interest::READABLE).map_err(ctx("registering"))?;
+                    reg.register(&mut neighbours, Token(3 * k + 3), Interest::READABLE).map_err(ctx("registering"))?;
+                    Some(RobotIo { light, neighbours, motor_cmd, last_light: None, last_neighbours: None })
+                }
+            };
+            out.push(HostedRobot { robot: i, _node: node, set_lut, controller: None, io });
         }
-        Ok(ControllerHost { robots: out, poll })
+        let swarm = match lockstep {
+            Lockstep::PerRobot => None,
+            Lockstep::Swarm => {
+                let mut node = endpoint::node(context, "/", "kilobot_controllers")?;
+                let t = endpoint::topic(&mut node, Topic::SwarmReadings, &lock)?;
+                let mut readings = node.create_subscription(&t, None).map_err(ctx("swarm readings subscription"))?;
+                poll.registry().register(&mut readings, SWARM, Interest::READABLE).map_err(ctx("registering"))?;
+                let t = endpoint::topic(&mut node, Topic::SwarmCommands, &lock)?;
+                let commands = node.create_publisher(&t, None).map_err(ctx("swarm commands publisher"))?;
+                Some(SwarmIo { _node: node, readings, commands, out: wire::SwarmCommands::default() })
+            }
+        };
+        Ok(ControllerHost {
+            robots: out,
+            swarm,
+            index,
+            poll,
+            drops: Drops::default(),
+            unsent: 0,
+            last_sweep: Instant::now(),
+        })
     }
 
     /// Answers readings and `set_lut` requests until `stop` is set.
     pub fn spin(&mut self, stop: &Arc<AtomicBool>) -> Result<()> {
-        let mut events = Events::with_capacity(64);
+        let mut events = Events::with_capacity(256);
         while !stop.load(Ordering::Relaxed) {
             self.poll.poll(&mut events, Some(Duration::from_millis(5))).map_err(ctx("waiting for readings"))?;
-            self.serve_once()?;
+            // Serve what woke us; every 50 ms (or on a quiet wake) everything,
+            // in case a wake-up was coalesced away.
+            let sweep = events.is_empty() || self.last_sweep.elapsed() > Duration::from_millis(50);
+            let mut swarm = sweep;
+            let mut woken = vec![false; self.robots.len()];
+            for e in events.iter() {
+                match e.token() {
+                    SWARM => swarm = true,
+                    Token(t) => {
+                        if let Some(w) = woken.get_mut((t - 1) / 3) {
+                            *w = true;
+                        }
+                    }
+                }
+            }
+            if sweep {
+                self.last_sweep = Instant::now();
+                woken.iter_mut().for_each(|w| *w = true);
+            }
+            self.serve(&woken, swarm);
+            self.warn_now_and_then();
         }
         Ok(())
     }
 
-    /// Handles whatever has arrived, without blocking.
-    pub fn serve_once(&mut self) -> Result<()> {
-        for r in &mut self.robots {
-            while let Some((req, id)) = match r.set_lut.receive_request() {
-                Ok(request) => request.map(|(id, req)| (req, id)),
+    fn serve(&mut self, robots: &[bool], swarm: bool) {
+        for (r, _) in self.robots.iter_mut().zip(robots).filter(|(_, w)| **w) {
+            r.serve_set_lut(self.index, &mut self.drops);
+            r.answer_own_topics(&mut self.drops, &mut self.unsent);
+        }
+        if swarm {
+            self.answer_swarm();
+        }
+    }
+
+    /// Answers every swarm readings message that has arrived (also a
+    /// repeated tick: the simulator re-sends the first tick of an
+    /// evaluation until everyone has answered).
+    fn answer_swarm(&mut self) {
+        let Some(io) = &mut self.swarm else { return };
+        while let Some((m, _)) = self.drops.take(&io.readings, Topic::SwarmReadings) {
+            let sensors = match traffic::readings_of(&m) {
+                Ok(s) => s,
                 Err(_) => {
-                    // A request that does not decode carries no id to answer.
-                    r.dropped += 1;
-                    None
+                    self.drops.count(Topic::SwarmReadings, "inconsistent arrays");
+                    continue;
                 }
-            } {
-                let resp = match Lut::from_genes(&req.genes) {
-                    Ok(lut) => {
-                        r.controller.lut = lut;
-                        wire::SetLutResponse { success: true, message: String::new() }
-                    }
-                    Err(e) => wire::SetLutResponse { success: false, message: e.to_string() },
-                };
-                r.set_lut.send_response(id, resp).map_err(ctx("answering set_lut"))?;
+            };
+            io.out.tick = m.tick;
+            io.out.robots.clear();
+            io.out.left.clear();
+            io.out.right.clear();
+            for r in &mut self.robots {
+                let (Some(c), Some(s)) = (&mut r.controller, sensors.get(r.robot)) else { continue };
+                let cmd = c.step(s);
+                io.out.robots.push(r.robot as u32);
+                io.out.left.push(cmd.left);
+                io.out.right.push(cmd.right);
             }
-            // Answer every time a (light, neighbours) pair of one tick is
-            // complete, also for a repeated tick: the simulator re-sends the
-            // first tick of an evaluation until everyone has answered.
-            loop {
-                let mut progressed = false;
-                if let Some((m, _)) = endpoint::take_valid(&r.light, &mut r.dropped) {
-                    r.last_light = Some((m.tick, m.light));
-                    progressed = true;
-                    r.answer_if_paired()?;
-                }
-                if let Some((m, _)) = endpoint::take_valid(&r.neighbours, &mut r.dropped) {
-                    r.last_neighbours = Some((m.tick, m.distances_mm));
-                    progressed = true;
-                    r.answer_if_paired()?;
-                }
-                if !progressed {
-                    break;
-                }
-            }
-            if r.dropped > r.reported && (r.reported == 0 || r.dropped - r.reported >= 1000) {
-                eprintln!("warning: {}: dropped {} malformed samples or requests", r.name, r.dropped - r.reported);
-                r.reported = r.dropped;
+            if !io.out.robots.is_empty() && io.commands.publish(io.out.clone()).is_err() {
+                self.unsent += 1;
             }
         }
-        Ok(())
+    }
+
+    fn warn_now_and_then(&mut self) {
+        self.drops.warn_now_and_then("kilobot_controller_node");
+        if self.unsent > 0 && (self.unsent == 1 || self.unsent.is_power_of_two()) {
+            eprintln!("warning: kilobot_controller_node: {} answers could not be sent (a peer stopped acknowledging)", self.unsent);
+        }
     }
 }
 
-impl RobotController {
-    fn answer_if_paired(&mut self) -> Result<()> {
-        let (Some((tl, light)), Some((tn, distances))) = (&self.last_light, &self.last_neighbours) else {
-            return Ok(());
-        };
-        if tl != tn {
-            return Ok(());
+impl HostedRobot {
+    fn serve_set_lut(&mut self, index: SituationIndex, drops: &mut Drops) {
+        let what = Topic::Robot(self.robot, RobotTopic::MotorCmd);
+        loop {
+            let (id, req) = match self.set_lut.receive_request() {
+                Ok(Some(request)) => request,
+                Ok(None) => return,
+                // A request that does not decode carries no id to answer.
+                Err(_) => {
+                    drops.count(what, "malformed set_lut request");
+                    continue;
+                }
+            };
+            let resp = match Lut::from_genes(&req.genes) {
+                Ok(lut) => {
+                    self.controller = Some(LutController::new(lut, index));
+                    wire::SetLutResponse { success: true, message: String::new() }
+                }
+                Err(e) => wire::SetLutResponse { success: false, message: e.to_string() },
+            };
+            // An answer that cannot go out is repeated by the client.
+            let _ = self.set_lut.send_response(id, resp);
         }
+    }
+
+    /// On the per-robot path: answers every time a (light, neighbours)
+    /// pair of one tick is complete.
+    fn answer_own_topics(&mut self, drops: &mut Drops, unsent: &mut u64) {
+        let Some(io) = &mut self.io else { return };
+        let (light_topic, neighbours_topic) =
+            (Topic::Robot(self.robot, RobotTopic::Light), Topic::Robot(self.robot, RobotTopic::Neighbours));
+        loop {
+            let mut progressed = false;
+            if let Some((m, _)) = drops.take(&io.light, light_topic) {
+                io.last_light = Some((m.tick, m.light));
+                progressed = true;
+                answer_if_paired(io, &mut self.controller, unsent);
+            }
+            if let Some((m, _)) = drops.take(&io.neighbours, neighbours_topic) {
+                io.last_neighbours = Some((m.tick, m.distances_mm));
+                progressed = true;
+                answer_if_paired(io, &mut self.controller, unsent);
+            }
+            if !progressed {
+                break;
+            }
+        }
+    }
+}
+
+fn answer_if_paired(io: &mut RobotIo, controller: &mut Option<LutController>, unsent: &mut u64) {
+    let (Some((tl, light)), Some((tn, distances))) = (&io.last_light, &io.last_neighbours) else {
+        return;
+    };
+    if tl != tn {
+        return;
+    }
+    if let Some(c) = controller {
         // A Kilobot hears at most MAX_MESSAGES; a peer that sends more is
         // cut to the first ones rather than crashing the controller.
         let heard = &distances[..distances.len().min(MAX_MESSAGES)];
-        let cmd = self.controller.step(&Sensors::new(*light, heard));
-        let tick = *tl;
-        self.motor_cmd
-            .publish(wire::MotorCommand { tick, left: cmd.left, right: cmd.right })
-            .map_err(ctx("publishing motor_cmd"))?;
-        // Consume the pair, so that only a fresh reading triggers the next answer.
-        self.last_light = None;
-        self.last_neighbours = None;
-        Ok(())
+        let cmd = c.step(&Sensors::new(*light, heard));
+        if io.motor_cmd.publish(traffic::motor_command(*tl, &cmd)).is_err() {
+            *unsent += 1;
+        }
     }
+    // Consume the pair, so that only a fresh reading triggers the next answer.
+    io.last_light = None;
+    io.last_neighbours = None;
 }

@@ -4,6 +4,7 @@
 
 use crate::{Result, RosError, ctx};
 use kilobot_msgs::Service;
+use std::collections::BTreeMap;
 use kilobot_msgs::topics::Topic;
 use ros2_client::{
     Client, MessageInfo, MessageTypeName, Name, Node, NodeName, NodeOptions, QosProfile, Server, ServiceMapping,
@@ -100,4 +101,62 @@ pub fn take_valid<T: serde::de::DeserializeOwned + 'static>(
         }
     }
     None
+}
+
+/// Samples a node dropped, per topic and reason ("malformed sample", "a
+/// second publisher", ...): counted, reported now and then, never the end
+/// of the node.
+#[derive(Debug, Default)]
+pub struct Drops {
+    counts: BTreeMap<(Topic, &'static str), u64>,
+    total: u64,
+    reported: u64,
+}
+
+impl Drops {
+    /// The next sample of `sub` (on `topic`) that decodes; the ones that do
+    /// not are counted as malformed.
+    pub fn take<T: serde::de::DeserializeOwned + 'static>(
+        &mut self,
+        sub: &Subscription<T>,
+        topic: Topic,
+    ) -> Option<(T, MessageInfo)> {
+        let mut dropped = 0;
+        let sample = take_valid(sub, &mut dropped);
+        if dropped > 0 {
+            *self.counts.entry((topic, "malformed sample")).or_default() += dropped;
+            self.total += dropped;
+        }
+        sample
+    }
+
+    /// Counts one sample on `topic` dropped for `reason`.
+    pub fn count(&mut self, topic: Topic, reason: &'static str) {
+        *self.counts.entry((topic, reason)).or_default() += 1;
+        self.total += 1;
+    }
+
+    /// Every count so far: (topic name, reason, count).
+    pub fn counts(&self) -> Vec<(String, String, u64)> {
+        self.counts.iter().map(|((t, r), n)| (t.name(), r.to_string(), *n)).collect()
+    }
+
+    /// Says on stderr what was dropped since the last report: at once the
+    /// first time, then after each further 1000, so that a flood cannot
+    /// flood the terminal too.
+    pub fn warn_now_and_then(&mut self, who: &str) {
+        if self.total > self.reported && (self.reported == 0 || self.total - self.reported >= 1000) {
+            self.warn(who);
+        }
+    }
+
+    /// Says on stderr what was dropped since the last report, if anything.
+    pub fn warn(&mut self, who: &str) {
+        if self.total == self.reported {
+            return;
+        }
+        let list: Vec<String> = self.counts.iter().map(|((t, r), n)| format!("{n} on {} ({r})", t.name())).collect();
+        eprintln!("warning: {who}: dropped samples so far: {}", list.join(", "));
+        self.reported = self.total;
+    }
 }

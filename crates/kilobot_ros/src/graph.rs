@@ -3,8 +3,8 @@
 //! as ROS 2 nodes (in this process or in others).
 
 use crate::RosError;
-use crate::client::{GraphClient, StatsPublisher};
-use crate::controller_node::ControllerHost;
+use crate::client::{GraphClient, Patience, StatsPublisher};
+use crate::controller_node::{ControllerHost, Lockstep};
 use crate::net::{Reach, context};
 use crate::recorder::LiveRecording;
 use crate::sim_node::{SimNode, SimNodeOptions};
@@ -22,50 +22,58 @@ fn transport(e: RosError) -> EvolveError {
     EvolveError::Transport(Box::new(e))
 }
 
-/// Evaluations on a running graph: LUTs loaded over `set_lut` (only where
-/// they changed), then one `evaluate` call.
+/// Evaluations on a running graph: every LUT loaded over `set_lut`, then
+/// one `evaluate` call. An evaluation that ended because controllers fell
+/// silent (died, restarted without their LUTs) is repeated once their LUTs
+/// are loaded again, so no fitness is ever scored with a LUT a controller
+/// did not have; one that keeps failing ends the run with the robots named.
 pub struct RosBackend {
     client: GraphClient,
     fingerprint: String,
-    loaded: Vec<Option<Genome>>,
-    /// Robots that lost ticks, summed over the run: a non-zero count means
-    /// the run is not deterministic and says so.
-    pub missed_ticks: u64,
+    /// Evaluations repeated because controllers fell silent.
+    pub repeated: u64,
 }
 
+/// How often one evaluation is repeated after controllers fell silent
+/// before the run gives up on them.
+pub const MAX_REPEATS: u32 = 5;
+
 impl RosBackend {
-    pub fn new(client: GraphClient, robots: usize, fingerprint: String) -> RosBackend {
-        RosBackend { client, fingerprint, loaded: vec![None; robots], missed_ticks: 0 }
+    pub fn new(client: GraphClient, fingerprint: String) -> RosBackend {
+        RosBackend { client, fingerprint, repeated: 0 }
     }
 }
 
 impl EvaluationBackend for RosBackend {
-    fn missed_ticks(&self) -> u64 {
-        self.missed_ticks
-    }
-
     fn evaluate(&mut self, swarm: &[Genome], seed: EvaluationSeed) -> Result<EvaluationOutcome, EvolveError> {
-        for i in self.client.lut_robots() {
-            if self.loaded[i].as_ref() != Some(&swarm[i]) {
-                self.client.set_lut(i, &swarm[i]).map_err(transport)?;
-                self.loaded[i] = Some(swarm[i].clone());
+        let robots = self.client.lut_robots();
+        let mut rejoining = false;
+        for attempt in 0.. {
+            let luts: Vec<(usize, &[f64])> = robots.iter().map(|&i| (i, &swarm[i][..])).collect();
+            self.client.set_luts(&luts, rejoining).map_err(transport)?;
+            let r = self.client.evaluate(seed.trial_seed, seed.index, &self.fingerprint).map_err(transport)?;
+            if r.success {
+                return Ok(EvaluationOutcome {
+                    fitness: r.fitness,
+                    metrics: EvaluationMetrics {
+                        mean_light_distance_m: r.mean_light_distance_m,
+                        phototaxis_fraction: r.phototaxis_fraction,
+                        clusters: r.clusters as usize,
+                        largest_cluster_fraction: r.largest_cluster_fraction,
+                    },
+                });
             }
+            if r.silent_robots.is_empty() || attempt >= MAX_REPEATS {
+                return Err(transport(RosError::Protocol(format!("evaluation {}: {}", seed.index, r.message))));
+            }
+            eprintln!(
+                "warning: evaluation {}: {}; loading their LUTs again and repeating the evaluation",
+                seed.index, r.message
+            );
+            self.repeated += 1;
+            rejoining = true;
         }
-        let r = self.client.evaluate(seed.trial_seed, seed.index, &self.fingerprint).map_err(transport)?;
-        let missed: u64 = r.missed_ticks.iter().map(|&m| m as u64).sum();
-        if missed > 0 {
-            eprintln!("warning: evaluation {} lost {missed} robot-ticks to the lockstep timeout", seed.index);
-            self.missed_ticks += missed;
-        }
-        Ok(EvaluationOutcome {
-            fitness: r.fitness,
-            metrics: EvaluationMetrics {
-                mean_light_distance_m: r.mean_light_distance_m,
-                phototaxis_fraction: r.phototaxis_fraction,
-                clusters: r.clusters as usize,
-                largest_cluster_fraction: r.largest_cluster_fraction,
-            },
-        })
+        unreachable!("the loop returns")
     }
 }
 
@@ -109,19 +117,30 @@ pub fn lut_robots(cfg: &ExperimentConfig, external: &[usize]) -> Vec<usize> {
     (0..cfg.sim.robots.count).filter(|i| !external.contains(i)).collect()
 }
 
+/// How a run uses the graph.
+#[derive(Clone, Debug)]
+pub struct GraphOptions {
+    /// Robots driven by a controller that is not ours (no `set_lut`).
+    pub external: Vec<usize>,
+    pub reach: Reach,
+    /// How the controllers this process starts talk to the simulator.
+    pub lockstep: Lockstep,
+    pub patience: Patience,
+}
+
 /// Runs the trials of one setting against a graph that is already running elsewhere.
 pub fn run_setting_on_graph(
     cfg: &ExperimentConfig,
     setting: &Setting,
-    external: &[usize],
-    reach: Reach,
+    graph: &GraphOptions,
     hooks: Hooks<'_>,
     recording: Option<&LiveRecording>,
 ) -> Result<Vec<TrialResult>, EvolveError> {
-    let ctx = context(reach).map_err(transport)?;
-    let client = GraphClient::new(&ctx, &lut_robots(cfg, external)).map_err(transport)?;
+    let ctx = context(graph.reach).map_err(transport)?;
+    let mut client = GraphClient::new(&ctx, &lut_robots(cfg, &graph.external)).map_err(transport)?;
+    client.patience = graph.patience;
     let stats = StatsPublisher::new(&ctx).map_err(transport)?;
-    let mut backend = RosBackend::new(client, cfg.sim.robots.count, cfg.fingerprint(setting));
+    let mut backend = RosBackend::new(client, cfg.fingerprint(setting));
     let mut out = Vec::new();
     for trial in 0..cfg.trials {
         if let Some(rec) = recording {
@@ -200,6 +219,7 @@ fn start_graph(
     setting: &Setting,
     external: &[usize],
     reach: Reach,
+    lockstep: Lockstep,
 ) -> Result<Nodes, EvolveError> {
     let stop = Arc::new(AtomicBool::new(false));
     let sim = cfg.simulation(setting)?;
@@ -213,7 +233,7 @@ fn start_graph(
     let index = cfg.index(setting);
     let ctl_thread = std::thread::spawn(move || -> crate::Result<()> {
         let ctx = context(reach)?;
-        ControllerHost::new(&ctx, &robots, index)?.spin(&s2)
+        ControllerHost::new(&ctx, &robots, index, lockstep)?.spin(&s2)
     });
     Ok(Nodes { stop, threads: vec![sim_thread, ctl_thread] })
 }
@@ -222,15 +242,14 @@ fn start_graph(
 /// this process (simulator, controllers, GA), one trial after the other.
 pub fn run_experiment_in_process_graph(
     cfg: &ExperimentConfig,
-    external: &[usize],
-    reach: Reach,
+    graph: &GraphOptions,
     hooks: Hooks<'_>,
     recording: Option<&LiveRecording>,
 ) -> Result<Vec<TrialResult>, EvolveError> {
     let mut all = Vec::new();
     for setting in &cfg.settings {
-        let nodes = start_graph(cfg, setting, external, reach)?;
-        let results = run_setting_on_graph(cfg, setting, external, reach, hooks, recording);
+        let nodes = start_graph(cfg, setting, &graph.external, graph.reach, graph.lockstep)?;
+        let results = run_setting_on_graph(cfg, setting, graph, hooks, recording);
         nodes.finish()?;
         all.extend(results?);
     }

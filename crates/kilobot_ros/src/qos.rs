@@ -7,10 +7,13 @@ use kilobot_msgs::topics::Delivery;
 use ros2_client::QosProfile;
 use ros2_client::qos::{Durability, History, WhenFull};
 
-/// Reliable, volatile, KeepLast(depth): lockstep topics and services.
+/// Reliable, volatile, KeepLast(depth): lockstep topics and services. A
+/// write into a full reliable window (a reader that stopped acknowledging:
+/// a peer that died and is not yet forgotten) fails at once instead of
+/// blocking the node: the lockstep notices the robot fall silent.
 pub fn reliable(depth: usize) -> QosProfile {
     QosProfile::publisher_default()
-        .reliability_reliable(WhenFull::DEFAULT)
+        .reliability_reliable(WhenFull::Fail)
         .durability(Durability::Volatile)
         .history(History::KeepLast { depth })
 }
@@ -18,7 +21,7 @@ pub fn reliable(depth: usize) -> QosProfile {
 /// Reliable, transient local, KeepLast(1): latched descriptions (the arena).
 pub fn latched() -> QosProfile {
     QosProfile::publisher_default()
-        .reliability_reliable(WhenFull::DEFAULT)
+        .reliability_reliable(WhenFull::Fail)
         .durability(Durability::TransientLocal)
         .history(History::KeepLast { depth: Delivery::Latched.depth() })
 }
@@ -34,9 +37,12 @@ pub fn of(delivery: Delivery) -> QosProfile {
 /// What a recorder subscribes with, and a replay publishes with: the
 /// topic's own durability, and deep enough that nothing is lost while a
 /// recorder drains (ROS2_NOTES: a reliable reader silently drops beyond its cache).
+/// A replay as fast as possible may outrun the readers' acknowledgements,
+/// so its writes wait for room (up to a second) rather than fail.
 pub fn recording(delivery: Delivery) -> QosProfile {
-    match delivery.transient_local() {
+    let q = match delivery.transient_local() {
         true => latched(),
         false => reliable(Delivery::Stream.depth() * 10),
-    }
+    };
+    q.reliability_reliable(WhenFull::Wait(std::time::Duration::from_secs(1)))
 }

@@ -1,5 +1,7 @@
 //! Recording what crosses DDS into a bag: [`DdsRecorder`] subscribes to
-//! topics and writes each message, as received, at its own sim time;
+//! topics and writes each message, as received, at its own sim time (the
+//! swarm fast path's bulk messages written as the per-robot messages they
+//! stand for, so that a bag does not depend on the path that carried them);
 //! [`LiveRecording`] runs one beside a live graph, switching the lockstep
 //! traffic on and off per generation as the record mode asks.
 
@@ -11,7 +13,8 @@ use crate::{Result, RosError, ctx};
 use kilobot_bag::{Bag, RecordMode};
 use kilobot_evolve::ExperimentConfig;
 use kilobot_msgs::WireType;
-use kilobot_msgs::topics::Topic;
+use kilobot_msgs::topics::{RobotTopic, Topic};
+use crate::traffic;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 
@@ -46,6 +49,46 @@ fn cdr_subscription(node: &mut ros2_client::Node, topic: &str, ros_type: &str) -
     }, else Err(RosError::Protocol(format!("{topic}: cannot record type {ros_type}"))))
 }
 
+/// A swarm fast path topic, recorded as the per-robot topics it carries.
+enum Bulk {
+    Readings(ros2_client::Subscription<kilobot_msgs::SwarmReadings>),
+    Commands(ros2_client::Subscription<kilobot_msgs::SwarmCommands>),
+}
+
+impl Bulk {
+    /// Writes everything that has arrived into `bag` as per-robot messages
+    /// (or reads and drops it when not `record`); returns how many bulk
+    /// messages came.
+    fn drain(&self, bag: &mut Bag, tick_s: f64, robots: usize, record: bool) -> Result<usize> {
+        let mut dropped = 0;
+        let mut n = 0;
+        match self {
+            Bulk::Readings(sub) => {
+                while let Some((m, _)) = endpoint::take_valid(sub, &mut dropped) {
+                    n += 1;
+                    let Ok(sensors) = traffic::readings_of(&m) else { continue };
+                    let ns = kilobot_msgs::tick_ns(m.tick, tick_s);
+                    for (i, s) in sensors.iter().enumerate().filter(|_| record) {
+                        bag.write(&Topic::Robot(i, RobotTopic::Light).name(), ns, &traffic::light_reading(m.tick, s))?;
+                        bag.write(&Topic::Robot(i, RobotTopic::Neighbours).name(), ns, &traffic::neighbours(m.tick, s))?;
+                    }
+                }
+            }
+            Bulk::Commands(sub) => {
+                while let Some((m, _)) = endpoint::take_valid(sub, &mut dropped) {
+                    n += 1;
+                    let Ok(list) = traffic::commands_of(&m, robots) else { continue };
+                    let ns = kilobot_msgs::tick_ns(m.tick, tick_s);
+                    for (i, c) in list.into_iter().filter(|_| record) {
+                        bag.write(&Topic::Robot(i, RobotTopic::MotorCmd).name(), ns, &traffic::motor_command(m.tick, &c))?;
+                    }
+                }
+            }
+        }
+        Ok(n)
+    }
+}
+
 /// One recorded topic.
 struct Recorded {
     name: String,
@@ -61,6 +104,8 @@ struct Recorded {
 pub struct DdsRecorder {
     _node: ros2_client::Node,
     subs: Vec<Recorded>,
+    bulk: Vec<Bulk>,
+    robots: usize,
     bag: Bag,
     tick_s: f64,
     clock_ns: u64,
@@ -69,23 +114,37 @@ pub struct DdsRecorder {
 }
 
 impl DdsRecorder {
-    /// Subscribes to `topics` (name, ROS type) and creates the bag in `bag_dir`.
+    /// Subscribes to `topics` (name, ROS type) and creates the bag in
+    /// `bag_dir`. The swarm topics among them are written as the per-robot
+    /// topics they carry, of a graph of `robots` robots.
     pub fn new(
         ctx: &ros2_client::Context,
         topics: &[(String, String)],
         bag_dir: &std::path::Path,
         config_yaml: &str,
         tick_s: f64,
+        robots: usize,
     ) -> Result<DdsRecorder> {
         let mut node = endpoint::node(ctx, "/", "kilobots_recorder")?;
         let mut subs = Vec::new();
+        let mut bulk = Vec::new();
         for (name, ros_type) in topics {
+            let swarm = Topic::parse(name).filter(|t| matches!(t, Topic::SwarmReadings | Topic::SwarmCommands));
+            if let Some(t) = swarm {
+                let dds = endpoint::topic(&mut node, t, &qos::recording(t.delivery()))?;
+                let what = format!("subscribing to {name}");
+                bulk.push(match t {
+                    Topic::SwarmReadings => Bulk::Readings(node.create_subscription(&dds, None).map_err(crate::ctx(&what))?),
+                    _ => Bulk::Commands(node.create_subscription(&dds, None).map_err(crate::ctx(&what))?),
+                });
+                continue;
+            }
             let traffic = Topic::parse(name).is_none_or(Topic::is_traffic);
             let sub = cdr_subscription(&mut node, name, ros_type)?;
             subs.push(Recorded { name: name.clone(), ros_type: ros_type.clone(), traffic, sub });
         }
         let bag = Bag::create(bag_dir, config_yaml, topics.len())?;
-        Ok(DdsRecorder { _node: node, subs, bag, tick_s, clock_ns: 0, traffic: None })
+        Ok(DdsRecorder { _node: node, subs, bulk, robots, bag, tick_s, clock_ns: 0, traffic: None })
     }
 
     /// Writes everything that has arrived; returns how many messages.
@@ -104,6 +163,9 @@ impl DdsRecorder {
                 n += 1;
             }
         }
+        for b in &self.bulk {
+            n += b.drain(&mut self.bag, self.tick_s, self.robots, recording_traffic)?;
+        }
         Ok(n)
     }
 
@@ -119,6 +181,29 @@ impl DdsRecorder {
         self.drain()?;
         Ok(self.bag.finish()?)
     }
+}
+
+/// What a recording of a live graph of `robots` robots subscribes to: every
+/// topic of the graph but the GA's own (written directly, see
+/// [`LiveRecording::write_direct`]), the readings from the swarm message
+/// (which the simulator always publishes; subscribing to each robot's too
+/// would make it publish those as well, and record them twice), each
+/// robot's commands from its own topic and from the swarm commands.
+pub fn live_topics(robots: usize) -> Vec<(String, String)> {
+    Topic::of_graph(robots)
+        .into_iter()
+        .filter(|t| {
+            !matches!(
+                t,
+                Topic::Generation
+                    | Topic::Population
+                    | Topic::Robot(_, RobotTopic::Light)
+                    | Topic::Robot(_, RobotTopic::Neighbours)
+            )
+        })
+        .chain([Topic::SwarmReadings, Topic::SwarmCommands])
+        .map(|t| (t.name(), t.ros_type().to_string()))
+        .collect()
 }
 
 /// Records a running graph's traffic into a bag, as it crosses DDS: the GA
@@ -148,13 +233,8 @@ impl LiveRecording {
             return Ok(None);
         }
         let ctx = context(reach)?;
-        // The GA's own topics are written directly (write_direct), not subscribed.
-        let topics: Vec<(String, String)> = Topic::of_graph(cfg.sim.robots.count)
-            .into_iter()
-            .filter(|t| !matches!(t, Topic::Generation | Topic::Population))
-            .map(|t| (t.name(), t.ros_type().to_string()))
-            .collect();
-        let mut rec = DdsRecorder::new(&ctx, &topics, bag_dir, &cfg.to_yaml(), cfg.sim.tick_s)?;
+        let robots = cfg.sim.robots.count;
+        let mut rec = DdsRecorder::new(&ctx, &live_topics(robots), bag_dir, &cfg.to_yaml(), cfg.sim.tick_s, robots)?;
         let traffic = Arc::new(AtomicBool::new(false));
         rec.traffic = Some(traffic.clone());
         let recorder = Arc::new(Mutex::new(rec));

@@ -1,7 +1,7 @@
 //! The simulator node: the pure `Simulation` behind topics and services,
 //! stepping in lockstep with the controllers.
 
-use crate::endpoint::{self, topic};
+use crate::endpoint::{self, Drops};
 use crate::qos;
 use crate::traffic;
 use crate::{Result, RosError, ctx};
@@ -9,7 +9,7 @@ use kilobot_controller::MotorCommand;
 use kilobot_msgs as wire;
 use kilobot_msgs::topics::{self, RobotTopic, Topic};
 use kilobot_sim::{EvaluationSeed, Simulation};
-use ros2_client::{Context, Node, Publisher, Server, Subscription};
+use ros2_client::{Context, Gid, Node, Publisher, Server, Subscription};
 use rustdds::mio1::{Events, Interest, Poll, Token};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -29,8 +29,8 @@ enum ResetError {
 /// How the simulator waits for the controllers.
 #[derive(Clone, Debug)]
 pub struct SimNodeOptions {
-    /// After this long without a robot's command for the current tick, its
-    /// motors are zero for that tick and the tick counts as missed (2 s).
+    /// After this long without a robot's command for the current tick the
+    /// evaluation ends, naming the silent robots (2 s).
     pub tick_timeout: Duration,
     /// At the first tick of an evaluation the readings are re-sent every
     /// `handshake_resend` until every robot has answered (100 ms) ...
@@ -57,13 +57,66 @@ struct Robot {
     light: Publisher<wire::LightReading>,
     neighbours: Publisher<wire::Neighbours>,
     motor_cmd: Subscription<wire::MotorCommand>,
-    /// Malformed samples dropped from `motor_cmd`, and how many were reported.
-    dropped: u64,
-    reported: u64,
+    /// Someone reads this robot's own topics: publish them (else they cost nothing).
+    wants_light: bool,
+    wants_neighbours: bool,
+    /// The writer whose commands drive this robot in this evaluation.
+    driver: Option<Gid>,
+}
+
+/// Which of the shared streams someone reads (refreshed from discovery).
+#[derive(Default)]
+struct Listeners {
+    clock: bool,
+    poses: bool,
+    markers: bool,
+    lights: bool,
+    swarm: bool,
+}
+
+/// Why an evaluation ended early.
+#[derive(Debug)]
+enum Abort {
+    /// These robots sent no command for tick `since` within the tick timeout
+    /// (or, at the first tick, within the handshake timeout).
+    Silent { robots: Vec<usize>, since: u64, waited: Duration },
+    /// Two writers drive one robot.
+    TwoDrivers { robot: usize, first: Gid, second: Gid },
+    /// DDS failed.
+    Dds(RosError),
+}
+
+impl std::fmt::Display for Abort {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Abort::Silent { robots, since, waited } => write!(
+                f,
+                "controller for robots {} silent since tick {since} (no command within {waited:?})",
+                crate::args::robot_ranges(robots)
+            ),
+            Abort::TwoDrivers { robot, first, second } => write!(
+                f,
+                "robot {robot} has two command publishers ({first:?} and {second:?}): only one controller may drive a robot; stop the other (or leave the robot out with --external-robots)"
+            ),
+            Abort::Dds(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+impl From<RosError> for Abort {
+    fn from(e: RosError) -> Abort {
+        Abort::Dds(e)
+    }
+}
+
+/// Tokens: per robot i its motor_cmd (i); the swarm commands after them.
+fn swarm_token(robots: usize) -> Token {
+    Token(robots)
 }
 
 /// The simulator node. Build it with [`SimNode::new`], then [`SimNode::spin`].
 pub struct SimNode {
+    context: Context,
     _node: Node,
     sim: Simulation,
     opts: SimNodeOptions,
@@ -73,11 +126,18 @@ pub struct SimNode {
     markers: Publisher<wire::MarkerArray>,
     lights: Publisher<wire::Lights>,
     diagnostics: Publisher<wire::Diagnostics>,
+    heartbeat: Publisher<wire::Diagnostics>,
+    heartbeat_at: Instant,
+    swarm_readings: Publisher<wire::SwarmReadings>,
+    swarm_commands: Subscription<wire::SwarmCommands>,
     /// Kept alive so that late joiners still get the latched arena.
     _arena: Publisher<wire::MarkerArray>,
     reset: Server<wire::ResetRequest, wire::ResetResponse>,
     evaluate: Server<wire::EvaluateRequest, wire::EvaluateResponse>,
     poll: Poll,
+    events: Events,
+    listeners: Listeners,
+    listeners_at: Instant,
     /// Ticks since the node started: the clock never goes back, so a bag of
     /// several evaluations plays as one timeline, and a late command from an
     /// earlier evaluation can never be taken for a current one.
@@ -86,38 +146,46 @@ pub struct SimNode {
     /// retrying before it saw the server) gets the same answer, not a rerun.
     last: Option<(wire::EvaluateRequest, wire::EvaluateResponse)>,
     commands: Vec<MotorCommand>,
+    got: Vec<bool>,
+    readings: wire::SwarmReadings,
+    drops: Drops,
 }
 
 impl SimNode {
     pub fn new(context: &Context, sim: Simulation, opts: SimNodeOptions) -> Result<SimNode> {
         let mut node = endpoint::node(context, "/", "kilobot_sim")?;
         let poll = Poll::new().map_err(ctx("mio poll"))?;
-        let mut robots = Vec::with_capacity(sim.robot_count());
-        for i in 0..sim.robot_count() {
+        let n = sim.robot_count();
+        let mut robots = Vec::with_capacity(n);
+        for i in 0..n {
             let t = |r| Topic::Robot(i, r);
             let light = publisher(&mut node, t(RobotTopic::Light))?;
             let neighbours = publisher(&mut node, t(RobotTopic::Neighbours))?;
-            let cmd = t(RobotTopic::MotorCmd);
-            let dds = topic(&mut node, cmd, &qos::of(cmd.delivery()))?;
-            let mut motor_cmd = node.create_subscription(&dds, None).map_err(ctx("motor_cmd subscription"))?;
+            let mut motor_cmd = subscription(&mut node, t(RobotTopic::MotorCmd))?;
             poll.registry()
                 .register(&mut motor_cmd, Token(i), Interest::READABLE)
                 .map_err(ctx("registering a subscription"))?;
-            robots.push(Robot { light, neighbours, motor_cmd, dropped: 0, reported: 0 });
+            robots.push(Robot { light, neighbours, motor_cmd, wants_light: false, wants_neighbours: false, driver: None });
         }
+        let mut swarm_commands = subscription(&mut node, Topic::SwarmCommands)?;
+        poll.registry()
+            .register(&mut swarm_commands, swarm_token(n), Interest::READABLE)
+            .map_err(ctx("registering a subscription"))?;
+        let swarm_readings = publisher(&mut node, Topic::SwarmReadings)?;
         let clock = publisher(&mut node, Topic::Clock)?;
         let poses = publisher(&mut node, Topic::Poses)?;
         let markers = publisher(&mut node, Topic::Markers)?;
         let lights = publisher(&mut node, Topic::Lights)?;
         let diagnostics = publisher(&mut node, Topic::Diagnostics)?;
+        let heartbeat = publisher(&mut node, Topic::Heartbeat)?;
         let arena: Publisher<wire::MarkerArray> = publisher(&mut node, Topic::Arena)?;
         let lock = qos::of(topics::Delivery::Lockstep);
         let reset = endpoint::server::<wire::Reset>(&mut node, topics::SIMULATOR_NAMESPACE, topics::RESET, &lock)?;
         let evaluate =
             endpoint::server::<wire::Evaluate>(&mut node, topics::SIMULATOR_NAMESPACE, topics::EVALUATE, &lock)?;
-        let n = sim.robot_count();
         arena.publish(traffic::arena(sim.config().arena.size_m)).map_err(ctx("publishing the arena"))?;
         Ok(SimNode {
+            context: context.clone(),
             _arena: arena,
             _node: node,
             sim,
@@ -128,12 +196,22 @@ impl SimNode {
             markers,
             lights,
             diagnostics,
+            heartbeat,
+            heartbeat_at: Instant::now(),
+            swarm_readings,
+            swarm_commands,
             reset,
             evaluate,
             poll,
+            events: Events::with_capacity(n + 64),
+            listeners: Listeners::default(),
+            listeners_at: Instant::now(),
             tick: 0,
             last: None,
             commands: vec![MotorCommand::STOP; n],
+            got: vec![false; n],
+            readings: wire::SwarmReadings::default(),
+            drops: Drops::default(),
         })
     }
 
@@ -150,16 +228,25 @@ impl SimNode {
     /// Answers at most one pending request of each service; true if any came.
     pub fn serve_once(&mut self) -> Result<bool> {
         let mut any = false;
-        if let Some((id, req)) = self.reset.receive_request().map_err(ctx("reading a reset request"))? {
+        if let Some((id, req)) = self.take_request_reset() {
             any = true;
             let resp = match self.sim.reset(EvaluationSeed { trial_seed: req.trial_seed, index: req.evaluation_index })
             {
                 Ok(()) => wire::ResetResponse { success: true, message: String::new() },
                 Err(e) => wire::ResetResponse { success: false, message: e.to_string() },
             };
-            self.reset.send_response(id, resp).map_err(ctx("answering reset"))?;
+            self.answer_reset(id, resp);
         }
-        if let Some((id, req)) = self.evaluate.receive_request().map_err(ctx("reading an evaluate request"))? {
+        loop {
+            let request = match self.evaluate.receive_request() {
+                Ok(r) => r,
+                Err(_) => {
+                    // A request that does not decode carries no id to answer.
+                    self.drops.count(Topic::Diagnostics, "malformed evaluate request");
+                    continue;
+                }
+            };
+            let Some((id, req)) = request else { break };
             any = true;
             let resp = match &self.last {
                 Some((r, resp)) if *r == req => resp.clone(),
@@ -169,9 +256,30 @@ impl SimNode {
                     resp
                 }
             };
-            self.evaluate.send_response(id, resp).map_err(ctx("answering evaluate"))?;
+            // An answer that cannot go out now is asked for again (the client repeats).
+            if let Err(e) = self.evaluate.send_response(id, resp) {
+                eprintln!("warning: kilobot_sim: answering evaluate: {e}");
+            }
+            break;
         }
+        self.drops.warn_now_and_then("kilobot_sim");
         Ok(any)
+    }
+
+    /// The next reset request that decodes (the others are counted).
+    fn take_request_reset(&mut self) -> Option<(ros2_client::RmwRequestId, wire::ResetRequest)> {
+        loop {
+            match self.reset.receive_request() {
+                Ok(r) => return r,
+                Err(_) => self.drops.count(Topic::Diagnostics, "malformed reset request"),
+            }
+        }
+    }
+
+    fn answer_reset(&mut self, id: ros2_client::RmwRequestId, resp: wire::ResetResponse) {
+        if let Err(e) = self.reset.send_response(id, resp) {
+            eprintln!("warning: kilobot_sim: answering reset: {e}");
+        }
     }
 
     /// Reset: a new scenario if one is given, then a fresh placement.
@@ -198,141 +306,283 @@ impl SimNode {
                 index += 1;
                 self.sim.reset(EvaluationSeed { trial_seed, index }).map_err(ctx("placing the robots"))?;
             }
-            if let Some((id, req)) = self.reset.receive_request().map_err(ctx("reading a reset request"))? {
+            if let Some((id, req)) = self.take_request_reset() {
                 let resp = match self.reset_to(&req) {
                     Ok(()) => wire::ResetResponse { success: true, message: String::new() },
                     Err(e) => wire::ResetResponse { success: false, message: e.to_string() },
                 };
-                self.reset.send_response(id, resp).map_err(ctx("answering reset"))?;
+                self.answer_reset(id, resp);
             }
-            self.publish_state()?;
-            self.publish_readings()?;
+            self.refresh_listeners(true);
+            self.publish_state();
+            self.publish_readings();
             next += period;
-            let mut events = Events::with_capacity(64);
             loop {
-                for (i, r) in self.robots.iter_mut().enumerate() {
-                    while let Some((cmd, _)) = endpoint::take_valid(&r.motor_cmd, &mut r.dropped) {
-                        self.commands[i] = MotorCommand { left: cmd.left, right: cmd.right };
-                    }
-                }
+                // In free-running mode a command of any tick counts, and any writer may drive.
+                let _ = self.take_commands(None, &mut |s, i, (_, c, _)| {
+                    s.commands[i] = c;
+                    Ok(())
+                });
                 let now = Instant::now();
                 if now >= next {
                     break;
                 }
-                self.poll.poll(&mut events, Some(next - now)).map_err(ctx("waiting for commands"))?;
+                self.poll.poll(&mut self.events, Some(next - now)).map_err(ctx("waiting for commands"))?;
             }
             let commands = std::mem::take(&mut self.commands);
             self.sim.step(&commands);
             self.commands = commands;
             self.tick += 1;
+            self.drops.warn_now_and_then("kilobot_sim");
         }
         Ok(())
     }
 
     fn run_evaluation(&mut self, req: &wire::EvaluateRequest) -> wire::EvaluateResponse {
-        let fail = |message: String| wire::EvaluateResponse { success: false, message, ..Default::default() };
         let mine = &self.opts.fingerprint;
         if !req.fingerprint.is_empty() && !mine.is_empty() && req.fingerprint != *mine {
-            return fail(format!(
+            let message = format!(
                 "the simulator runs another configuration (fingerprint {mine}) than the caller's ({}): start both with the same experiment, setting and flags",
                 req.fingerprint
-            ));
+            );
+            return self.answer(false, message);
         }
         if let Err(e) = self.sim.reset(EvaluationSeed { trial_seed: req.trial_seed, index: req.evaluation_index }) {
-            return fail(e.to_string());
+            return self.answer(false, e.to_string());
         }
-        let n = self.sim.robot_count();
-        let mut missed = vec![0u32; n];
+        // Commands that came before this evaluation belong to none.
+        let _ = self.take_commands(None, &mut |_, _, _| Ok(()));
+        self.robots.iter_mut().for_each(|r| r.driver = None);
+        self.refresh_listeners(true);
         let ticks = self.sim.config().ticks;
         for local in 0..ticks {
-            let first = local == 0;
-            match self.lockstep_tick(first, &mut missed) {
-                Ok(()) => {}
-                Err(e) => return fail(e.to_string()),
+            if let Err(abort) = self.lockstep_tick(local == 0) {
+                let mut resp = self.answer(false, abort.to_string());
+                if let Abort::Silent { robots, since, .. } = abort {
+                    resp.silent_robots = robots.iter().map(|&i| i as u32).collect();
+                    resp.silent_since_tick = since;
+                }
+                return resp;
             }
         }
-        self.report_dropped();
         let out = self.sim.outcome();
-        let _ = self.diagnostics.publish(wire::Diagnostics { tick: self.tick, missed_ticks: missed.clone() });
         let m = out.metrics;
         wire::EvaluateResponse {
-            success: true,
-            message: String::new(),
             fitness: out.fitness,
             mean_light_distance_m: m.mean_light_distance_m,
             phototaxis_fraction: m.phototaxis_fraction,
             clusters: m.clusters as u32,
             largest_cluster_fraction: m.largest_cluster_fraction,
-            missed_ticks: missed,
+            ..self.answer(true, String::new())
         }
     }
 
-    fn publish_readings(&mut self) -> Result<()> {
+    /// The drop counts so far.
+    fn diagnostics(&self) -> wire::Diagnostics {
+        let counts = self.drops.counts();
+        wire::Diagnostics {
+            tick: self.tick,
+            dropped_topics: counts.iter().map(|c| c.0.clone()).collect(),
+            dropped_reasons: counts.iter().map(|c| c.1.clone()).collect(),
+            dropped_counts: counts.iter().map(|c| c.2).collect(),
+        }
+    }
+
+    /// The diagnostics on the heartbeat topic, if a second has passed since
+    /// the last (or `now`: an evaluation begins).
+    fn heartbeat(&mut self, now: bool) {
+        if now || self.heartbeat_at.elapsed() >= Duration::from_secs(1) {
+            self.heartbeat_at = Instant::now();
+            let _ = self.heartbeat.publish(self.diagnostics());
+        }
+    }
+
+    /// An answer carrying the drop counts, also sent on /kilobots/diagnostics.
+    fn answer(&mut self, success: bool, message: String) -> wire::EvaluateResponse {
+        self.drops.warn("kilobot_sim");
+        let diagnostics = self.diagnostics();
+        let _ = self.diagnostics.publish(diagnostics.clone());
+        wire::EvaluateResponse {
+            success,
+            message,
+            dropped_topics: diagnostics.dropped_topics,
+            dropped_reasons: diagnostics.dropped_reasons,
+            dropped_counts: diagnostics.dropped_counts,
+            ..Default::default()
+        }
+    }
+
+    /// Finds out from discovery who reads what, at most once a second unless `now`.
+    fn refresh_listeners(&mut self, now: bool) {
+        if !now && self.listeners_at.elapsed() < Duration::from_secs(1) {
+            return;
+        }
+        self.listeners_at = Instant::now();
+        let read: std::collections::HashSet<String> = self
+            .context
+            .domain_participant()
+            .discovered_readers()
+            .into_iter()
+            .map(|r| r.subscription_topic_data.topic_name)
+            .collect();
+        let wanted = |t: Topic| read.contains(&format!("rt{}", t.name()));
+        self.listeners = Listeners {
+            clock: wanted(Topic::Clock),
+            poses: wanted(Topic::Poses),
+            markers: wanted(Topic::Markers),
+            lights: wanted(Topic::Lights),
+            swarm: wanted(Topic::SwarmReadings),
+        };
+        for (i, r) in self.robots.iter_mut().enumerate() {
+            r.wants_light = wanted(Topic::Robot(i, RobotTopic::Light));
+            r.wants_neighbours = wanted(Topic::Robot(i, RobotTopic::Neighbours));
+        }
+    }
+
+    /// Publishes this tick's readings: in one swarm message, and on each
+    /// robot's own topics where someone reads them. A reading that cannot
+    /// go out (a full reliable window) leaves its robot silent for now: the
+    /// handshake re-sends, and a robot silent for a whole tick timeout ends
+    /// the evaluation.
+    fn publish_readings(&mut self) {
         let tick = self.tick;
         let sensors = self.sim.sense();
+        if self.listeners.swarm {
+            traffic::swarm_readings(tick, sensors, &mut self.readings);
+            let _ = self.swarm_readings.publish(self.readings.clone());
+        }
         for (r, s) in self.robots.iter().zip(sensors) {
-            r.light.publish(traffic::light_reading(tick, s)).map_err(ctx("publishing light"))?;
-            r.neighbours.publish(traffic::neighbours(tick, s)).map_err(ctx("publishing neighbours"))?;
+            if r.wants_light {
+                let _ = r.light.publish(traffic::light_reading(tick, s));
+            }
+            if r.wants_neighbours {
+                let _ = r.neighbours.publish(traffic::neighbours(tick, s));
+            }
         }
-        Ok(())
     }
 
-    fn publish_state(&mut self) -> Result<()> {
+    /// Publishes the world's state where someone reads it; a viewer that
+    /// cannot keep up loses frames, never the lockstep.
+    fn publish_state(&mut self) {
+        let l = &self.listeners;
+        if !(l.clock || l.poses || l.lights || l.markers) {
+            return;
+        }
         let state = traffic::tick_state(&self.sim, self.tick);
-        self.clock.publish(state.clock).map_err(ctx("publishing /clock"))?;
-        self.poses.publish(state.poses).map_err(ctx("publishing poses"))?;
-        self.lights.publish(state.lights).map_err(ctx("publishing lights"))?;
-        if let Some(markers) = state.markers {
-            self.markers.publish(markers).map_err(ctx("publishing markers"))?;
+        if l.clock {
+            let _ = self.clock.publish(state.clock);
         }
-        Ok(())
+        if l.poses {
+            let _ = self.poses.publish(state.poses);
+        }
+        if l.lights {
+            let _ = self.lights.publish(state.lights);
+        }
+        if let Some(markers) = state.markers.filter(|_| l.markers) {
+            let _ = self.markers.publish(markers);
+        }
     }
 
-    /// One tick: publish, wait for every command (or the timeout), step.
-    fn lockstep_tick(&mut self, first: bool, missed: &mut [u32]) -> Result<()> {
-        self.publish_state()?;
-        self.publish_readings()?;
+    /// Takes the commands that have arrived (of robot `only`, or all) and
+    /// hands each valid one to `accept(robot, command, writer)`.
+    fn take_commands(
+        &mut self,
+        woken: Option<&[bool]>,
+        accept: &mut dyn FnMut(&mut SimNode, usize, (u64, MotorCommand, Gid)) -> std::result::Result<(), Abort>,
+    ) -> std::result::Result<(), Abort> {
         let n = self.robots.len();
-        let mut got = vec![false; n];
-        let mut remaining = n;
-        let start = Instant::now();
-        let mut last_send = start;
-        let mut events = Events::with_capacity(n.max(8));
-        loop {
-            for (i, r) in self.robots.iter_mut().enumerate() {
-                while let Some((cmd, _)) = endpoint::take_valid(&r.motor_cmd, &mut r.dropped) {
-                    if cmd.tick == self.tick && !got[i] {
-                        got[i] = true;
-                        remaining -= 1;
-                        self.commands[i] = MotorCommand { left: cmd.left, right: cmd.right };
+        if woken.is_none_or(|w| w[n]) {
+            while let Some((m, info)) = self.drops.take(&self.swarm_commands, Topic::SwarmCommands) {
+                match traffic::commands_of(&m, n) {
+                    Ok(list) => {
+                        for (i, c) in list {
+                            accept(self, i, (m.tick, c, info.publisher_gid()))?;
+                        }
                     }
+                    Err(traffic::SwarmLayoutError::Lengths) => self.drops.count(Topic::SwarmCommands, "inconsistent arrays"),
+                    Err(traffic::SwarmLayoutError::UnknownRobot(_)) => {
+                        self.drops.count(Topic::SwarmCommands, "a robot that does not exist")
+                    }
+                    Err(traffic::SwarmLayoutError::Repeated(_)) => self.drops.count(Topic::SwarmCommands, "a robot twice"),
                 }
             }
-            if remaining == 0 {
+        }
+        for i in 0..n {
+            if woken.is_some_and(|w| !w[i]) {
+                continue;
+            }
+            let topic = Topic::Robot(i, RobotTopic::MotorCmd);
+            while let Some((m, info)) = self.drops.take(&self.robots[i].motor_cmd, topic) {
+                accept(self, i, (m.tick, MotorCommand { left: m.left, right: m.right }, info.publisher_gid()))?;
+            }
+        }
+        Ok(())
+    }
+
+    /// One command for robot `i` in lockstep: counts if it is for this tick
+    /// and from the robot's one driver.
+    fn accept(&mut self, i: usize, (tick, c, writer): (u64, MotorCommand, Gid)) -> std::result::Result<(), Abort> {
+        match self.robots[i].driver {
+            None => self.robots[i].driver = Some(writer),
+            Some(first) if first != writer => return Err(Abort::TwoDrivers { robot: i, first, second: writer }),
+            Some(_) => {}
+        }
+        if tick != self.tick || self.got[i] {
+            return Ok(());
+        }
+        let in_range = |v: f64| (0.0..=1.0).contains(&v);
+        if !(in_range(c.left) && in_range(c.right)) {
+            // Applied as the embedded run would (clamped, NaN as 0), and counted.
+            self.drops.count(Topic::Robot(i, RobotTopic::MotorCmd), "out-of-range command (clamped)");
+        }
+        self.got[i] = true;
+        self.commands[i] = c;
+        Ok(())
+    }
+
+    /// One tick: publish, wait for every command, step. A robot silent for
+    /// the tick timeout (the handshake timeout at the first tick) ends the
+    /// evaluation: no tick is ever stepped with a command missing.
+    fn lockstep_tick(&mut self, first: bool) -> std::result::Result<(), Abort> {
+        self.refresh_listeners(false);
+        self.heartbeat(first);
+        self.publish_state();
+        self.publish_readings();
+        let n = self.robots.len();
+        self.got.iter_mut().for_each(|g| *g = false);
+        let start = Instant::now();
+        let mut last_send = start;
+        let mut woken = vec![true; n + 1];
+        let limit = if first { self.opts.handshake_timeout } else { self.opts.tick_timeout };
+        loop {
+            let mut accept = |s: &mut SimNode, i, c| s.accept(i, c);
+            self.take_commands(Some(&woken), &mut accept)?;
+            if self.got.iter().all(|&g| g) {
                 break;
             }
             let now = Instant::now();
-            if first {
-                if now - start > self.opts.handshake_timeout {
-                    let silent: Vec<usize> = (0..n).filter(|&i| !got[i]).collect();
-                    return Err(RosError::Protocol(format!(
-                        "handshake: robots {silent:?} never answered tick {} within {:?}; is a controller running for each?",
-                        self.tick, self.opts.handshake_timeout
-                    )));
-                }
-                if now - last_send > self.opts.handshake_resend {
-                    self.publish_readings()?;
-                    last_send = now;
-                }
-            } else if now - start > self.opts.tick_timeout {
-                for i in (0..n).filter(|&i| !got[i]) {
-                    missed[i] += 1;
-                    self.commands[i] = MotorCommand::STOP;
-                }
-                break;
+            if now - start > limit {
+                let robots: Vec<usize> = (0..n).filter(|&i| !self.got[i]).collect();
+                return Err(Abort::Silent { robots, since: self.tick, waited: limit });
+            }
+            self.heartbeat(false);
+            if first && now - last_send > self.opts.handshake_resend {
+                self.refresh_listeners(true);
+                self.publish_state();
+                self.publish_readings();
+                last_send = now;
             }
             let wait = Duration::from_millis(if first { 20 } else { 50 });
-            self.poll.poll(&mut events, Some(wait)).map_err(ctx("waiting for commands"))?;
+            self.poll.poll(&mut self.events, Some(wait)).map_err(ctx("waiting for commands"))?;
+            woken.iter_mut().for_each(|w| *w = false);
+            if self.events.is_empty() {
+                woken.iter_mut().for_each(|w| *w = true);
+            }
+            for e in self.events.iter() {
+                if let Some(w) = woken.get_mut(e.token().0) {
+                    *w = true;
+                }
+            }
         }
         let commands = std::mem::take(&mut self.commands);
         self.sim.step(&commands);
@@ -341,21 +591,15 @@ impl SimNode {
         Ok(())
     }
 
-    /// Says on stderr which robots' command topics carried malformed samples since the last report.
-    fn report_dropped(&mut self) {
-        for (i, r) in self.robots.iter_mut().enumerate().filter(|(_, r)| r.dropped > r.reported) {
-            eprintln!(
-                "warning: dropped {} malformed samples on {} (a peer publishes another layout there)",
-                r.dropped - r.reported,
-                Topic::Robot(i, RobotTopic::MotorCmd).name()
-            );
-            r.reported = r.dropped;
-        }
-    }
-
     pub fn robot_count(&self) -> usize {
         self.robots.len()
     }
+}
+
+/// A subscription to `topic` with its table QoS.
+fn subscription<T: wire::WireType + ros2_client::Message>(node: &mut Node, topic: Topic) -> Result<Subscription<T>> {
+    let dds = endpoint::topic(node, topic, &qos::of(topic.delivery()))?;
+    node.create_subscription(&dds, None).map_err(ctx(&format!("{} subscription", topic.name())))
 }
 
 /// A publisher of `topic` with its table QoS.

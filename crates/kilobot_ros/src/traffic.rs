@@ -50,6 +50,73 @@ pub fn motor_command(tick: u64, c: &MotorCommand) -> wire::MotorCommand {
     wire::MotorCommand { tick, left: c.left, right: c.right }
 }
 
+/// Every robot's readings at global tick `tick` in one message (the swarm
+/// fast path): the same values [`light_reading`] and [`neighbours`] give
+/// robot by robot.
+pub fn swarm_readings(tick: u64, sensors: &[Sensors], out: &mut wire::SwarmReadings) {
+    out.tick = tick;
+    out.light.clear();
+    out.neighbour_counts.clear();
+    out.distances_mm.clear();
+    for s in sensors {
+        out.light.push(s.light);
+        out.neighbour_counts.push(s.distances().len() as u32);
+        out.distances_mm.extend_from_slice(s.distances());
+    }
+}
+
+/// Why a swarm message cannot be read as it says.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum SwarmLayoutError {
+    #[error("its arrays have different lengths")]
+    Lengths,
+    #[error("it names robot {0}, which this graph does not have")]
+    UnknownRobot(u32),
+    #[error("it names robot {0} twice")]
+    Repeated(u32),
+}
+
+/// Each robot's readings out of a [`wire::SwarmReadings`], robot i at index i:
+/// what its own light and neighbours topics carry. A robot that heard more
+/// than a Kilobot can hear is cut to the first distances.
+pub fn readings_of(m: &wire::SwarmReadings) -> Result<Vec<Sensors>, SwarmLayoutError> {
+    let total: u64 = m.neighbour_counts.iter().map(|&c| c as u64).sum();
+    if m.light.len() != m.neighbour_counts.len() || total != m.distances_mm.len() as u64 {
+        return Err(SwarmLayoutError::Lengths);
+    }
+    let mut at = 0;
+    Ok(m.light
+        .iter()
+        .zip(&m.neighbour_counts)
+        .map(|(&light, &c)| {
+            let heard = &m.distances_mm[at..at + c as usize];
+            at += c as usize;
+            Sensors::new(light, &heard[..heard.len().min(kilobot_controller::MAX_MESSAGES)])
+        })
+        .collect())
+}
+
+/// The (robot, command) pairs of a [`wire::SwarmCommands`] of a graph of
+/// `robots` robots, checked: equal lengths, known robots, none twice.
+pub fn commands_of(m: &wire::SwarmCommands, robots: usize) -> Result<Vec<(usize, MotorCommand)>, SwarmLayoutError> {
+    if m.robots.len() != m.left.len() || m.robots.len() != m.right.len() {
+        return Err(SwarmLayoutError::Lengths);
+    }
+    let mut seen = vec![false; robots];
+    let mut out = Vec::with_capacity(m.robots.len());
+    for ((&r, &left), &right) in m.robots.iter().zip(&m.left).zip(&m.right) {
+        let i = r as usize;
+        if i >= robots {
+            return Err(SwarmLayoutError::UnknownRobot(r));
+        }
+        if std::mem::replace(&mut seen[i], true) {
+            return Err(SwarmLayoutError::Repeated(r));
+        }
+        out.push((i, MotorCommand { left, right }));
+    }
+    Ok(out)
+}
+
 /// The frame every pose and marker is in.
 pub const FRAME: &str = "arena";
 
@@ -155,5 +222,41 @@ pub fn arena(size_m: f64) -> wire::MarkerArray {
             points: vec![corner(-h, -h), corner(h, -h), corner(h, h), corner(-h, h), corner(-h, -h)],
             ..Default::default()
         }],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn swarm_readings_carry_what_the_robot_topics_carry() {
+        let sensors = [Sensors::new(0.5, &[40.0, 61.5]), Sensors::alone(0.25), Sensors::new(1.0, &[33.0])];
+        let mut m = wire::SwarmReadings::default();
+        swarm_readings(7, &sensors, &mut m);
+        assert_eq!(m.neighbour_counts, [2, 0, 1]);
+        let back = readings_of(&m).unwrap();
+        for (s, b) in sensors.iter().zip(&back) {
+            assert_eq!(light_reading(7, s), light_reading(7, b));
+            assert_eq!(neighbours(7, s), neighbours(7, b));
+        }
+        m.distances_mm.pop();
+        assert_eq!(readings_of(&m), Err(SwarmLayoutError::Lengths));
+    }
+
+    #[test]
+    fn swarm_commands_are_checked_before_they_count() {
+        let m = |robots: Vec<u32>| wire::SwarmCommands {
+            tick: 1,
+            left: vec![0.5; robots.len()],
+            right: vec![1.0; robots.len()],
+            robots,
+        };
+        assert_eq!(commands_of(&m(vec![2, 0]), 3).unwrap()[0], (2, MotorCommand { left: 0.5, right: 1.0 }));
+        assert_eq!(commands_of(&m(vec![3]), 3), Err(SwarmLayoutError::UnknownRobot(3)));
+        assert_eq!(commands_of(&m(vec![1, 1]), 3), Err(SwarmLayoutError::Repeated(1)));
+        let mut short = m(vec![0, 1]);
+        short.left.pop();
+        assert_eq!(commands_of(&short, 3), Err(SwarmLayoutError::Lengths));
     }
 }
