@@ -11,42 +11,16 @@ use kilobot_msgs as wire;
 use kilobot_msgs::WireType;
 use ros2_client::qos::{Durability, History, WhenFull};
 use ros2_client::{MessageTypeName, Name, NodeName, NodeOptions, QosProfile, Subscription};
+mod graph;
+
+use graph::{Killed, bin_dir, one_graph_at_a_time, run};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 /// The small config of the ROS 2 issue: 10 robots, 300 ticks, 3 generations, seed 7.
 const SMALL: [&str; 11] =
     ["exp1a", "--setting", "N", "--trials", "1", "--generations", "3", "--ticks", "300", "--robots", "10"];
-
-/// The folder of the node binaries (the `kilobots` binary's own). They are
-/// other packages of the workspace: `cargo test --workspace` builds them
-/// (each node package has tests of its own), and so does this, once, with
-/// the same targets and so the same features: a no-op after the workspace
-/// build, a fresh build when this test runs alone.
-fn bin_dir() -> PathBuf {
-    static BUILT: std::sync::Once = std::sync::Once::new();
-    let dir = Path::new(env!("CARGO_BIN_EXE_kilobots")).parent().unwrap().to_path_buf();
-    BUILT.call_once(|| {
-        let profile =
-            if dir.ends_with("debug") { "dev".to_string() } else { dir.file_name().unwrap().to_string_lossy().into() };
-        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-        let status = Command::new(cargo)
-            .args(["build", "--profile", &profile, "--workspace", "--lib", "--bins", "--tests", "--examples"])
-            .current_dir(env!("CARGO_MANIFEST_DIR"))
-            .status()
-            .expect("cargo runs");
-        assert!(status.success(), "building the node binaries failed");
-    });
-    dir
-}
-
-fn run(mut cmd: impl std::borrow::BorrowMut<Command>) -> Output {
-    let cmd = cmd.borrow_mut();
-    let o = cmd.output().expect("the command runs");
-    assert!(o.status.success(), "{cmd:?} failed:\n{}", String::from_utf8_lossy(&o.stderr));
-    o
-}
 
 fn kilobots(domain: u16, extra: &[&str]) -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_kilobots"));
@@ -59,23 +33,6 @@ const DOMAIN_EXTERNAL: u16 = 72;
 const DOMAIN_TOPICS: u16 = 73;
 const DOMAIN_CLONAL: u16 = 74;
 const DOMAIN_REALTIME: u16 = 75;
-
-/// One graph at a time: on a 2-core machine, several lockstep graphs at
-/// once starve each other's recorders (a reliable writer keeps only its
-/// last 16 samples to resend), which made recordings lose messages.
-fn one_graph_at_a_time() -> std::sync::MutexGuard<'static, ()> {
-    static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
-    LOCK.lock().unwrap_or_else(|e| e.into_inner())
-}
-
-/// Kills the child when dropped, so that a failing test leaves no process behind.
-struct Killed(Child);
-impl Drop for Killed {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
 
 #[test]
 fn three_transports_give_byte_identical_generations_csv() {

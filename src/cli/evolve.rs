@@ -12,7 +12,6 @@ use kilobot_report::progress::{Bars, summary};
 use kilobot_ros::args::{GraphArgs, RejoinArgs};
 use kilobot_ros::controller_node::Lockstep;
 use kilobot_ros::graph::{GraphOptions, run_experiment_in_process_graph};
-use kilobot_ros::net::Reach;
 use kilobot_ros::recorder::LiveRecording;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;

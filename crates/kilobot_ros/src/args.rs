@@ -39,10 +39,7 @@ pub struct RejoinArgs {
 impl RejoinArgs {
     /// The GA's waits, with this rejoin bound.
     pub fn patience(&self) -> crate::client::Patience {
-        crate::client::Patience {
-            rejoin: std::time::Duration::from_secs(self.rejoin_timeout),
-            ..Default::default()
-        }
+        crate::client::Patience { rejoin: std::time::Duration::from_secs(self.rejoin_timeout), ..Default::default() }
     }
 }
 

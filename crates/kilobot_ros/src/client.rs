@@ -273,7 +273,9 @@ impl GraphClient {
             }
             // Woken by an answer or a heartbeat: an evaluation takes seconds,
             // and a busy wait here would take CPU from the lockstep.
-            self.poll.poll(&mut self.events, Some(Duration::from_millis(100))).map_err(ctx("waiting for the simulator"))?;
+            self.poll
+                .poll(&mut self.events, Some(Duration::from_millis(100)))
+                .map_err(ctx("waiting for the simulator"))?;
         }
     }
 }

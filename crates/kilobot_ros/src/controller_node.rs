@@ -72,6 +72,7 @@ pub struct ControllerHost {
     /// Answers that could not be sent (a full reliable window: a peer that
     /// died and is not yet forgotten); the simulator sees a silent robot.
     unsent: u64,
+    unsent_reported: u64,
     last_sweep: Instant,
 }
 
@@ -80,7 +81,12 @@ const SWARM: Token = Token(0);
 
 impl ControllerHost {
     /// Controllers for `robots` (indices), picking their rows with `index`, on `lockstep`.
-    pub fn new(context: &Context, robots: &[usize], index: SituationIndex, lockstep: Lockstep) -> Result<ControllerHost> {
+    pub fn new(
+        context: &Context,
+        robots: &[usize],
+        index: SituationIndex,
+        lockstep: Lockstep,
+    ) -> Result<ControllerHost> {
         let lock = qos::of(Delivery::Lockstep);
         let poll = Poll::new().map_err(ctx("mio poll"))?;
         let mut out = Vec::with_capacity(robots.len());
@@ -125,6 +131,7 @@ impl ControllerHost {
             poll,
             drops: Drops::default(),
             unsent: 0,
+            unsent_reported: 0,
             last_sweep: Instant::now(),
         })
     }
@@ -201,8 +208,13 @@ impl ControllerHost {
 
     fn warn_now_and_then(&mut self) {
         self.drops.warn_now_and_then("kilobot_controller_node");
-        if self.unsent > 0 && (self.unsent == 1 || self.unsent.is_power_of_two()) {
-            eprintln!("warning: kilobot_controller_node: {} answers could not be sent (a peer stopped acknowledging)", self.unsent);
+        // At the first, then at each doubling: a dead peer is not forgotten for up to a minute.
+        if self.unsent > self.unsent_reported && self.unsent >= 2 * self.unsent_reported {
+            eprintln!(
+                "warning: kilobot_controller_node: {} answers could not be sent so far (a peer stopped acknowledging; DDS forgets a dead one within a minute)",
+                self.unsent
+            );
+            self.unsent_reported = self.unsent;
         }
     }
 }

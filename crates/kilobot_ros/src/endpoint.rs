@@ -4,12 +4,12 @@
 
 use crate::{Result, RosError, ctx};
 use kilobot_msgs::Service;
-use std::collections::BTreeMap;
 use kilobot_msgs::topics::Topic;
 use ros2_client::{
     Client, MessageInfo, MessageTypeName, Name, Node, NodeName, NodeOptions, QosProfile, Server, ServiceMapping,
     ServiceTypeName, Subscription,
 };
+use std::collections::BTreeMap;
 
 /// A node without rosout and parameter services (our nodes need neither).
 pub fn node(context: &ros2_client::Context, namespace: &str, name: &str) -> Result<Node> {

@@ -8,13 +8,13 @@
 use crate::endpoint::{self, named_topic};
 use crate::net::{Reach, context};
 use crate::qos;
+use crate::traffic;
 use crate::wire_types::{Stamped, with_wire_type};
 use crate::{Result, RosError, ctx};
 use kilobot_bag::{Bag, RecordMode};
 use kilobot_evolve::ExperimentConfig;
 use kilobot_msgs::WireType;
 use kilobot_msgs::topics::{RobotTopic, Topic};
-use crate::traffic;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 
@@ -70,7 +70,11 @@ impl Bulk {
                     let ns = kilobot_msgs::tick_ns(m.tick, tick_s);
                     for (i, s) in sensors.iter().enumerate().filter(|_| record) {
                         bag.write(&Topic::Robot(i, RobotTopic::Light).name(), ns, &traffic::light_reading(m.tick, s))?;
-                        bag.write(&Topic::Robot(i, RobotTopic::Neighbours).name(), ns, &traffic::neighbours(m.tick, s))?;
+                        bag.write(
+                            &Topic::Robot(i, RobotTopic::Neighbours).name(),
+                            ns,
+                            &traffic::neighbours(m.tick, s),
+                        )?;
                     }
                 }
             }
@@ -80,7 +84,11 @@ impl Bulk {
                     let Ok(list) = traffic::commands_of(&m, robots) else { continue };
                     let ns = kilobot_msgs::tick_ns(m.tick, tick_s);
                     for (i, c) in list.into_iter().filter(|_| record) {
-                        bag.write(&Topic::Robot(i, RobotTopic::MotorCmd).name(), ns, &traffic::motor_command(m.tick, &c))?;
+                        bag.write(
+                            &Topic::Robot(i, RobotTopic::MotorCmd).name(),
+                            ns,
+                            &traffic::motor_command(m.tick, &c),
+                        )?;
                     }
                 }
             }
@@ -134,7 +142,9 @@ impl DdsRecorder {
                 let dds = endpoint::topic(&mut node, t, &qos::recording(t.delivery()))?;
                 let what = format!("subscribing to {name}");
                 bulk.push(match t {
-                    Topic::SwarmReadings => Bulk::Readings(node.create_subscription(&dds, None).map_err(crate::ctx(&what))?),
+                    Topic::SwarmReadings => {
+                        Bulk::Readings(node.create_subscription(&dds, None).map_err(crate::ctx(&what))?)
+                    }
                     _ => Bulk::Commands(node.create_subscription(&dds, None).map_err(crate::ctx(&what))?),
                 });
                 continue;

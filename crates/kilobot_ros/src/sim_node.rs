@@ -142,8 +142,10 @@ pub struct SimNode {
     /// several evaluations plays as one timeline, and a late command from an
     /// earlier evaluation can never be taken for a current one.
     tick: u64,
-    /// The last evaluation answered, so that a repeated request (a client
-    /// retrying before it saw the server) gets the same answer, not a rerun.
+    /// The last evaluation that succeeded, so that a repeated request (a
+    /// client retrying before it saw the server) gets the same answer, not a
+    /// rerun. A failed one is run again when asked again (the GA repeats
+    /// an evaluation that lost its controllers).
     last: Option<(wire::EvaluateRequest, wire::EvaluateResponse)>,
     commands: Vec<MotorCommand>,
     got: Vec<bool>,
@@ -165,7 +167,14 @@ impl SimNode {
             poll.registry()
                 .register(&mut motor_cmd, Token(i), Interest::READABLE)
                 .map_err(ctx("registering a subscription"))?;
-            robots.push(Robot { light, neighbours, motor_cmd, wants_light: false, wants_neighbours: false, driver: None });
+            robots.push(Robot {
+                light,
+                neighbours,
+                motor_cmd,
+                wants_light: false,
+                wants_neighbours: false,
+                driver: None,
+            });
         }
         let mut swarm_commands = subscription(&mut node, Topic::SwarmCommands)?;
         poll.registry()
@@ -252,7 +261,7 @@ impl SimNode {
                 Some((r, resp)) if *r == req => resp.clone(),
                 _ => {
                     let resp = self.run_evaluation(&req);
-                    self.last = Some((req, resp.clone()));
+                    self.last = resp.success.then(|| (req, resp.clone()));
                     resp
                 }
             };
@@ -499,11 +508,15 @@ impl SimNode {
                             accept(self, i, (m.tick, c, info.publisher_gid()))?;
                         }
                     }
-                    Err(traffic::SwarmLayoutError::Lengths) => self.drops.count(Topic::SwarmCommands, "inconsistent arrays"),
+                    Err(traffic::SwarmLayoutError::Lengths) => {
+                        self.drops.count(Topic::SwarmCommands, "inconsistent arrays")
+                    }
                     Err(traffic::SwarmLayoutError::UnknownRobot(_)) => {
                         self.drops.count(Topic::SwarmCommands, "a robot that does not exist")
                     }
-                    Err(traffic::SwarmLayoutError::Repeated(_)) => self.drops.count(Topic::SwarmCommands, "a robot twice"),
+                    Err(traffic::SwarmLayoutError::Repeated(_)) => {
+                        self.drops.count(Topic::SwarmCommands, "a robot twice")
+                    }
                 }
             }
         }

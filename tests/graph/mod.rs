@@ -1,0 +1,53 @@
+//! What the graph tests share: the node binaries, running a command,
+//! killing a child when a test fails, and one graph at a time.
+
+#![allow(dead_code)] // each test binary uses its own part
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output};
+
+/// The folder of the node binaries (the `kilobots` binary's own). They are
+/// other packages of the workspace: `cargo test --workspace` builds them
+/// (each node package has tests of its own), and so does this, once, with
+/// the same targets and so the same features: a no-op after the workspace
+/// build, a fresh build when this test runs alone.
+pub fn bin_dir() -> PathBuf {
+    static BUILT: std::sync::Once = std::sync::Once::new();
+    let dir = Path::new(env!("CARGO_BIN_EXE_kilobots")).parent().unwrap().to_path_buf();
+    BUILT.call_once(|| {
+        let profile =
+            if dir.ends_with("debug") { "dev".to_string() } else { dir.file_name().unwrap().to_string_lossy().into() };
+        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+        let status = Command::new(cargo)
+            .args(["build", "--profile", &profile, "--workspace", "--lib", "--bins", "--tests", "--examples"])
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .status()
+            .expect("cargo runs");
+        assert!(status.success(), "building the node binaries failed");
+    });
+    dir
+}
+
+pub fn run(mut cmd: impl std::borrow::BorrowMut<Command>) -> Output {
+    let cmd = cmd.borrow_mut();
+    let o = cmd.output().expect("the command runs");
+    assert!(o.status.success(), "{cmd:?} failed:\n{}", String::from_utf8_lossy(&o.stderr));
+    o
+}
+
+/// One graph at a time: on a 2-core machine, several lockstep graphs at
+/// once starve each other's recorders (a reliable writer keeps only its
+/// last 16 samples to resend), which made recordings lose messages.
+pub fn one_graph_at_a_time() -> std::sync::MutexGuard<'static, ()> {
+    static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    LOCK.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Kills the child when dropped, so that a failing test leaves no process behind.
+pub struct Killed(pub Child);
+impl Drop for Killed {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
