@@ -42,6 +42,9 @@ pub fn domain_id() -> Result<u16> {
     }
 }
 
+/// How many same-host participants each one probes: all RTPS allows on one host.
+pub const SAME_HOST_PEERS: u16 = 120;
+
 /// A ROS 2 context on a fresh DDS participant, on the domain of `ROS_DOMAIN_ID`.
 pub fn context(reach: Reach) -> Result<Context> {
     context_on(reach, domain_id()?)
@@ -49,8 +52,12 @@ pub fn context(reach: Reach) -> Result<Context> {
 
 /// A ROS 2 context on a fresh DDS participant on `domain`.
 pub fn context_on(reach: Reach, domain: u16) -> Result<Context> {
-    let mut b = DomainParticipantBuilder::new(domain);
+    // Every participant probes all 120 participant ids of this host, so that
+    // a graph of many processes finds itself without loopback multicast
+    // (rustdds probes 12 by default; vendor/rustdds/KILOBOTS_PATCH.md).
+    let mut b = DomainParticipantBuilder::new(domain).same_host_peer_count(SAME_HOST_PEERS);
     if reach == Reach::Localhost {
+        // Binds 127.0.0.1 only and opens no multicast socket (the patch).
         b = b.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]);
     }
     let dp = b.build().map_err(ctx("creating the DDS participant"))?;
