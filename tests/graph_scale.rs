@@ -1,0 +1,96 @@
+//! The graph beyond one process per role, on stock Linux: 50 controller
+//! processes (one per robot, as a ROS 2 launch file with a `<node>` per
+//! robot starts them) find the simulator and the GA without multicast on
+//! the loopback interface and give the embedded run's bytes; and a graph on
+//! loopback binds no socket beyond 127.0.0.1 (`ss -ulpn`), while `--lan`
+//! does. Each runs in a network namespace of its own holding only `lo`
+//! (no multicast flag, as Linux makes it), which needs root, as CI has.
+
+mod graph;
+
+use graph::{bin_dir, one_graph_at_a_time, run};
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::Instant;
+
+/// `sh -c script` in a fresh network namespace with only `lo`, up.
+fn in_namespace(script: &str) -> Command {
+    let mut c = Command::new("unshare");
+    c.args(["-n", "sh", "-c", &format!("ip link set lo up && {script}")]);
+    c
+}
+
+fn require_namespaces() {
+    let ok = Command::new("unshare").args(["-n", "true"]).status().is_ok_and(|s| s.success());
+    assert!(ok, "these tests make a network namespace (unshare -n): run them as root, as CI does");
+}
+
+#[test]
+fn fifty_controller_processes_without_loopback_multicast_give_the_embedded_bytes() {
+    let _serial = one_graph_at_a_time();
+    require_namespaces();
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let flags = "exp1a --setting N --trials 1 --generations 2 --ticks 300 --robots 50";
+    run(Command::new(env!("CARGO_BIN_EXE_kilobots")).arg("evolve").args(flags.split(' ')).args([
+        "-q",
+        "--record",
+        "none",
+        "--out",
+        d.join("emb").to_str().unwrap(),
+    ]));
+    let b = bin_dir();
+    let bin = |name: &str| b.join(name).display().to_string();
+    // The simulator and the GA first, then one process per robot; the
+    // namespace's lo has no multicast, so only unicast probing finds peers.
+    let script = format!(
+        "! ip link show lo | grep -q MULTICAST || exit 3; \
+         {sim} {flags} 2>/dev/null >/dev/null & NODES=$!; \
+         {ga} {flags} -q --record none --out {out} & GA=$!; \
+         for i in $(seq 0 49); do {ctl} exp1a --setting N --robot-count 50 --robots $i 2>/dev/null >/dev/null & NODES=\"$NODES $!\"; done; \
+         wait $GA; status=$?; kill $NODES; exit $status",
+        sim = bin("kilobot_sim_node"),
+        ga = bin("ga_node"),
+        ctl = bin("kilobot_controller_node"),
+        out = d.join("ga").display(),
+    );
+    let started = Instant::now();
+    let o = in_namespace(&script).stderr(Stdio::piped()).output().unwrap();
+    assert_ne!(o.status.code(), Some(3), "the namespace's lo has multicast: the test would prove nothing");
+    assert!(o.status.success(), "the 52-process graph failed: {}", String::from_utf8_lossy(&o.stderr));
+    eprintln!("52 processes: {:.1} s", started.elapsed().as_secs_f64());
+    let read = |p: &Path| std::fs::read(p.join("generations.csv")).unwrap();
+    assert_eq!(read(&d.join("emb")), read(&d.join("ga")), "50 controller processes changed the results");
+}
+
+/// The local addresses of the UDP sockets `ss -ulpn` lists for the
+/// `kilobots` processes of a graph started by `script` (in its namespace).
+fn udp_sockets(extra: &str) -> Vec<String> {
+    let dir = tempfile::tempdir().unwrap();
+    let run = format!(
+        "{bin} evolve exp1a --setting N --transport ros2 --trials 1 --generations 2 --ticks 100000 --robots 4 -q --record none {extra} --out {out} 2>/dev/null & \
+         sleep 3; ss -ulpn; kill -9 $!",
+        bin = env!("CARGO_BIN_EXE_kilobots"),
+        out = dir.path().join("run").display(),
+    );
+    let o = in_namespace(&run).output().unwrap();
+    let text = String::from_utf8_lossy(&o.stdout).to_string();
+    assert!(text.contains("State"), "ss -ulpn printed no table (is iproute2 installed?): {text}");
+    text.lines()
+        .filter(|l| l.contains("\"kilobots\""))
+        .map(|l| l.split_whitespace().nth(3).unwrap().to_string())
+        .collect()
+}
+
+#[test]
+fn a_graph_on_loopback_binds_no_socket_beyond_127_0_0_1_and_lan_does() {
+    let _serial = one_graph_at_a_time();
+    require_namespaces();
+    let local = udp_sockets("");
+    assert!(local.len() >= 6, "too few sockets seen, the graph did not run: {local:?}");
+    assert!(local.iter().all(|a| a.starts_with("127.0.0.1:")), "a loopback graph listens beyond loopback: {local:?}");
+    // The same check sees the wildcard when the graph is told to use the LAN
+    // (in this namespace, the LAN is nothing but lo).
+    let lan = udp_sockets("--lan");
+    assert!(lan.iter().any(|a| a.starts_with("0.0.0.0:")), "--lan binds no wildcard socket: {lan:?}");
+}
