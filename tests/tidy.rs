@@ -375,13 +375,14 @@ fn type_literals(src: &str) -> Vec<String> {
         .collect()
 }
 
-/// Every `.rs` file of the workspace, outside `target/`.
+/// Every `.rs` file of the workspace, outside `target/` and `vendor/`
+/// (other projects' code, kept as published plus its documented patch).
 fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
     for entry in std::fs::read_dir(dir).unwrap() {
         let path = entry.unwrap().path();
         let name = path.file_name().unwrap().to_string_lossy();
         if path.is_dir() {
-            if name != "target" && !name.starts_with('.') {
+            if name != "target" && name != "vendor" && !name.starts_with('.') {
                 rust_files(&path, out);
             }
         } else if name.ends_with(".rs") {
