@@ -122,11 +122,6 @@ impl GraphClient {
         })
     }
 
-    /// Loads `genes` into robot `robot`'s controller.
-    pub fn set_lut(&mut self, robot: usize, genes: &[f64]) -> Result<()> {
-        self.set_luts(&[(robot, genes)], false)
-    }
-
     /// Loads each `(robot, genes)` into that robot's controller: every
     /// request out at once, then the answers collected (one round trip for
     /// the whole swarm). `rejoining`: the controllers fell silent and get

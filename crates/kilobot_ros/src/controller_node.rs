@@ -139,13 +139,14 @@ impl ControllerHost {
     /// Answers readings and `set_lut` requests until `stop` is set.
     pub fn spin(&mut self, stop: &Arc<AtomicBool>) -> Result<()> {
         let mut events = Events::with_capacity(256);
+        let mut woken = vec![false; self.robots.len()];
         while !stop.load(Ordering::Relaxed) {
             self.poll.poll(&mut events, Some(Duration::from_millis(5))).map_err(ctx("waiting for readings"))?;
             // Serve what woke us; every 50 ms (or on a quiet wake) everything,
             // in case a wake-up was coalesced away.
             let sweep = events.is_empty() || self.last_sweep.elapsed() > Duration::from_millis(50);
             let mut swarm = sweep;
-            let mut woken = vec![false; self.robots.len()];
+            woken.iter_mut().for_each(|w| *w = false);
             for e in events.iter() {
                 match e.token() {
                     SWARM => swarm = true,

@@ -149,6 +149,8 @@ pub struct SimNode {
     last: Option<(wire::EvaluateRequest, wire::EvaluateResponse)>,
     commands: Vec<MotorCommand>,
     got: Vec<bool>,
+    /// Which subscriptions the last wake-up named (robot i's motor_cmd at i, the swarm commands last).
+    woken: Vec<bool>,
     readings: wire::SwarmReadings,
     drops: Drops,
 }
@@ -219,6 +221,7 @@ impl SimNode {
             last: None,
             commands: vec![MotorCommand::STOP; n],
             got: vec![false; n],
+            woken: vec![true; n + 1],
             readings: wire::SwarmReadings::default(),
             drops: Drops::default(),
         })
@@ -565,7 +568,10 @@ impl SimNode {
         self.got.iter_mut().for_each(|g| *g = false);
         let start = Instant::now();
         let mut last_send = start;
-        let mut woken = vec![true; n + 1];
+        // Reused across ticks (an aborted tick leaves it taken: it is rebuilt).
+        let mut woken = std::mem::take(&mut self.woken);
+        woken.clear();
+        woken.resize(n + 1, true);
         let limit = if first { self.opts.handshake_timeout } else { self.opts.tick_timeout };
         loop {
             let mut accept = |s: &mut SimNode, i, c| s.accept(i, c);
@@ -597,6 +603,7 @@ impl SimNode {
                 }
             }
         }
+        self.woken = woken;
         let commands = std::mem::take(&mut self.commands);
         self.sim.step(&commands);
         self.commands = commands;
