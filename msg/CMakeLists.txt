@@ -14,6 +14,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/SwarmCommands.msg"
   "msg/GenerationStats.msg"
   "msg/Diagnostics.msg"
+  "msg/Worker.msg"
   "msg/Lights.msg"
   "msg/Population.msg"
   "srv/SetLut.srv"

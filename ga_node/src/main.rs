@@ -34,6 +34,13 @@ struct Args {
     graph: GraphArgs,
     #[command(flatten)]
     rejoin: RejoinArgs,
+    /// Dispatch evaluations over every simulator worker announced on
+    /// /kilobots/workers with this run's configuration (each started with
+    /// --namespace NS, on this host or, with --lan, others), the trials side
+    /// by side. The bag is then written from the evaluations' seeds, as the
+    /// embedded run writes it. Default: one simulator with bare names.
+    #[arg(long)]
+    workers: bool,
     /// What goes into OUT/bag, as recorded from DDS: none, stats, final, all or gens=LIST.
     #[arg(long, default_value = "final")]
     record: RecordMode,
@@ -66,20 +73,32 @@ fn run(mut args: Args) -> Result<ExitCode, Failure> {
     let folder = RunFolder::open(&out, &cfg, args.folder.mode()).map_err(Failure::usage)?;
     let journal = folder.journal(args.folder.checkpoint_every as usize).map_err(Failure::runtime)?;
     let progress = Bars::new(cfg.trials, cfg.generations, args.run.quiet);
-    let recording = LiveRecording::start(&cfg, args.graph.reach(), &args.record, &out.join("bag"))
-        .map_err(|e| Failure::runtime(format!("starting the recorder: {e}")))?;
+    let recording = match args.workers {
+        true => None,
+        false => LiveRecording::start(&cfg, args.graph.reach(), &args.record, &out.join("bag"))
+            .map_err(|e| Failure::runtime(format!("starting the recorder: {e}")))?,
+    };
     let hooks = Hooks { progress: &progress, journal: &journal, cancel: signals.cancel() };
     let graph = GraphOptions {
         external,
         reach: args.graph.reach(),
         lockstep: Lockstep::default(),
         patience: args.rejoin.patience(),
+        simulators: None,
+        quiet: args.run.quiet,
     };
-    let results = kilobot_ros::graph::run_setting_on_graph(&cfg, &setting, &graph, hooks, recording.as_ref());
+    let results = match args.workers {
+        true => kilobot_ros::graph::run_setting_on_workers(&cfg, &setting, &graph, hooks),
+        false => kilobot_ros::graph::run_setting_on_graph(&cfg, &setting, &graph, hooks, recording.as_ref()),
+    };
     if let Some(r) = recording {
         r.finish().map_err(|e| Failure::runtime(format!("writing the bag: {e}")))?;
     }
     let results = results.map_err(Failure::runtime)?;
+    if args.workers {
+        kilobot_ros::record::record(&out, &cfg, &results, &args.record)
+            .map_err(|e| Failure::runtime(format!("writing the bag: {e}")))?;
+    }
     progress.finish();
     journal.sync().map_err(|e| Failure::runtime(format!("syncing the checkpoints: {e}")))?;
     kilobot_report::output::write_all(&out, &cfg, &results)

@@ -4,7 +4,7 @@
 use clap::Parser;
 use kilobot_evolve::exit::{BadArgument, Failure, exit_code};
 use kilobot_evolve::{ExperimentConfig, Overrides, Setting, SimOverrides};
-use kilobot_ros::args::{parse_robots, strip_ros_args};
+use kilobot_ros::args::{ReachArgs, WorkerArgs, parse_robots, strip_ros_args};
 use kilobot_ros::controller_node::{ControllerHost, Lockstep};
 use std::process::ExitCode;
 use std::sync::Arc;
@@ -28,9 +28,10 @@ struct Args {
     /// The number of robots in the swarm, if not the experiment's.
     #[arg(long)]
     robot_count: Option<usize>,
-    /// Let DDS use every network interface (default: loopback only).
-    #[arg(long)]
-    lan: bool,
+    #[command(flatten)]
+    reach: ReachArgs,
+    #[command(flatten)]
+    worker: WorkerArgs,
     /// How to talk to the simulator: one message per tick for all these
     /// robots (swarm), or each robot on its own topics (per-robot).
     #[arg(long, value_enum, default_value_t = Lockstep::Swarm)]
@@ -55,8 +56,9 @@ fn run(args: Args) -> Result<ExitCode, Failure> {
         return Err(Failure::usage(BadArgument::new("--robots", "the list is empty")));
     }
     let index = cfg.index(&cfg.settings[0]);
-    let ctx = kilobot_ros::net::context(kilobot_ros::net::Reach::from_env(args.lan)).map_err(Failure::runtime)?;
-    let mut host = ControllerHost::new(&ctx, &robots, index, args.lockstep).map_err(Failure::runtime)?;
+    let ctx = kilobot_ros::net::context(args.reach.reach()).map_err(Failure::runtime)?;
+    let mut host =
+        ControllerHost::new(&ctx, &args.worker.namespace, &robots, index, args.lockstep).map_err(Failure::runtime)?;
     eprintln!("kilobot_controller_node: controlling {} robots", robots.len());
     host.spin(&Arc::new(AtomicBool::new(false))).map_err(Failure::runtime)?;
     Ok(ExitCode::SUCCESS)

@@ -4,7 +4,7 @@
 use clap::Parser;
 use kilobot_evolve::exit::{Failure, exit_code};
 use kilobot_evolve::{ExperimentConfig, RunOptions, Setting};
-use kilobot_ros::args::{GraphArgs, strip_ros_args};
+use kilobot_ros::args::{GraphArgs, WorkerArgs, strip_ros_args};
 use kilobot_ros::sim_node::{SimNode, SimNodeOptions};
 use std::process::ExitCode;
 use std::sync::Arc;
@@ -29,6 +29,8 @@ struct Args {
     #[command(flatten)]
     graph: GraphArgs,
     #[command(flatten)]
+    worker: WorkerArgs,
+    #[command(flatten)]
     run: RunOptions,
 }
 
@@ -40,6 +42,7 @@ fn run(mut args: Args) -> Result<ExitCode, Failure> {
     let opts = SimNodeOptions {
         tick_timeout: std::time::Duration::from_millis(args.tick_timeout_ms),
         fingerprint: cfg.fingerprint(&setting),
+        namespace: args.worker.namespace.clone(),
         ..Default::default()
     };
     let ctx = kilobot_ros::net::context(args.graph.reach()).map_err(Failure::runtime)?;
@@ -47,7 +50,8 @@ fn run(mut args: Args) -> Result<ExitCode, Failure> {
     let stop = Arc::new(AtomicBool::new(false));
     let mode = if args.realtime { "real time" } else { "serving /kilobots/evaluate" };
     if !args.run.quiet {
-        eprintln!("kilobot_sim_node: {} setting {setting}, {} robots, {mode}", cfg.name, node.robot_count());
+        let ns = &args.worker.namespace;
+        eprintln!("kilobot_sim_node: {} setting {setting}, {} robots, {mode}, namespace {ns}", cfg.name, node.robot_count());
     }
     match args.realtime {
         true => node.run_realtime(cfg.seed, &stop),

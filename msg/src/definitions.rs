@@ -37,6 +37,7 @@ pub const OURS: &[(&str, &str)] = &[
     ("kilobot_msgs/msg/Diagnostics", include_str!("../msg/Diagnostics.msg")),
     ("kilobot_msgs/msg/Lights", include_str!("../msg/Lights.msg")),
     ("kilobot_msgs/msg/Population", include_str!("../msg/Population.msg")),
+    ("kilobot_msgs/msg/Worker", include_str!("../msg/Worker.msg")),
 ];
 
 const PRIMITIVES: [&str; 17] = [

@@ -253,6 +253,17 @@ wire!(
     }
 );
 wire!(
+    /// kilobot_msgs/msg/Worker, on /kilobots/workers: a simulator worker
+    /// announcing its namespace and configuration once a second.
+    Worker = "kilobot_msgs/msg/Worker" {
+        namespace: String = "string",
+        fingerprint: String = "string",
+        robots: u32 = "uint32",
+        evaluations: u64 = "uint64",
+        busy: bool = "bool",
+    }
+);
+wire!(
     /// kilobot_msgs/msg/Lights, on /kilobots/lights.
     Lights = "kilobot_msgs/msg/Lights" { tick: u64 = "uint64", positions: Vec<Point> = "geometry_msgs/Point[]", on: Vec<bool> = "bool[]" }
 );
@@ -293,6 +304,7 @@ wire!(
         trial_seed: u64 = "uint64",
         evaluation_index: u64 = "uint64",
         fingerprint: String = "string",
+        call_id: u64 = "uint64",
     }
 );
 wire!(

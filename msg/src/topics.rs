@@ -26,6 +26,8 @@ pub const DIAGNOSTICS: &str = "/kilobots/diagnostics";
 pub const GENERATION: &str = "/ga/generation";
 /// The GA's LUTs and fitness of each generation.
 pub const POPULATION: &str = "/ga/population";
+/// Every simulator worker announces itself here once a second (graph-wide, never namespaced).
+pub const WORKERS: &str = "/kilobots/workers";
 /// The simulator's services live in this namespace (`/kilobots/evaluate`, `/kilobots/reset`).
 pub const SIMULATOR_NAMESPACE: &str = "/kilobots";
 /// The simulator's evaluate service (in [`SIMULATOR_NAMESPACE`]).
@@ -38,6 +40,63 @@ pub const SET_LUT: &str = "set_lut";
 /// The namespace of robot `i`: `/kilobot_<i>`.
 pub fn robot_namespace(i: usize) -> String {
     format!("/kilobot_{i}")
+}
+
+/// Where a simulator worker's names live: every topic and service of its
+/// graph (robots, simulator services, clock, poses, ...) under one prefix,
+/// e.g. `/sim_3/kilobot_0/light`, `/sim_3/kilobots/evaluate`. The empty
+/// namespace ([`Namespace::default`]) keeps today's bare names. The GA's
+/// topics and [`WORKERS`] are graph-wide and never namespaced.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct Namespace(String);
+
+/// Why a namespace cannot be used.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct NamespaceError(pub String);
+
+impl std::fmt::Display for NamespaceError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "namespace '{}': one ROS name of letters, digits and '_', starting with a letter (e.g. sim_3)", self.0)
+    }
+}
+
+impl std::error::Error for NamespaceError {}
+
+impl Namespace {
+    /// `sim_3` or `/sim_3` (one level, a ROS name: a letter, then letters,
+    /// digits and single underscores); the empty string or `/` for bare names.
+    pub fn parse(s: &str) -> Result<Namespace, NamespaceError> {
+        let name = s.strip_prefix('/').unwrap_or(s);
+        if name.is_empty() {
+            return Ok(Namespace::default());
+        }
+        let ok = name.chars().next().is_some_and(|c| c.is_ascii_alphabetic())
+            && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+            && !name.contains("__")
+            && !name.ends_with('_');
+        if ok { Ok(Namespace(format!("/{name}"))) } else { Err(NamespaceError(s.to_string())) }
+    }
+
+    /// `full` (an absolute name such as `/kilobots/evaluate`) inside this namespace.
+    pub fn resolve(&self, full: &str) -> String {
+        format!("{}{full}", self.0)
+    }
+
+    /// `/sim_3`, or empty for bare names.
+    pub fn as_str(&self) -> &str {
+        &self.0
+    }
+
+    /// Whether names are bare (no prefix).
+    pub fn is_bare(&self) -> bool {
+        self.0.is_empty()
+    }
+}
+
+impl std::fmt::Display for Namespace {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.0.is_empty() { f.write_str("(bare names)") } else { f.write_str(&self.0) }
+    }
 }
 
 /// How a topic is delivered: the QoS class both ends use.
@@ -125,6 +184,8 @@ pub enum Topic {
     /// The diagnostics so far, once a second of wall-clock time while an
     /// evaluation runs: a running simulator is never quiet for long.
     Heartbeat,
+    /// The simulator workers' announcements, graph-wide.
+    Workers,
     /// Robot i's topic.
     Robot(usize, RobotTopic),
 }
@@ -145,7 +206,8 @@ impl Topic {
     /// Topics a bag does not record: the swarm fast path's (bulk copies of
     /// the per-robot traffic: a bag keeps the per-robot view, whichever
     /// path carried it) and the heartbeat (paced by the wall clock).
-    pub const UNRECORDED: [Topic; 3] = [Topic::SwarmReadings, Topic::SwarmCommands, Topic::Heartbeat];
+    /// The workers' announcements are paced by the wall clock as well.
+    pub const UNRECORDED: [Topic; 4] = [Topic::SwarmReadings, Topic::SwarmCommands, Topic::Heartbeat, Topic::Workers];
 
     /// Every topic a bag of a graph of `robots` robots records: the shared
     /// ones, then each robot's light, neighbours and motor_cmd.
@@ -155,6 +217,16 @@ impl Topic {
             t.extend(RobotTopic::ALL.map(|r| Topic::Robot(i, r)));
         }
         t
+    }
+
+    /// The full name inside worker namespace `ns`, e.g.
+    /// `/sim_3/kilobot_3/light`; the graph-wide topics (the GA's, the
+    /// workers') keep their bare names.
+    pub fn name_in(self, ns: &Namespace) -> String {
+        match self {
+            Topic::Generation | Topic::Population | Topic::Workers => self.name(),
+            _ => ns.resolve(&self.name()),
+        }
     }
 
     /// The full name, e.g. `/kilobots/poses` or `/kilobot_3/light`.
@@ -178,6 +250,7 @@ impl Topic {
             Topic::SwarmReadings => SWARM_READINGS,
             Topic::SwarmCommands => SWARM_COMMANDS,
             Topic::Heartbeat => HEARTBEAT,
+            Topic::Workers => WORKERS,
             Topic::Robot(..) => unreachable!("robot topics have no shared name"),
         }
     }
@@ -206,6 +279,7 @@ impl Topic {
             Topic::Population => Population::ROS_TYPE,
             Topic::SwarmReadings => SwarmReadings::ROS_TYPE,
             Topic::SwarmCommands => SwarmCommands::ROS_TYPE,
+            Topic::Workers => Worker::ROS_TYPE,
             Topic::Robot(_, RobotTopic::Light) => LightReading::ROS_TYPE,
             Topic::Robot(_, RobotTopic::Neighbours) => Neighbours::ROS_TYPE,
             Topic::Robot(_, RobotTopic::MotorCmd) => MotorCommand::ROS_TYPE,
@@ -259,6 +333,14 @@ mod tests {
         }
         assert_eq!(Topic::of_graph(2).len(), 8 + 6);
         assert_eq!(Topic::Robot(3, RobotTopic::MotorCmd).name(), "/kilobot_3/motor_cmd");
+        let sim3 = Namespace::parse("sim_3").unwrap();
+        assert_eq!(Topic::Robot(0, RobotTopic::Light).name_in(&sim3), "/sim_3/kilobot_0/light");
+        assert_eq!(Topic::Generation.name_in(&sim3), "/ga/generation");
+        assert_eq!(Namespace::parse("/sim_3"), Ok(sim3));
+        assert!(Namespace::parse("").unwrap().is_bare());
+        for bad in ["3sim", "sim/3", "sim-3", "sim__3", "sim_", " sim"] {
+            assert!(Namespace::parse(bad).is_err(), "{bad}");
+        }
         for bad in ["/kilobot_x/light", "/kilobot_03/light", "/kilobot_1/speed", "/kilobots/pose", "/kilobot_+1/light"]
         {
             assert_eq!(Topic::parse(bad), None, "{bad}");

@@ -32,6 +32,7 @@ fn kilobot_msgs_match_their_msg_and_srv_files() {
     check(SwarmCommands::ROS_TYPE, SwarmCommands::FIELDS, &ours("msg/SwarmCommands.msg"));
     check(GenerationStats::ROS_TYPE, GenerationStats::FIELDS, &ours("msg/GenerationStats.msg"));
     check(Diagnostics::ROS_TYPE, Diagnostics::FIELDS, &ours("msg/Diagnostics.msg"));
+    check(Worker::ROS_TYPE, Worker::FIELDS, &ours("msg/Worker.msg"));
     check(Lights::ROS_TYPE, Lights::FIELDS, &ours("msg/Lights.msg"));
     check(Population::ROS_TYPE, Population::FIELDS, &ours("msg/Population.msg"));
     let (req, resp) = srv("srv/SetLut.srv");

@@ -39,6 +39,16 @@ pub struct EvolveArgs {
     pub lockstep: Lockstep,
     #[command(flatten)]
     pub rejoin: RejoinArgs,
+    /// With --transport ros2: start N simulator workers (with their
+    /// controllers, namespaces /sim_0 ... /sim_<N-1>) and dispatch the
+    /// evaluations over them and over any other worker that announces
+    /// itself with this run's configuration, the trials side by side; the
+    /// bag is then written from the evaluations' seeds, as the embedded run
+    /// writes it. Without it: one simulator with bare names, the bag
+    /// recorded from DDS. --simulators 0 starts none and only uses workers
+    /// running elsewhere.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(0..=64))]
+    pub simulators: Option<u16>,
     /// What goes into the rosbag2 bag OUT/bag: none, stats (GA statistics
     /// and LUTs of every generation), final (stats, plus the full traffic
     /// of each trial's final generation), all (every generation's traffic)
@@ -66,6 +76,14 @@ pub enum Transport {
     Embedded { jobs: usize },
     /// Over a ROS 2 graph started in this process.
     Ros2(GraphOptions),
+}
+
+impl Transport {
+    /// Whether the run records its bag from DDS as it runs (one simulator
+    /// over ROS 2), rather than from the evaluations' seeds afterwards.
+    pub fn records_live(&self) -> bool {
+        matches!(self, Transport::Ros2(GraphOptions { simulators: None, .. }))
+    }
 }
 
 /// The config and output folder of a run: from the experiment and the
@@ -110,7 +128,12 @@ pub fn evolve(mut args: EvolveArgs) -> Result<ExitCode, Failure> {
             reach: args.graph.reach(),
             lockstep: args.lockstep,
             patience: args.rejoin.patience(),
+            simulators: args.simulators.map(usize::from),
+            quiet: args.run.quiet,
         }),
+        TransportKind::Embedded if args.simulators.is_some() => {
+            return Err(Failure::usage(BadArgument::new("--simulators", "needs --transport ros2")));
+        }
         TransportKind::Embedded if !external.is_empty() => {
             return Err(Failure::usage(BadArgument::new("--external-robots", "needs --transport ros2")));
         }
@@ -121,8 +144,9 @@ pub fn evolve(mut args: EvolveArgs) -> Result<ExitCode, Failure> {
     let folder = RunFolder::open(&out, &cfg, args.folder.mode()).map_err(Failure::usage)?;
     let journal = folder.journal(args.folder.checkpoint_every as usize).map_err(Failure::runtime)?;
     let results = run_and_write(&cfg, &transport, &args.record, args.run.quiet, &out, &journal, signals.cancel())?;
-    // The ROS 2 transport recorded what crossed DDS while it ran.
-    if let Transport::Embedded { .. } = transport {
+    // One simulator over ROS 2 recorded what crossed DDS while it ran;
+    // otherwise the bag is written from the evaluations' seeds.
+    if !transport.records_live() {
         kilobot_ros::record::record(&out, &cfg, &results, &args.record)
             .map_err(|e| Failure::runtime(format!("writing the bag into {}/bag: {e}", out.display())))?;
     }
@@ -160,6 +184,9 @@ fn ros_with_recording(
     out: &Path,
 ) -> Result<Vec<TrialResult>, EvolveError> {
     let t = |e: kilobot_ros::RosError| EvolveError::Transport(Box::new(e));
+    if graph.simulators.is_some() {
+        return run_experiment_in_process_graph(cfg, graph, hooks, None);
+    }
     let recording = LiveRecording::start(cfg, graph.reach, record, &out.join("bag")).map_err(t)?;
     let results = run_experiment_in_process_graph(cfg, graph, hooks, recording.as_ref());
     if let Some(r) = recording {
@@ -180,6 +207,7 @@ pub fn run_and_write(
 ) -> Result<Vec<TrialResult>, Failure> {
     let jobs = match transport {
         Transport::Embedded { jobs } => *jobs,
+        Transport::Ros2(GraphOptions { simulators: Some(n), .. }) => (*n).max(1),
         Transport::Ros2(_) => 1,
     };
     if !quiet {

@@ -132,7 +132,12 @@ pub fn run_trial_with(
     })
 }
 
-fn run_trial_scored(
+/// As [`run_trial`], each generation scored by `score(population, trial
+/// seed, generation)` (e.g. [`crate::generation::score_generation_over`]
+/// on evaluations spread over several simulators); `on_generation` hears
+/// of each generation too. The GA, the checkpoints and the records are
+/// those of every other run, so the same scores give the same bytes.
+pub fn run_trial_scored(
     cfg: &ExperimentConfig,
     setting: &Setting,
     trial: usize,

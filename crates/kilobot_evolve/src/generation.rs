@@ -152,6 +152,27 @@ pub fn score_generation_with(
     Ok(aggregate(cfg, population.len(), &outcomes))
 }
 
+/// As [`score_generation`], the generation's evaluations, as (swarm,
+/// seed) pairs in [`generation_jobs`] order, handed to `evaluate_all` at
+/// once (which may run them anywhere, side by side) and its outcomes, in
+/// the same order, aggregated the same way.
+pub fn score_generation_over(
+    cfg: &ExperimentConfig,
+    population: &[Genome],
+    trial_seed: u64,
+    generation: usize,
+    evaluate_all: impl FnOnce(Vec<(Vec<Genome>, EvaluationSeed)>) -> Result<Vec<EvaluationOutcome>, EvolveError>,
+) -> Result<GenerationScore, EvolveError> {
+    let jobs = generation_jobs(cfg, trial_seed, generation);
+    let work = jobs.iter().map(|job| (job.swarm(population).into_owned(), job.seed)).collect();
+    let outcomes = evaluate_all(work)?;
+    if outcomes.len() != jobs.len() {
+        let why = format!("{} outcomes for {} evaluations", outcomes.len(), jobs.len());
+        return Err(EvolveError::Transport(why.into()));
+    }
+    Ok(aggregate(cfg, population.len(), &outcomes))
+}
+
 /// Something that runs one evaluation: robot i runs `swarm[i]`.
 pub trait EvaluationBackend {
     fn evaluate(&mut self, swarm: &[Genome], seed: EvaluationSeed) -> Result<EvaluationOutcome, EvolveError>;

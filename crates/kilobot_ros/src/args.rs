@@ -2,6 +2,7 @@
 //! `--ros-args` stripping, robot lists, and the graph's own flags.
 
 use crate::net::Reach;
+use kilobot_msgs::topics::Namespace;
 
 /// Options of the ROS 2 graph, for every binary that starts or joins one.
 #[derive(clap::Args, Debug, Clone, Default)]
@@ -10,9 +11,45 @@ pub struct GraphArgs {
     /// them with your own node (see CONTROLLERS.md).
     #[arg(long, default_value = "")]
     pub external_robots: String,
+    #[command(flatten)]
+    pub reach: ReachArgs,
+}
+
+/// Where DDS may talk, for every binary that starts or joins a graph.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct ReachArgs {
     /// Let DDS use every network interface (default: loopback only).
     #[arg(long)]
     pub lan: bool,
+    /// Let DDS use only the interface of this IPv4 address (implies
+    /// --lan): e.g. the one link to the other hosts of a run.
+    #[arg(long, value_name = "ADDR")]
+    pub lan_address: Option<std::net::Ipv4Addr>,
+}
+
+impl ReachArgs {
+    /// Where DDS may talk: the flags, then the environment.
+    pub fn reach(&self) -> Reach {
+        match self.lan_address {
+            Some(a) => Reach::Address(a),
+            None => Reach::from_env(self.lan),
+        }
+    }
+}
+
+/// The worker namespace of a simulator and its controllers.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct WorkerArgs {
+    /// Put every topic and service of this simulator and its controllers
+    /// under NS (e.g. sim_3: /sim_3/kilobot_0/light, /sim_3/kilobots/evaluate),
+    /// so that several simulators share one DDS domain as workers of one GA
+    /// (ga_node --workers). Default: bare names, one simulator.
+    #[arg(long, default_value = "", value_name = "NS", value_parser = parse_namespace)]
+    pub namespace: Namespace,
+}
+
+fn parse_namespace(s: &str) -> Result<Namespace, kilobot_msgs::topics::NamespaceError> {
+    Namespace::parse(s)
 }
 
 impl GraphArgs {
@@ -21,9 +58,9 @@ impl GraphArgs {
         parse_robots(&self.external_robots, robots).map_err(|e| e.for_flag("--external-robots"))
     }
 
-    /// Where DDS may talk: the flag, then the environment.
+    /// Where DDS may talk: the flags, then the environment.
     pub fn reach(&self) -> Reach {
-        Reach::from_env(self.lan)
+        self.reach.reach()
     }
 }
 

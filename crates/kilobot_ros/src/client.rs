@@ -13,7 +13,7 @@ use crate::endpoint;
 use crate::qos;
 use crate::{Result, RosError, ctx};
 use kilobot_msgs as wire;
-use kilobot_msgs::topics::{self, Delivery, Topic};
+use kilobot_msgs::topics::{self, Delivery, Namespace, Topic};
 use ros2_client::{Client, Context, Message, Node, Subscription};
 use rustdds::mio1::{Events, Interest, Poll, Token};
 use std::time::{Duration, Instant};
@@ -56,6 +56,9 @@ pub struct GraphClient {
     /// Whether each node has answered once (then waits are no longer first contact).
     luts_answered: bool,
     sim_answered: bool,
+    /// The id of the last evaluate call: random start (no two clients, nor
+    /// a restarted one, share ids), one more per call.
+    calls: u64,
 }
 
 fn call<Req: Message + Clone + 'static, Resp: Message + 'static>(
@@ -92,17 +95,22 @@ fn call<Req: Message + Clone + 'static, Resp: Message + 'static>(
 impl GraphClient {
     /// Clients for the `set_lut` of `lut_robots` and for `/kilobots/evaluate`.
     pub fn new(context: &Context, lut_robots: &[usize]) -> Result<GraphClient> {
-        let mut node = endpoint::node(context, "/", "kilobot_ga")?;
+        GraphClient::new_in(context, &Namespace::default(), lut_robots)
+    }
+
+    /// The same for the worker in namespace `ns` (`<ns>/kilobot_<i>/set_lut`, `<ns>/kilobots/evaluate`).
+    pub fn new_in(context: &Context, ns: &Namespace, lut_robots: &[usize]) -> Result<GraphClient> {
+        let mut node = endpoint::node(context, &endpoint::node_namespace(ns, "/"), "kilobot_ga")?;
         let qos = qos::of(Delivery::Lockstep);
         let mut set_lut = Vec::new();
         for &i in lut_robots {
-            let ns = topics::robot_namespace(i);
-            set_lut.push((i, endpoint::client::<wire::SetLut>(&mut node, &ns, topics::SET_LUT, &qos)?));
+            let robot_ns = ns.resolve(&topics::robot_namespace(i));
+            set_lut.push((i, endpoint::client::<wire::SetLut>(&mut node, &robot_ns, topics::SET_LUT, &qos)?));
         }
-        let sim = topics::SIMULATOR_NAMESPACE;
-        let evaluate = endpoint::client::<wire::Evaluate>(&mut node, sim, topics::EVALUATE, &qos)?;
-        let reset = endpoint::client::<wire::Reset>(&mut node, sim, topics::RESET, &qos)?;
-        let t = endpoint::topic(&mut node, Topic::Heartbeat, &qos::of(Topic::Heartbeat.delivery()))?;
+        let sim = ns.resolve(topics::SIMULATOR_NAMESPACE);
+        let evaluate = endpoint::client::<wire::Evaluate>(&mut node, &sim, topics::EVALUATE, &qos)?;
+        let reset = endpoint::client::<wire::Reset>(&mut node, &sim, topics::RESET, &qos)?;
+        let t = endpoint::topic_in(&mut node, ns, Topic::Heartbeat, &qos::of(Topic::Heartbeat.delivery()))?;
         let mut heartbeat = node.create_subscription(&t, None).map_err(ctx("heartbeat subscription"))?;
         let mut evaluate = evaluate;
         let poll = Poll::new().map_err(ctx("mio poll"))?;
@@ -119,6 +127,10 @@ impl GraphClient {
             patience: Patience::default(),
             luts_answered: false,
             sim_answered: false,
+            calls: {
+                use std::hash::{BuildHasher, Hasher};
+                std::collections::hash_map::RandomState::new().build_hasher().finish() >> 1
+            },
         })
     }
 
@@ -207,7 +219,13 @@ impl GraphClient {
         evaluation_index: u64,
         fingerprint: &str,
     ) -> Result<wire::EvaluateResponse> {
-        let req = wire::EvaluateRequest { trial_seed, evaluation_index, fingerprint: fingerprint.to_string() };
+        self.calls += 1;
+        let req = wire::EvaluateRequest {
+            trial_seed,
+            evaluation_index,
+            fingerprint: fingerprint.to_string(),
+            call_id: self.calls,
+        };
         let resend = Duration::from_secs(3);
         let mut ids = Vec::new();
         let mut last_send: Option<Instant> = None;

@@ -19,7 +19,7 @@ use crate::traffic;
 use crate::{Result, ctx};
 use kilobot_controller::{Controller, Lut, LutController, MAX_MESSAGES, Sensors, SituationIndex};
 use kilobot_msgs as wire;
-use kilobot_msgs::topics::{self, Delivery, RobotTopic, Topic};
+use kilobot_msgs::topics::{self, Delivery, Namespace, RobotTopic, Topic};
 use ros2_client::{Context, Node, Publisher, Server, Subscription};
 use rustdds::mio1::{Events, Interest, Poll, Token};
 use std::sync::Arc;
@@ -80,9 +80,11 @@ pub struct ControllerHost {
 const SWARM: Token = Token(0);
 
 impl ControllerHost {
-    /// Controllers for `robots` (indices), picking their rows with `index`, on `lockstep`.
+    /// Controllers for `robots` (indices) of the worker in namespace `ns`,
+    /// picking their rows with `index`, on `lockstep`.
     pub fn new(
         context: &Context,
+        ns: &Namespace,
         robots: &[usize],
         index: SituationIndex,
         lockstep: Lockstep,
@@ -91,18 +93,18 @@ impl ControllerHost {
         let poll = Poll::new().map_err(ctx("mio poll"))?;
         let mut out = Vec::with_capacity(robots.len());
         for (k, &i) in robots.iter().enumerate() {
-            let ns = topics::robot_namespace(i);
-            let mut node = endpoint::node(context, &ns, "controller")?;
-            let mut set_lut = endpoint::server::<wire::SetLut>(&mut node, &ns, topics::SET_LUT, &lock)?;
+            let robot_ns = ns.resolve(&topics::robot_namespace(i));
+            let mut node = endpoint::node(context, &robot_ns, "controller")?;
+            let mut set_lut = endpoint::server::<wire::SetLut>(&mut node, &robot_ns, topics::SET_LUT, &lock)?;
             poll.registry().register(&mut set_lut, Token(3 * k + 1), Interest::READABLE).map_err(ctx("registering"))?;
             let io = match lockstep {
                 Lockstep::Swarm => None,
                 Lockstep::PerRobot => {
-                    let t = endpoint::topic(&mut node, Topic::Robot(i, RobotTopic::Light), &lock)?;
+                    let t = endpoint::topic_in(&mut node, ns, Topic::Robot(i, RobotTopic::Light), &lock)?;
                     let mut light = node.create_subscription(&t, None).map_err(ctx("light subscription"))?;
-                    let t = endpoint::topic(&mut node, Topic::Robot(i, RobotTopic::Neighbours), &lock)?;
+                    let t = endpoint::topic_in(&mut node, ns, Topic::Robot(i, RobotTopic::Neighbours), &lock)?;
                     let mut neighbours = node.create_subscription(&t, None).map_err(ctx("neighbours subscription"))?;
-                    let t = endpoint::topic(&mut node, Topic::Robot(i, RobotTopic::MotorCmd), &lock)?;
+                    let t = endpoint::topic_in(&mut node, ns, Topic::Robot(i, RobotTopic::MotorCmd), &lock)?;
                     let motor_cmd = node.create_publisher(&t, None).map_err(ctx("motor_cmd publisher"))?;
                     let reg = poll.registry();
                     reg.register(&mut light, Token(3 * k + 2), Interest::READABLE).map_err(ctx("registering"))?;
@@ -115,11 +117,11 @@ impl ControllerHost {
         let swarm = match lockstep {
             Lockstep::PerRobot => None,
             Lockstep::Swarm => {
-                let mut node = endpoint::node(context, "/", "kilobot_controllers")?;
-                let t = endpoint::topic(&mut node, Topic::SwarmReadings, &lock)?;
+                let mut node = endpoint::node(context, &endpoint::node_namespace(ns, "/"), "kilobot_controllers")?;
+                let t = endpoint::topic_in(&mut node, ns, Topic::SwarmReadings, &lock)?;
                 let mut readings = node.create_subscription(&t, None).map_err(ctx("swarm readings subscription"))?;
                 poll.registry().register(&mut readings, SWARM, Interest::READABLE).map_err(ctx("registering"))?;
-                let t = endpoint::topic(&mut node, Topic::SwarmCommands, &lock)?;
+                let t = endpoint::topic_in(&mut node, ns, Topic::SwarmCommands, &lock)?;
                 let commands = node.create_publisher(&t, None).map_err(ctx("swarm commands publisher"))?;
                 Some(SwarmIo { _node: node, readings, commands, out: wire::SwarmCommands::default() })
             }

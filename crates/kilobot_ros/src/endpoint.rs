@@ -4,7 +4,7 @@
 
 use crate::{Result, RosError, ctx};
 use kilobot_msgs::Service;
-use kilobot_msgs::topics::Topic;
+use kilobot_msgs::topics::{Namespace, Topic};
 use ros2_client::{
     Client, MessageInfo, MessageTypeName, Name, Node, NodeName, NodeOptions, QosProfile, Server, ServiceMapping,
     ServiceTypeName, Subscription,
@@ -37,6 +37,17 @@ pub fn message_type_name(ros_type: &str) -> Result<MessageTypeName> {
 /// The DDS topic of `topic` with `qos`.
 pub fn topic(node: &mut Node, topic: Topic, qos: &QosProfile) -> Result<rustdds::Topic> {
     named_topic(node, &topic.name(), topic.ros_type(), qos)
+}
+
+/// The DDS topic of `topic` inside worker namespace `ns` (see [`Topic::name_in`]).
+pub fn topic_in(node: &mut Node, ns: &Namespace, topic: Topic, qos: &QosProfile) -> Result<rustdds::Topic> {
+    named_topic(node, &topic.name_in(ns), topic.ros_type(), qos)
+}
+
+/// The namespace of a node in worker namespace `ns` whose own namespace is `inner` (e.g. `/kilobot_3`).
+pub fn node_namespace(ns: &Namespace, inner: &str) -> String {
+    let full = ns.resolve(if inner == "/" { "" } else { inner });
+    if full.is_empty() { "/".to_string() } else { full }
 }
 
 /// The DDS topic named `full` of ROS type `ros_type` with `qos`.

@@ -8,13 +8,15 @@ use crate::controller_node::{ControllerHost, Lockstep};
 use crate::net::{Reach, context};
 use crate::recorder::LiveRecording;
 use crate::sim_node::{SimNode, SimNodeOptions};
-use kilobot_evolve::evolve::run_trial_with;
+use crate::dispatch::{DispatchOptions, Dispatcher};
+use kilobot_evolve::evolve::{run_trial_scored, run_trial_with};
+use kilobot_evolve::generation::score_generation_over;
 use kilobot_evolve::{
     EvaluationBackend, EvolveError, ExperimentConfig, GenerationRecord, Hooks, Individual, Setting, TrialResult,
 };
 use kilobot_ga::Genome;
-use kilobot_msgs::topics::Topic;
-use kilobot_sim::{EvaluationMetrics, EvaluationOutcome, EvaluationSeed};
+use kilobot_msgs::topics::{Namespace, Topic};
+use kilobot_sim::{EvaluationOutcome, EvaluationSeed};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -53,15 +55,7 @@ impl EvaluationBackend for RosBackend {
             self.client.set_luts(&luts, rejoining).map_err(transport)?;
             let r = self.client.evaluate(seed.trial_seed, seed.index, &self.fingerprint).map_err(transport)?;
             if r.success {
-                return Ok(EvaluationOutcome {
-                    fitness: r.fitness,
-                    metrics: EvaluationMetrics {
-                        mean_light_distance_m: r.mean_light_distance_m,
-                        phototaxis_fraction: r.phototaxis_fraction,
-                        clusters: r.clusters as usize,
-                        largest_cluster_fraction: r.largest_cluster_fraction,
-                    },
-                });
+                return Ok(crate::dispatch::outcome_of(&r));
             }
             if r.silent_robots.is_empty() || attempt >= MAX_REPEATS {
                 return Err(transport(RosError::Protocol(format!("evaluation {}: {}", seed.index, r.message))));
@@ -126,6 +120,13 @@ pub struct GraphOptions {
     /// How the controllers this process starts talk to the simulator.
     pub lockstep: Lockstep,
     pub patience: Patience,
+    /// `None`: one simulator with bare names, trials one after the other,
+    /// the bag recorded from DDS. `Some(n)`: evaluations dispatched over
+    /// simulator workers ([`crate::dispatch`]), trials side by side; a run
+    /// that starts its own graph starts `n` of them (`/sim_0` ...).
+    pub simulators: Option<usize>,
+    /// No status lines from the dispatcher.
+    pub quiet: bool,
 }
 
 /// Runs the trials of one setting against a graph that is already running elsewhere.
@@ -187,6 +188,69 @@ pub fn run_setting_on_graph(
     Ok(out)
 }
 
+/// Runs the trials of one setting side by side, their evaluations
+/// dispatched over the simulator workers that announce themselves with this
+/// setting's fingerprint ([`crate::dispatch`]); the results come back in
+/// trial order, the same as the embedded run's.
+pub fn run_setting_on_workers(
+    cfg: &ExperimentConfig,
+    setting: &Setting,
+    graph: &GraphOptions,
+    hooks: Hooks<'_>,
+) -> Result<Vec<TrialResult>, EvolveError> {
+    let ctx = context(graph.reach).map_err(transport)?;
+    let opts = DispatchOptions {
+        fingerprint: cfg.fingerprint(setting),
+        lut_robots: lut_robots(cfg, &graph.external),
+        patience: graph.patience,
+        quiet: graph.quiet,
+    };
+    let dispatcher = Dispatcher::start(&ctx, opts).map_err(transport)?;
+    let stats = std::sync::Mutex::new(StatsPublisher::new(&ctx).map_err(transport)?);
+    let publish = |what: Result<(), RosError>| {
+        if let Err(e) = what {
+            eprintln!("warning: {e}");
+        }
+    };
+    let trials: Vec<Result<TrialResult, EvolveError>> = std::thread::scope(|scope| {
+        let running: Vec<_> = (0..cfg.trials)
+            .map(|trial| {
+                let (dispatcher, stats) = (&dispatcher, &stats);
+                scope.spawn(move || {
+                    run_trial_scored(
+                        cfg,
+                        setting,
+                        trial,
+                        hooks,
+                        |g| publish(stats.lock().map_or(Ok(()), |s| s.publish(generation_stats(g)))),
+                        |pop, seed, g| score_generation_over(cfg, pop, seed, g, |work| dispatcher.evaluate_all(work)),
+                    )
+                })
+            })
+            .collect();
+        running
+            .into_iter()
+            .map(|t| t.join().unwrap_or_else(|_| Err(transport(RosError::Protocol("a trial thread panicked".into())))))
+            .collect()
+    });
+    let mut out = Vec::new();
+    for r in trials {
+        let r = r?;
+        if r.generations.is_empty() {
+            continue; // interrupted before this trial began
+        }
+        for (g, pop) in r.history.iter().enumerate() {
+            let msg = population_msg(r.setting, r.trial, g, pop);
+            publish(stats.lock().map_or(Ok(()), |s| s.publish_population(msg)));
+        }
+        if r.generations.len() == cfg.generations {
+            hooks.progress.trial_done(&r);
+        }
+        out.push(r);
+    }
+    Ok(out)
+}
+
 /// Stops the node threads when dropped.
 struct Nodes {
     stop: Arc<AtomicBool>,
@@ -212,34 +276,50 @@ impl Drop for Nodes {
     }
 }
 
-/// Starts a simulator node and a controller host (for all robots but
-/// `external`) on threads of this process, each on its own participant.
+/// The namespace of worker `k` of a graph this process starts: `/sim_<k>`.
+pub fn worker_namespace(k: usize) -> Namespace {
+    Namespace::parse(&format!("sim_{k}")).expect("sim_<k> is a valid namespace")
+}
+
+/// Starts, on threads of this process and each on its own participant, a
+/// simulator node and a controller host (for all robots but `external`)
+/// per namespace of `workers`.
 fn start_graph(
     cfg: &ExperimentConfig,
     setting: &Setting,
-    external: &[usize],
-    reach: Reach,
-    lockstep: Lockstep,
+    graph: &GraphOptions,
+    workers: &[Namespace],
 ) -> Result<Nodes, EvolveError> {
     let stop = Arc::new(AtomicBool::new(false));
-    let sim = cfg.simulation(setting)?;
-    let opts = SimNodeOptions { fingerprint: cfg.fingerprint(setting), ..SimNodeOptions::default() };
-    let (s1, s2) = (stop.clone(), stop.clone());
-    let sim_thread = std::thread::spawn(move || -> crate::Result<()> {
-        let ctx = context(reach)?;
-        SimNode::new(&ctx, sim, opts)?.spin(&s1)
-    });
-    let robots = lut_robots(cfg, external);
-    let index = cfg.index(setting);
-    let ctl_thread = std::thread::spawn(move || -> crate::Result<()> {
-        let ctx = context(reach)?;
-        ControllerHost::new(&ctx, &robots, index, lockstep)?.spin(&s2)
-    });
-    Ok(Nodes { stop, threads: vec![sim_thread, ctl_thread] })
+    let (reach, lockstep) = (graph.reach, graph.lockstep);
+    let mut threads = Vec::new();
+    for ns in workers {
+        let sim = cfg.simulation(setting)?;
+        let opts = SimNodeOptions {
+            fingerprint: cfg.fingerprint(setting),
+            namespace: ns.clone(),
+            ..SimNodeOptions::default()
+        };
+        let (s1, s2) = (stop.clone(), stop.clone());
+        threads.push(std::thread::spawn(move || -> crate::Result<()> {
+            let ctx = context(reach)?;
+            SimNode::new(&ctx, sim, opts)?.spin(&s1)
+        }));
+        let robots = lut_robots(cfg, &graph.external);
+        let index = cfg.index(setting);
+        let ns = ns.clone();
+        threads.push(std::thread::spawn(move || -> crate::Result<()> {
+            let ctx = context(reach)?;
+            ControllerHost::new(&ctx, &ns, &robots, index, lockstep)?.spin(&s2)
+        }));
+    }
+    Ok(Nodes { stop, threads })
 }
 
 /// `kilobots evolve --transport ros2`: for each setting, the whole graph in
-/// this process (simulator, controllers, GA), one trial after the other.
+/// this process (simulator, controllers, GA): one simulator and one trial
+/// after the other, or (`graph.simulators`) that many workers and the
+/// trials side by side.
 pub fn run_experiment_in_process_graph(
     cfg: &ExperimentConfig,
     graph: &GraphOptions,
@@ -248,10 +328,22 @@ pub fn run_experiment_in_process_graph(
 ) -> Result<Vec<TrialResult>, EvolveError> {
     let mut all = Vec::new();
     for setting in &cfg.settings {
-        let nodes = start_graph(cfg, setting, &graph.external, graph.reach, graph.lockstep)?;
-        let results = run_setting_on_graph(cfg, setting, graph, hooks, recording);
-        nodes.finish()?;
+        let (workers, results) = match graph.simulators {
+            None => {
+                let nodes = start_graph(cfg, setting, graph, &[Namespace::default()])?;
+                (nodes, run_setting_on_graph(cfg, setting, graph, hooks, recording))
+            }
+            Some(n) => {
+                let names: Vec<Namespace> = (0..n).map(worker_namespace).collect();
+                let nodes = start_graph(cfg, setting, graph, &names)?;
+                (nodes, run_setting_on_workers(cfg, setting, graph, hooks))
+            }
+        };
+        workers.finish()?;
         all.extend(results?);
+        if hooks.cancel.is_cancelled() {
+            break;
+        }
     }
     Ok(all)
 }

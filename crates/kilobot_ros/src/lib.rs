@@ -15,6 +15,9 @@
 //!   service.
 //! - [`client::GraphClient`]: what the GA calls: `set_lut` per robot, then
 //!   `evaluate`; [`graph`] runs whole trials over it.
+//! - [`dispatch::Dispatcher`]: evaluations spread over any number of
+//!   simulator workers (each in its own namespace, on this host or
+//!   others), found through their announcements on `/kilobots/workers`.
 //! - [`traffic`]: the messages of one tick, built once for the simulator
 //!   node and for the bag writer ([`record`]) alike.
 //! - [`recorder`] (what crosses DDS, into a bag) and [`replay`] (a bag
@@ -28,6 +31,7 @@
 pub mod args;
 pub mod client;
 pub mod controller_node;
+pub mod dispatch;
 pub mod endpoint;
 pub mod graph;
 pub mod net;

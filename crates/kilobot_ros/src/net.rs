@@ -13,6 +13,9 @@ pub enum Reach {
     Localhost,
     /// Every interface, as plain ROS 2 does; only when asked for.
     Lan,
+    /// Only the interface with this address (e.g. the link to the other
+    /// hosts of a run), discovery included.
+    Address(Ipv4Addr),
 }
 
 impl Reach {
@@ -56,9 +59,11 @@ pub fn context_on(reach: Reach, domain: u16) -> Result<Context> {
     // a graph of many processes finds itself without loopback multicast
     // (rustdds probes 12 by default; vendor/rustdds/KILOBOTS_PATCH.md).
     let mut b = DomainParticipantBuilder::new(domain).same_host_peer_count(SAME_HOST_PEERS);
-    if reach == Reach::Localhost {
+    match reach {
         // Binds 127.0.0.1 only and opens no multicast socket (the patch).
-        b = b.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]);
+        Reach::Localhost => b = b.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]),
+        Reach::Address(a) => b = b.with_only_networks([IpAddr::V4(a)]),
+        Reach::Lan => {}
     }
     let dp = b.build().map_err(ctx("creating the DDS participant"))?;
     Context::from_domain_participant(dp).map_err(ctx("creating the ROS 2 context"))

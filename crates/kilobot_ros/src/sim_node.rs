@@ -7,7 +7,7 @@ use crate::traffic;
 use crate::{Result, RosError, ctx};
 use kilobot_controller::MotorCommand;
 use kilobot_msgs as wire;
-use kilobot_msgs::topics::{self, RobotTopic, Topic};
+use kilobot_msgs::topics::{self, Namespace, RobotTopic, Topic};
 use kilobot_sim::{EvaluationSeed, Simulation};
 use ros2_client::{Context, Gid, Node, Publisher, Server, Subscription};
 use rustdds::mio1::{Events, Interest, Poll, Token};
@@ -40,6 +40,9 @@ pub struct SimNodeOptions {
     /// A digest of the simulation config this node runs; an evaluate
     /// request that names another is refused (empty: no check).
     pub fingerprint: String,
+    /// Where its topics and services live (bare names by default); it
+    /// announces itself with it on /kilobots/workers.
+    pub namespace: Namespace,
 }
 
 impl Default for SimNodeOptions {
@@ -49,6 +52,7 @@ impl Default for SimNodeOptions {
             handshake_resend: Duration::from_millis(100),
             handshake_timeout: Duration::from_secs(30),
             fingerprint: String::new(),
+            namespace: Namespace::default(),
         }
     }
 }
@@ -128,6 +132,11 @@ pub struct SimNode {
     diagnostics: Publisher<wire::Diagnostics>,
     heartbeat: Publisher<wire::Diagnostics>,
     heartbeat_at: Instant,
+    /// Announces this worker on /kilobots/workers with every heartbeat.
+    workers: Publisher<wire::Worker>,
+    announced_at: Instant,
+    /// Evaluations answered successfully since the node started.
+    evaluations: u64,
     swarm_readings: Publisher<wire::SwarmReadings>,
     swarm_commands: Subscription<wire::SwarmCommands>,
     /// Kept alive so that late joiners still get the latched arena.
@@ -143,9 +152,11 @@ pub struct SimNode {
     /// earlier evaluation can never be taken for a current one.
     tick: u64,
     /// The last evaluation that succeeded, so that a repeated request (a
-    /// client retrying before it saw the server) gets the same answer, not a
-    /// rerun. A failed one is run again when asked again (the GA repeats
-    /// an evaluation that lost its controllers).
+    /// client resending the same call, same `call_id`, before it saw the
+    /// answer) gets the same answer, not a rerun. Another call id is another
+    /// evaluation (the same seed with other LUTs, as clonal evaluation asks
+    /// for). A failed one is run again when asked again (the GA repeats an
+    /// evaluation that lost its controllers).
     last: Option<(wire::EvaluateRequest, wire::EvaluateResponse)>,
     commands: Vec<MotorCommand>,
     got: Vec<bool>,
@@ -157,15 +168,16 @@ pub struct SimNode {
 
 impl SimNode {
     pub fn new(context: &Context, sim: Simulation, opts: SimNodeOptions) -> Result<SimNode> {
-        let mut node = endpoint::node(context, "/", "kilobot_sim")?;
+        let ns = opts.namespace.clone();
+        let mut node = endpoint::node(context, &endpoint::node_namespace(&ns, "/"), "kilobot_sim")?;
         let poll = Poll::new().map_err(ctx("mio poll"))?;
         let n = sim.robot_count();
         let mut robots = Vec::with_capacity(n);
         for i in 0..n {
             let t = |r| Topic::Robot(i, r);
-            let light = publisher(&mut node, t(RobotTopic::Light))?;
-            let neighbours = publisher(&mut node, t(RobotTopic::Neighbours))?;
-            let mut motor_cmd = subscription(&mut node, t(RobotTopic::MotorCmd))?;
+            let light = publisher(&mut node, &ns, t(RobotTopic::Light))?;
+            let neighbours = publisher(&mut node, &ns, t(RobotTopic::Neighbours))?;
+            let mut motor_cmd = subscription(&mut node, &ns, t(RobotTopic::MotorCmd))?;
             poll.registry()
                 .register(&mut motor_cmd, Token(i), Interest::READABLE)
                 .map_err(ctx("registering a subscription"))?;
@@ -178,22 +190,23 @@ impl SimNode {
                 driver: None,
             });
         }
-        let mut swarm_commands = subscription(&mut node, Topic::SwarmCommands)?;
+        let mut swarm_commands = subscription(&mut node, &ns, Topic::SwarmCommands)?;
         poll.registry()
             .register(&mut swarm_commands, swarm_token(n), Interest::READABLE)
             .map_err(ctx("registering a subscription"))?;
-        let swarm_readings = publisher(&mut node, Topic::SwarmReadings)?;
-        let clock = publisher(&mut node, Topic::Clock)?;
-        let poses = publisher(&mut node, Topic::Poses)?;
-        let markers = publisher(&mut node, Topic::Markers)?;
-        let lights = publisher(&mut node, Topic::Lights)?;
-        let diagnostics = publisher(&mut node, Topic::Diagnostics)?;
-        let heartbeat = publisher(&mut node, Topic::Heartbeat)?;
-        let arena: Publisher<wire::MarkerArray> = publisher(&mut node, Topic::Arena)?;
+        let swarm_readings = publisher(&mut node, &ns, Topic::SwarmReadings)?;
+        let clock = publisher(&mut node, &ns, Topic::Clock)?;
+        let poses = publisher(&mut node, &ns, Topic::Poses)?;
+        let markers = publisher(&mut node, &ns, Topic::Markers)?;
+        let lights = publisher(&mut node, &ns, Topic::Lights)?;
+        let diagnostics = publisher(&mut node, &ns, Topic::Diagnostics)?;
+        let heartbeat = publisher(&mut node, &ns, Topic::Heartbeat)?;
+        let arena: Publisher<wire::MarkerArray> = publisher(&mut node, &ns, Topic::Arena)?;
+        let workers = publisher(&mut node, &ns, Topic::Workers)?;
         let lock = qos::of(topics::Delivery::Lockstep);
-        let reset = endpoint::server::<wire::Reset>(&mut node, topics::SIMULATOR_NAMESPACE, topics::RESET, &lock)?;
-        let evaluate =
-            endpoint::server::<wire::Evaluate>(&mut node, topics::SIMULATOR_NAMESPACE, topics::EVALUATE, &lock)?;
+        let services = ns.resolve(topics::SIMULATOR_NAMESPACE);
+        let reset = endpoint::server::<wire::Reset>(&mut node, &services, topics::RESET, &lock)?;
+        let evaluate = endpoint::server::<wire::Evaluate>(&mut node, &services, topics::EVALUATE, &lock)?;
         arena.publish(traffic::arena(sim.config().arena.size_m)).map_err(ctx("publishing the arena"))?;
         Ok(SimNode {
             context: context.clone(),
@@ -209,6 +222,9 @@ impl SimNode {
             diagnostics,
             heartbeat,
             heartbeat_at: Instant::now(),
+            workers,
+            announced_at: Instant::now() - Duration::from_secs(1),
+            evaluations: 0,
             swarm_readings,
             swarm_commands,
             reset,
@@ -240,6 +256,9 @@ impl SimNode {
     /// Answers at most one pending request of each service; true if any came.
     pub fn serve_once(&mut self) -> Result<bool> {
         let mut any = false;
+        if self.announced_at.elapsed() >= Duration::from_secs(1) {
+            self.announce(false);
+        }
         if let Some((id, req)) = self.take_request_reset() {
             any = true;
             let resp = match self.sim.reset(EvaluationSeed { trial_seed: req.trial_seed, index: req.evaluation_index })
@@ -261,9 +280,10 @@ impl SimNode {
             let Some((id, req)) = request else { break };
             any = true;
             let resp = match &self.last {
-                Some((r, resp)) if *r == req => resp.clone(),
+                Some((r, resp)) if *r == req && req.call_id != 0 => resp.clone(),
                 _ => {
                     let resp = self.run_evaluation(&req);
+                    self.evaluations += u64::from(resp.success);
                     self.last = resp.success.then(|| (req, resp.clone()));
                     resp
                 }
@@ -406,7 +426,20 @@ impl SimNode {
         if now || self.heartbeat_at.elapsed() >= Duration::from_secs(1) {
             self.heartbeat_at = Instant::now();
             let _ = self.heartbeat.publish(self.diagnostics());
+            self.announce(true);
         }
+    }
+
+    /// Tells GAs on /kilobots/workers where this worker is and what it runs.
+    fn announce(&mut self, busy: bool) {
+        self.announced_at = Instant::now();
+        let _ = self.workers.publish(wire::Worker {
+            namespace: self.opts.namespace.as_str().to_string(),
+            fingerprint: self.opts.fingerprint.clone(),
+            robots: self.robots.len() as u32,
+            evaluations: self.evaluations,
+            busy,
+        });
     }
 
     /// An answer carrying the drop counts, also sent on /kilobots/diagnostics.
@@ -437,7 +470,8 @@ impl SimNode {
             .into_iter()
             .map(|r| r.subscription_topic_data.topic_name)
             .collect();
-        let wanted = |t: Topic| read.contains(&format!("rt{}", t.name()));
+        let ns = &self.opts.namespace;
+        let wanted = |t: Topic| read.contains(&format!("rt{}", t.name_in(ns)));
         self.listeners = Listeners {
             clock: wanted(Topic::Clock),
             poses: wanted(Topic::Poses),
@@ -616,14 +650,22 @@ impl SimNode {
     }
 }
 
-/// A subscription to `topic` with its table QoS.
-fn subscription<T: wire::WireType + ros2_client::Message>(node: &mut Node, topic: Topic) -> Result<Subscription<T>> {
-    let dds = endpoint::topic(node, topic, &qos::of(topic.delivery()))?;
-    node.create_subscription(&dds, None).map_err(ctx(&format!("{} subscription", topic.name())))
+/// A subscription to `topic` in namespace `ns` with its table QoS.
+fn subscription<T: wire::WireType + ros2_client::Message>(
+    node: &mut Node,
+    ns: &Namespace,
+    topic: Topic,
+) -> Result<Subscription<T>> {
+    let dds = endpoint::topic_in(node, ns, topic, &qos::of(topic.delivery()))?;
+    node.create_subscription(&dds, None).map_err(ctx(&format!("{} subscription", topic.name_in(ns))))
 }
 
-/// A publisher of `topic` with its table QoS.
-fn publisher<T: wire::WireType + ros2_client::Message>(node: &mut Node, topic: Topic) -> Result<Publisher<T>> {
-    let dds = endpoint::topic(node, topic, &qos::of(topic.delivery()))?;
-    node.create_publisher(&dds, None).map_err(ctx(&format!("{} publisher", topic.name())))
+/// A publisher of `topic` in namespace `ns` with its table QoS.
+fn publisher<T: wire::WireType + ros2_client::Message>(
+    node: &mut Node,
+    ns: &Namespace,
+    topic: Topic,
+) -> Result<Publisher<T>> {
+    let dds = endpoint::topic_in(node, ns, topic, &qos::of(topic.delivery()))?;
+    node.create_publisher(&dds, None).map_err(ctx(&format!("{} publisher", topic.name_in(ns))))
 }
