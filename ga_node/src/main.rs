@@ -41,6 +41,10 @@ struct Args {
     /// embedded run writes it. Default: one simulator with bare names.
     #[arg(long)]
     workers: bool,
+    /// With --workers: wait for this many workers to join before the first
+    /// evaluation (at most a minute); later ones still get work as they come.
+    #[arg(long, default_value_t = 1, requires = "workers")]
+    min_workers: usize,
     /// What goes into OUT/bag, as recorded from DDS: none, stats, final, all or gens=LIST.
     #[arg(long, default_value = "final")]
     record: RecordMode,
@@ -86,6 +90,7 @@ fn run(mut args: Args) -> Result<ExitCode, Failure> {
         patience: args.rejoin.patience(),
         simulators: None,
         quiet: args.run.quiet,
+        min_workers: args.min_workers,
     };
     let results = match args.workers {
         true => kilobot_ros::graph::run_setting_on_workers(&cfg, &setting, &graph, hooks),

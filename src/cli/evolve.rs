@@ -130,6 +130,7 @@ pub fn evolve(mut args: EvolveArgs) -> Result<ExitCode, Failure> {
             patience: args.rejoin.patience(),
             simulators: args.simulators.map(usize::from),
             quiet: args.run.quiet,
+            min_workers: 1,
         }),
         TransportKind::Embedded if args.simulators.is_some() => {
             return Err(Failure::usage(BadArgument::new("--simulators", "needs --transport ros2")));

@@ -66,6 +66,10 @@ struct State {
     refused: BTreeMap<Namespace, String>,
     in_flight: usize,
     done: u64,
+    /// Evaluations each worker finished, gone ones included.
+    done_by: BTreeMap<Namespace, u64>,
+    /// Workers admitted so far, gone ones included.
+    joined: usize,
     /// Since when there has been work but no live worker.
     stranded_since: Option<Instant>,
     /// Whether any worker ever finished an evaluation (then waits are for a rejoin, not a first contact).
@@ -96,12 +100,19 @@ pub struct DispatchOptions {
     pub patience: Patience,
     /// No status lines (warnings still go to stderr).
     pub quiet: bool,
+    /// The first evaluations wait until this many workers have joined (at
+    /// most [`Patience::first_contact`]), so that a run does not start on
+    /// the first worker heard while the others are a moment behind.
+    pub min_workers: usize,
 }
 
 /// Hands out evaluations to the simulator workers it discovers (see the module docs).
 pub struct Dispatcher {
     shared: Arc<Shared>,
     discovery: Option<JoinHandle<()>>,
+    min_workers: usize,
+    first_contact: Duration,
+    started: Instant,
 }
 
 /// A snapshot of the dispatcher, for progress lines.
@@ -121,9 +132,10 @@ impl Dispatcher {
         let mut node = endpoint::node(ctx, "/", "kilobot_ga_dispatch")?;
         let t = endpoint::topic(&mut node, Topic::Workers, &qos::of(Topic::Workers.delivery()))?;
         let announcements = node.create_subscription::<wire::Worker>(&t, None).map_err(crate::ctx("workers subscription"))?;
+        let (min_workers, first_contact) = (opts.min_workers, opts.patience.first_contact);
         let (s, c) = (shared.clone(), ctx.clone());
         let discovery = std::thread::spawn(move || discover(&s, &c, node, announcements, &opts));
-        Ok(Dispatcher { shared, discovery: Some(discovery) })
+        Ok(Dispatcher { shared, discovery: Some(discovery), min_workers, first_contact, started: Instant::now() })
     }
 
     /// Runs every (swarm, seed) on some worker, side by side as far as
@@ -135,6 +147,9 @@ impl Dispatcher {
         let mut answers = Vec::with_capacity(work.len());
         {
             let mut st = self.shared.lock();
+            while st.joined < self.min_workers && self.started.elapsed() < self.first_contact {
+                st = self.shared.wake.wait_timeout(st, Duration::from_millis(100)).unwrap_or_else(|p| p.into_inner()).0;
+            }
             for (swarm, seed) in work {
                 let (reply, answer) = mpsc::channel();
                 st.queue.push_back(Task { swarm, seed, attempts: 0, reply });
@@ -155,6 +170,11 @@ impl Dispatcher {
     /// Who is working on what, now.
     pub fn status(&self) -> DispatchStatus {
         status(&self.shared.lock())
+    }
+
+    /// The evaluations each worker finished so far, those gone included.
+    pub fn done_by_worker(&self) -> Vec<(Namespace, u64)> {
+        self.shared.lock().done_by.iter().map(|(n, d)| (n.clone(), *d)).collect()
     }
 }
 
@@ -267,6 +287,8 @@ fn admit(shared: &Arc<Shared>, ctx: &Context, ns: Namespace, w: &wire::Worker, o
         return;
     }
     st.live.insert(ns.clone(), Live { last_seen: Instant::now(), done: 0 });
+    st.joined += 1;
+    shared.wake.notify_all();
     if !opts.quiet {
         eprintln!("kilobot_ga: worker {ns} joined ({} robots)", w.robots);
     }
@@ -325,6 +347,7 @@ fn work(shared: &Arc<Shared>, ctx: &Context, ns: &Namespace, opts: &DispatchOpti
                 if let Some(l) = st.live.get_mut(ns) {
                     l.done += 1;
                 }
+                *st.done_by.entry(ns.clone()).or_default() += 1;
                 let _ = task.reply.send(Ok(outcome));
             }
             Err(why) => {

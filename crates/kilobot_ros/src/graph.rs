@@ -127,6 +127,9 @@ pub struct GraphOptions {
     pub simulators: Option<usize>,
     /// No status lines from the dispatcher.
     pub quiet: bool,
+    /// With workers: how many to wait for before the first evaluation (at
+    /// most the first-contact patience); a graph this process starts waits for all of its own.
+    pub min_workers: usize,
 }
 
 /// Runs the trials of one setting against a graph that is already running elsewhere.
@@ -204,6 +207,7 @@ pub fn run_setting_on_workers(
         lut_robots: lut_robots(cfg, &graph.external),
         patience: graph.patience,
         quiet: graph.quiet,
+        min_workers: graph.min_workers,
     };
     let dispatcher = Dispatcher::start(&ctx, opts).map_err(transport)?;
     let stats = std::sync::Mutex::new(StatsPublisher::new(&ctx).map_err(transport)?);
@@ -233,6 +237,10 @@ pub fn run_setting_on_workers(
             .map(|t| t.join().unwrap_or_else(|_| Err(transport(RosError::Protocol("a trial thread panicked".into())))))
             .collect()
     });
+    if !graph.quiet {
+        let by: Vec<String> = dispatcher.done_by_worker().iter().map(|(ns, n)| format!("{ns} {n}")).collect();
+        eprintln!("kilobot_ga: setting {setting}: evaluations per worker: {}", by.join(", "));
+    }
     let mut out = Vec::new();
     for r in trials {
         let r = r?;
@@ -301,15 +309,16 @@ fn start_graph(
             ..SimNodeOptions::default()
         };
         let (s1, s2) = (stop.clone(), stop.clone());
-        threads.push(std::thread::spawn(move || -> crate::Result<()> {
-            let ctx = context(reach)?;
-            SimNode::new(&ctx, sim, opts)?.spin(&s1)
-        }));
+        // Participants one after the other: rustdds participants created at
+        // the same instant sometimes never discover each other
+        // (ARCHITECTURE.md, "Open findings").
+        let ctx = context(reach).map_err(transport)?;
+        threads.push(std::thread::spawn(move || -> crate::Result<()> { SimNode::new(&ctx, sim, opts)?.spin(&s1) }));
         let robots = lut_robots(cfg, &graph.external);
         let index = cfg.index(setting);
         let ns = ns.clone();
+        let ctx = context(reach).map_err(transport)?;
         threads.push(std::thread::spawn(move || -> crate::Result<()> {
-            let ctx = context(reach)?;
             ControllerHost::new(&ctx, &ns, &robots, index, lockstep)?.spin(&s2)
         }));
     }
@@ -336,7 +345,8 @@ pub fn run_experiment_in_process_graph(
             Some(n) => {
                 let names: Vec<Namespace> = (0..n).map(worker_namespace).collect();
                 let nodes = start_graph(cfg, setting, graph, &names)?;
-                (nodes, run_setting_on_workers(cfg, setting, graph, hooks))
+                let graph = GraphOptions { min_workers: graph.min_workers.max(n), ..graph.clone() };
+                (nodes, run_setting_on_workers(cfg, setting, &graph, hooks))
             }
         };
         workers.finish()?;
