@@ -8,6 +8,13 @@
 #
 #   launch_scripts/evolve.sh exp1a --setting N --trials 2 --generations 5 --out results/ros
 #
+# --simulators N starts N simulator workers instead (each a simulator and
+# its controllers in namespace /sim_<k>), and the GA dispatches the
+# evaluations over them and over any other worker of the same run that
+# announces itself (ga_node --workers; README "Many simulators"). Workers on
+# other hosts: start them there with the same flags, --namespace NAME and
+# --lan (or --lan-address ADDR), as this script does below.
+#
 # Binaries: $KILOBOTS_BIN (default target/release; build with `cargo build --release`).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -18,7 +25,7 @@ done
 
 [ $# -ge 1 ] || { echo "usage: $0 <preset|FILE> --setting S [kilobots evolve flags]" >&2; exit 2; }
 experiment=$1; shift
-settings=""; out=""; robots=""; external=""; lan=""; node_args=(); ga_args=()
+settings=""; out=""; robots=""; external=""; lan=(); simulators=""; node_args=(); ga_args=()
 while [ $# -gt 0 ]; do
   case "$1" in
     -s|--setting) settings=$2; shift 2 ;;
@@ -29,7 +36,9 @@ while [ $# -gt 0 ]; do
     --external-robots) external=$2; shift 2 ;;
     --record) ga_args+=("$1" "$2"); shift 2 ;;
     --record=*) ga_args+=("$1"); shift ;;
-    --lan) lan=--lan; shift ;;
+    --lan) lan=(--lan); shift ;;
+    --lan-address) lan=(--lan-address "$2"); shift 2 ;;
+    --simulators) simulators=$2; shift 2 ;;
     --transport|--transport=*) echo "error: evolve.sh is the ros2 transport; drop $1" >&2; exit 2 ;;
     -q|--quiet) node_args+=("$1"); shift ;;
     --*=*) node_args+=("$1"); shift ;;
@@ -37,6 +46,9 @@ while [ $# -gt 0 ]; do
     *) echo "error: unexpected argument '$1'" >&2; exit 2 ;;
   esac
 done
+if [ -n "$simulators" ] && ! [[ "$simulators" =~ ^[1-9][0-9]?$ ]]; then
+  echo "error: --simulators '$simulators': a number of workers from 1 to 99" >&2; exit 2
+fi
 [ -n "$settings" ] || { echo "error: --setting: evolve.sh runs one graph per setting; name it (e.g. --setting N)" >&2; exit 2; }
 out=${out:-results/$(basename "$experiment" .yaml)}
 
@@ -57,8 +69,22 @@ for s in "${setting_list[@]}"; do
   [ -n "$robots" ] && count_args=(--robot-count "$robots")
   ext_args=()
   [ -n "$external" ] && ext_args=(--external-robots "$external")
-  "$bin/kilobot_sim_node" "$experiment" --setting "$s" "${node_args[@]}" $lan & pids+=($!)
-  "$bin/kilobot_controller_node" "$experiment" --setting "$s" "${count_args[@]}" ${external:+--except "$external"} $lan & pids+=($!)
-  "$bin/ga_node" "$experiment" --setting "$s" "${node_args[@]}" "${ga_args[@]}" "${ext_args[@]}" $lan --out "$dir"
+  if [ -z "$simulators" ]; then
+    "$bin/kilobot_sim_node" "$experiment" --setting "$s" "${node_args[@]}" "${lan[@]}" & pids+=($!)
+    "$bin/kilobot_controller_node" "$experiment" --setting "$s" "${count_args[@]}" ${external:+--except "$external"} "${lan[@]}" & pids+=($!)
+    "$bin/ga_node" "$experiment" --setting "$s" "${node_args[@]}" "${ga_args[@]}" "${ext_args[@]}" "${lan[@]}" --out "$dir"
+  else
+    for ((k = 0; k < simulators; k++)); do
+      # One process every 0.3 s: rustdds participants started at the same
+      # instant sometimes never discover each other (ARCHITECTURE.md).
+      "$bin/kilobot_sim_node" "$experiment" --setting "$s" "${node_args[@]}" --namespace "sim_$k" "${lan[@]}" & pids+=($!)
+      sleep 0.3
+      "$bin/kilobot_controller_node" "$experiment" --setting "$s" "${count_args[@]}" ${external:+--except "$external"} \
+        --namespace "sim_$k" "${lan[@]}" & pids+=($!)
+      sleep 0.3
+    done
+    "$bin/ga_node" "$experiment" --setting "$s" "${node_args[@]}" "${ga_args[@]}" "${ext_args[@]}" "${lan[@]}" \
+      --workers --min-workers "$simulators" --out "$dir"
+  fi
   cleanup
 done

@@ -28,6 +28,23 @@ pub struct EvolveArgs {
     /// Output folder (default: results/<experiment name>).
     #[arg(long, short = 'o')]
     pub out: Option<PathBuf>,
+    #[command(flatten)]
+    pub transport: TransportArgs,
+    /// What goes into the rosbag2 bag OUT/bag: none, stats (GA statistics
+    /// and LUTs of every generation), final (stats, plus the full traffic
+    /// of each trial's final generation), all (every generation's traffic)
+    /// or gens=0,10,149.
+    #[arg(long, default_value = "final")]
+    pub record: RecordMode,
+    #[command(flatten)]
+    pub run: RunArgs,
+    #[command(flatten)]
+    pub folder: FolderArgs,
+}
+
+/// Where a run's evaluations go: `--transport` and the graph's flags.
+#[derive(clap::Args, Debug, Clone)]
+pub struct TransportArgs {
     /// Where the evaluations run.
     #[arg(long, value_enum, default_value_t = TransportKind::Embedded)]
     pub transport: TransportKind,
@@ -49,16 +66,31 @@ pub struct EvolveArgs {
     /// running elsewhere.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(0..=64))]
     pub simulators: Option<u16>,
-    /// What goes into the rosbag2 bag OUT/bag: none, stats (GA statistics
-    /// and LUTs of every generation), final (stats, plus the full traffic
-    /// of each trial's final generation), all (every generation's traffic)
-    /// or gens=0,10,149.
-    #[arg(long, default_value = "final")]
-    pub record: RecordMode,
-    #[command(flatten)]
-    pub run: RunArgs,
-    #[command(flatten)]
-    pub folder: FolderArgs,
+}
+
+impl TransportArgs {
+    /// The transport these flags ask for, for runs of `cfg` (embedded: on `jobs` threads).
+    pub fn choose(&self, cfg: &ExperimentConfig, jobs: usize, quiet: bool) -> Result<Transport, Failure> {
+        let external = self.graph.external(cfg.sim.robots.count).map_err(Failure::usage)?;
+        Ok(match self.transport {
+            TransportKind::Ros2 => Transport::Ros2(GraphOptions {
+                external,
+                reach: self.graph.reach(),
+                lockstep: self.lockstep,
+                patience: self.rejoin.patience(),
+                simulators: self.simulators.map(usize::from),
+                quiet,
+                min_workers: 1,
+            }),
+            TransportKind::Embedded if !external.is_empty() => {
+                return Err(Failure::usage(BadArgument::new("--external-robots", "needs --transport ros2")));
+            }
+            TransportKind::Embedded if self.simulators.is_some() => {
+                return Err(Failure::usage(BadArgument::new("--simulators", "needs --transport ros2")));
+            }
+            TransportKind::Embedded => Transport::Embedded { jobs },
+        })
+    }
 }
 
 /// `--transport`.
@@ -121,25 +153,7 @@ pub fn evolve(mut args: EvolveArgs) -> Result<ExitCode, Failure> {
     args.run.overrides.settings = std::mem::take(&mut args.settings);
     let (cfg, out) = resolve_run(args.experiment.as_deref(), &args.run.overrides, args.out.as_deref(), &args.folder)?;
     let jobs = args.run.jobs().map_err(Failure::usage)?;
-    let external = args.graph.external(cfg.sim.robots.count).map_err(Failure::usage)?;
-    let transport = match args.transport {
-        TransportKind::Ros2 => Transport::Ros2(GraphOptions {
-            external,
-            reach: args.graph.reach(),
-            lockstep: args.lockstep,
-            patience: args.rejoin.patience(),
-            simulators: args.simulators.map(usize::from),
-            quiet: args.run.quiet,
-            min_workers: 1,
-        }),
-        TransportKind::Embedded if args.simulators.is_some() => {
-            return Err(Failure::usage(BadArgument::new("--simulators", "needs --transport ros2")));
-        }
-        TransportKind::Embedded if !external.is_empty() => {
-            return Err(Failure::usage(BadArgument::new("--external-robots", "needs --transport ros2")));
-        }
-        TransportKind::Embedded => Transport::Embedded { jobs },
-    };
+    let transport = args.transport.choose(&cfg, jobs, args.run.quiet)?;
     warn_unused_options(&cfg, &args.run.overrides);
     // Last of the checks, first of the writes: nothing is written before it.
     let folder = RunFolder::open(&out, &cfg, args.folder.mode()).map_err(Failure::usage)?;

@@ -2,7 +2,7 @@
 //! experiments, all six settings), `plot` (redraw a run), `compare` (runs
 //! side by side) and `presets`.
 
-use super::evolve::{Transport, run_and_write};
+use super::evolve::{TransportArgs, run_and_write};
 use super::{RunArgs, check_out};
 use kilobot_bag::RecordMode;
 use kilobot_evolve::exit::{BadArgument, Failure, StopSignals};
@@ -24,6 +24,8 @@ pub struct ReproduceArgs {
     pub out: PathBuf,
     #[command(flatten)]
     pub run: RunArgs,
+    #[command(flatten)]
+    pub transport: TransportArgs,
     /// Continue a reproduction that was stopped: each experiment whose
     /// folder holds checkpoints resumes, the others start.
     #[arg(long, conflicts_with = "force")]
@@ -69,9 +71,9 @@ pub fn reproduce(mut args: ReproduceArgs) -> Result<ExitCode, Failure> {
         };
         let folder = RunFolder::open(&out, cfg, mode).map_err(Failure::usage)?;
         let journal = folder.journal(args.checkpoint_every as usize).map_err(Failure::runtime)?;
-        let embedded = Transport::Embedded { jobs };
+        let transport = args.transport.choose(cfg, jobs, args.run.quiet)?;
         let cancel = signals.cancel();
-        let results = run_and_write(cfg, &embedded, &RecordMode::None, args.run.quiet, &out, &journal, cancel)?;
+        let results = run_and_write(cfg, &transport, &RecordMode::None, args.run.quiet, &out, &journal, cancel)?;
         all.push((cfg.clone(), results));
         if let Some(code) = signals.exit_code() {
             eprintln!("stopped; wrote what had run into {} (continue with --resume)", out.display());
