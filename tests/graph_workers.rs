@@ -4,7 +4,8 @@
 //! --workers` dispatching to every worker it hears on /kilobots/workers.
 //! Whatever ran where, the run gives the embedded run's generations.csv and
 //! bag, byte for byte: with three workers (and a fourth, started with other
-//! flags, refused by name), with one of them SIGKILLed mid-run, and over two
+//! flags, refused by name), with one of them SIGKILLed mid-run and another
+//! joining after the run began, and over two
 //! "hosts": two network namespaces joined by a veth pair with link-local
 //! addresses, a worker in each. Every test runs in network namespaces of its
 //! own (root, as CI has), so no DDS traffic leaves them.
@@ -125,7 +126,7 @@ fn three_workers_give_the_embedded_bytes_and_a_worker_with_other_flags_is_refuse
 }
 
 #[test]
-fn a_worker_killed_mid_run_gives_its_evaluation_to_another_and_the_bytes_stay() {
+fn a_worker_killed_mid_run_gives_its_evaluation_to_another_and_one_joining_late_gets_work() {
     let _serial = one_graph_at_a_time();
     require_namespaces();
     let dir = tempfile::tempdir().unwrap();
@@ -138,10 +139,11 @@ fn a_worker_killed_mid_run_gives_its_evaluation_to_another_and_the_bytes_stay() 
         "{w0}{w1}{w2} VICTIMS=$(echo $NODES | cut -d' ' -f3,4); \
          {ga} > {d}/ga.log & GA=$!; \
          t=0; while [ \"$(cat {journal} 2>/dev/null | wc -l)\" -lt 1 ]; do sleep 0.05; t=$((t+1)); [ $t -gt 2400 ] && exit 4; done; \
-         kill -9 $VICTIMS; wait $GA; status=$?; kill $NODES 2>/dev/null; cat {d}/ga.log; exit $status",
+         kill -9 $VICTIMS; {late} wait $GA; status=$?; kill $NODES 2>/dev/null; cat {d}/ga.log; exit $status",
         w0 = worker("sim_0", &flags, "", d),
         w1 = worker("sim_1", &flags, "", d),
         w2 = worker("sim_2", &flags, "", d),
+        late = worker("sim_3", &flags, "", d),
         ga = ga_node(&flags, 3, "", &d.join("ga")),
         d = d.display(),
         journal = journal.display(),
@@ -153,6 +155,7 @@ fn a_worker_killed_mid_run_gives_its_evaluation_to_another_and_the_bytes_stay() 
     assert!(outputs(&d.join("ga")) == expected, "a killed worker changed generations.csv or the bag:\n{log}");
     assert!(log.contains("worker /sim_1: evaluation"), "the killed worker's evaluation was not handed on:\n{log}");
     assert!(log.contains("it goes to another worker"), "{log}");
+    assert!(done_by(&log, "/sim_3") > 0, "the worker that joined late got no work:\n{log}");
 }
 
 /// Two network namespaces ("hosts") joined by a veth pair, deleted on drop.
