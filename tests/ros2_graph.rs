@@ -206,10 +206,13 @@ fn every_topic_carries_messages_seen_from_another_process() {
 #[test]
 fn clonal_evaluation_over_the_graph_matches_the_embedded_run() {
     let _serial = one_graph_at_a_time();
-    // Clonal evaluation loads the same LUT on every robot before each evaluation.
+    // Clonal evaluation loads the same LUT on every robot before each
+    // evaluation; with one evaluation per generation every individual's
+    // request names the same seed, so none may be answered from the cache
+    // of another's (the simulator caches only a resend of the same call).
     let dir = tempfile::tempdir().unwrap();
     let args = ["exp1a", "--setting", "NDM", "--trials", "1", "--generations", "2", "--ticks", "100", "--robots", "6"];
-    let extra = ["--seed", "3", "-q", "--evaluation", "clonal", "--evaluations-per-generation", "2"];
+    let extra = ["--seed", "3", "-q", "--evaluation", "clonal", "--evaluations-per-generation", "1"];
     let (emb, ros) = (dir.path().join("emb"), dir.path().join("ros"));
     let go = |out: &Path, transport: &str| {
         run(Command::new(env!("CARGO_BIN_EXE_kilobots"))
