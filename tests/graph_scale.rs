@@ -8,22 +8,10 @@
 
 mod graph;
 
-use graph::{bin_dir, one_graph_at_a_time, run};
+use graph::{bin_dir, in_namespace, one_graph_at_a_time, require_namespaces, run};
 use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::Instant;
-
-/// `sh -c script` in a fresh network namespace with only `lo`, up.
-fn in_namespace(script: &str) -> Command {
-    let mut c = Command::new("unshare");
-    c.args(["-n", "sh", "-c", &format!("ip link set lo up && {script}")]);
-    c
-}
-
-fn require_namespaces() {
-    let ok = Command::new("unshare").args(["-n", "true"]).status().is_ok_and(|s| s.success());
-    assert!(ok, "these tests make a network namespace (unshare -n): run them as root, as CI does");
-}
 
 #[test]
 fn fifty_controller_processes_without_loopback_multicast_give_the_embedded_bytes() {

@@ -12,18 +12,12 @@
 
 mod graph;
 
-use graph::{bin_dir, one_graph_at_a_time, run};
+use graph::{bin_dir, in_namespace, one_graph_at_a_time, require_namespaces, run};
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
 
 /// Clonal evaluation: 10 evaluations a generation, 60 in the run, to spread.
-const FLAGS: &str =
-    "exp1a --setting N --trials 2 --generations 3 --ticks 300 --robots 10 --evaluation clonal --seed 7";
-
-fn require_namespaces() {
-    let ok = Command::new("unshare").args(["-n", "true"]).status().is_ok_and(|s| s.success());
-    assert!(ok, "these tests make network namespaces (unshare -n, ip netns): run them as root, as CI does");
-}
+const FLAGS: &str = "exp1a --setting N --trials 2 --generations 3 --ticks 300 --robots 10 --evaluation clonal --seed 7";
 
 fn bin(name: &str) -> String {
     bin_dir().join(name).display().to_string()
@@ -65,14 +59,14 @@ fn outputs(out: &Path) -> (Vec<u8>, Vec<u8>) {
     (read("generations.csv"), read("bag/bag_0.mcap"))
 }
 
-/// `sh -c script` in a fresh network namespace holding only `lo`, up.
-fn in_namespace(script: &str) -> Output {
-    Command::new("unshare")
-        .args(["-n", "sh", "-c", &format!("ip link set lo up && NODES= && {script}")])
-        .stderr(Stdio::piped())
-        .stdout(Stdio::piped())
-        .output()
-        .unwrap()
+/// Runs `cmd` to its end, its output captured.
+fn captured(mut cmd: Command) -> Output {
+    cmd.stderr(Stdio::piped()).stdout(Stdio::piped()).output().unwrap()
+}
+
+/// Runs `script` in a network namespace of its own, its output captured.
+fn in_own_namespace(script: &str) -> Output {
+    captured(in_namespace(&format!("NODES= && {script}")))
 }
 
 /// What a run printed, with every node's stderr in `dir` after it.
@@ -110,7 +104,7 @@ fn three_workers_give_the_embedded_bytes_and_a_worker_with_other_flags_is_refuse
         worker("sim_x", &other, "", d),
         ga_node(FLAGS, 3, "", &d.join("ga")),
     );
-    let o = in_namespace(&script);
+    let o = in_own_namespace(&script);
     let log = text(&o, d);
     assert!(o.status.success(), "ga_node over 3 workers failed:\n{log}");
     assert!(outputs(&d.join("ga")) == expected, "3 workers: generations.csv or bag differ from the embedded run's");
@@ -148,7 +142,7 @@ fn a_worker_killed_mid_run_gives_its_evaluation_to_another_and_one_joining_late_
         d = d.display(),
         journal = journal.display(),
     );
-    let o = in_namespace(&script);
+    let o = in_own_namespace(&script);
     let log = text(&o, d);
     assert_ne!(o.status.code(), Some(4), "ga_node finished no generation in 120 s:\n{log}");
     assert!(o.status.success(), "ga_node with a worker killed failed:\n{log}");
@@ -203,13 +197,17 @@ fn two_hosts_joined_by_a_veth_pair_give_the_embedded_bytes() {
     let [a, b] = &hosts.names;
     let (net_a, net_b) = ("--lan-address 169.254.77.1", "--lan-address 169.254.77.2");
     // The worker of host B, in its namespace; host A's worker and ga_node in A's.
-    let in_b = worker("sim_1", FLAGS, net_b, d).replace(&bin("kilobot_"), &format!("ip netns exec {b} {}", bin("kilobot_")));
-    let in_a = worker("sim_0", FLAGS, net_a, d).replace(&bin("kilobot_"), &format!("ip netns exec {a} {}", bin("kilobot_")));
+    let in_b =
+        worker("sim_1", FLAGS, net_b, d).replace(&bin("kilobot_"), &format!("ip netns exec {b} {}", bin("kilobot_")));
+    let in_a =
+        worker("sim_0", FLAGS, net_a, d).replace(&bin("kilobot_"), &format!("ip netns exec {a} {}", bin("kilobot_")));
     let script = format!(
         "NODES=; {in_b}{in_a} ip netns exec {a} {}; status=$?; kill $NODES; wait; exit $status",
         ga_node(FLAGS, 2, net_a, &d.join("ga"))
     );
-    let o = Command::new("sh").args(["-c", &script]).stdout(Stdio::piped()).stderr(Stdio::piped()).output().unwrap();
+    let mut sh = Command::new("sh");
+    sh.args(["-c", &script]);
+    let o = captured(sh);
     let log = text(&o, d);
     assert!(o.status.success(), "ga_node over two hosts failed:\n{log}");
     assert!(outputs(&d.join("ga")) == expected, "two hosts: generations.csv or bag differ from the embedded run's");

@@ -77,30 +77,31 @@ fn run(mut args: Args) -> Result<ExitCode, Failure> {
     let folder = RunFolder::open(&out, &cfg, args.folder.mode()).map_err(Failure::usage)?;
     let journal = folder.journal(args.folder.checkpoint_every as usize).map_err(Failure::runtime)?;
     let progress = Bars::new(cfg.trials, cfg.generations, args.run.quiet);
-    let recording = match args.workers {
-        true => None,
-        false => LiveRecording::start(&cfg, args.graph.reach(), &args.record, &out.join("bag"))
-            .map_err(|e| Failure::runtime(format!("starting the recorder: {e}")))?,
-    };
-    let hooks = Hooks { progress: &progress, journal: &journal, cancel: signals.cancel() };
     let graph = GraphOptions {
         external,
         reach: args.graph.reach(),
         lockstep: Lockstep::default(),
         patience: args.rejoin.patience(),
-        simulators: None,
+        // Workers: none of its own, every one it hears.
+        simulators: args.workers.then_some(0),
         quiet: args.run.quiet,
         min_workers: args.min_workers,
     };
-    let results = match args.workers {
-        true => kilobot_ros::graph::run_setting_on_workers(&cfg, &setting, &graph, hooks),
-        false => kilobot_ros::graph::run_setting_on_graph(&cfg, &setting, &graph, hooks, recording.as_ref()),
+    let recording = match graph.records_live() {
+        false => None,
+        true => LiveRecording::start(&cfg, graph.reach, &args.record, &out.join("bag"))
+            .map_err(|e| Failure::runtime(format!("starting the recorder: {e}")))?,
+    };
+    let hooks = Hooks { progress: &progress, journal: &journal, cancel: signals.cancel() };
+    let results = match graph.records_live() {
+        false => kilobot_ros::graph::run_setting_on_workers(&cfg, &setting, &graph, hooks),
+        true => kilobot_ros::graph::run_setting_on_graph(&cfg, &setting, &graph, hooks, recording.as_ref()),
     };
     if let Some(r) = recording {
         r.finish().map_err(|e| Failure::runtime(format!("writing the bag: {e}")))?;
     }
     let results = results.map_err(Failure::runtime)?;
-    if args.workers {
+    if !graph.records_live() {
         kilobot_ros::record::record(&out, &cfg, &results, &args.record)
             .map_err(|e| Failure::runtime(format!("writing the bag: {e}")))?;
     }

@@ -51,7 +51,11 @@ fn run(mut args: Args) -> Result<ExitCode, Failure> {
     let mode = if args.realtime { "real time" } else { "serving /kilobots/evaluate" };
     if !args.run.quiet {
         let ns = &args.worker.namespace;
-        eprintln!("kilobot_sim_node: {} setting {setting}, {} robots, {mode}, namespace {ns}", cfg.name, node.robot_count());
+        eprintln!(
+            "kilobot_sim_node: {} setting {setting}, {} robots, {mode}, namespace {ns}",
+            cfg.name,
+            node.robot_count()
+        );
     }
     match args.realtime {
         true => node.run_realtime(cfg.seed, &stop),

@@ -56,7 +56,11 @@ pub struct NamespaceError(pub String);
 
 impl std::fmt::Display for NamespaceError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "namespace '{}': one ROS name of letters, digits and '_', starting with a letter (e.g. sim_3)", self.0)
+        write!(
+            f,
+            "namespace '{}': one ROS name of letters, digits and '_', starting with a letter (e.g. sim_3)",
+            self.0
+        )
     }
 }
 

@@ -114,7 +114,7 @@ impl Transport {
     /// Whether the run records its bag from DDS as it runs (one simulator
     /// over ROS 2), rather than from the evaluations' seeds afterwards.
     pub fn records_live(&self) -> bool {
-        matches!(self, Transport::Ros2(GraphOptions { simulators: None, .. }))
+        matches!(self, Transport::Ros2(graph) if graph.records_live())
     }
 }
 
@@ -199,7 +199,7 @@ fn ros_with_recording(
     out: &Path,
 ) -> Result<Vec<TrialResult>, EvolveError> {
     let t = |e: kilobot_ros::RosError| EvolveError::Transport(Box::new(e));
-    if graph.simulators.is_some() {
+    if !graph.records_live() {
         return run_experiment_in_process_graph(cfg, graph, hooks, None);
     }
     let recording = LiveRecording::start(cfg, graph.reach, record, &out.join("bag")).map_err(t)?;

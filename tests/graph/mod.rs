@@ -51,3 +51,17 @@ impl Drop for Killed {
         let _ = self.0.wait();
     }
 }
+
+/// `sh -c script` in a fresh network namespace holding only `lo`, up (no
+/// multicast flag, as Linux makes it); nothing it starts reaches any other address.
+pub fn in_namespace(script: &str) -> Command {
+    let mut c = Command::new("unshare");
+    c.args(["-n", "sh", "-c", &format!("ip link set lo up && {script}")]);
+    c
+}
+
+/// Fails, saying why, where network namespaces cannot be made (not root).
+pub fn require_namespaces() {
+    let ok = Command::new("unshare").args(["-n", "true"]).status().is_ok_and(|s| s.success());
+    assert!(ok, "these tests make network namespaces (unshare -n, ip netns): run them as root, as CI does");
+}

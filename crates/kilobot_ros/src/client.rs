@@ -14,6 +14,7 @@ use crate::qos;
 use crate::{Result, RosError, ctx};
 use kilobot_msgs as wire;
 use kilobot_msgs::topics::{self, Delivery, Namespace, Topic};
+use kilobot_sim::{EvaluationMetrics, EvaluationOutcome, EvaluationSeed};
 use ros2_client::{Client, Context, Message, Node, Subscription};
 use rustdds::mio1::{Events, Interest, Poll, Token};
 use std::time::{Duration, Instant};
@@ -290,6 +291,34 @@ impl GraphClient {
                 .poll(&mut self.events, Some(Duration::from_millis(100)))
                 .map_err(ctx("waiting for the simulator"))?;
         }
+    }
+}
+
+impl GraphClient {
+    /// One evaluation: each `(robot, genes)` loaded with [`GraphClient::set_luts`]
+    /// (`rejoining` as there), then [`GraphClient::evaluate`].
+    pub fn load_and_evaluate(
+        &mut self,
+        luts: &[(usize, &[f64])],
+        rejoining: bool,
+        seed: EvaluationSeed,
+        fingerprint: &str,
+    ) -> Result<wire::EvaluateResponse> {
+        self.set_luts(luts, rejoining)?;
+        self.evaluate(seed.trial_seed, seed.index, fingerprint)
+    }
+}
+
+/// The outcome a successful evaluate answer carries.
+pub fn outcome_of(r: &wire::EvaluateResponse) -> EvaluationOutcome {
+    EvaluationOutcome {
+        fitness: r.fitness.clone(),
+        metrics: EvaluationMetrics {
+            mean_light_distance_m: r.mean_light_distance_m,
+            phototaxis_fraction: r.phototaxis_fraction,
+            clusters: r.clusters as usize,
+            largest_cluster_fraction: r.largest_cluster_fraction,
+        },
     }
 }
 

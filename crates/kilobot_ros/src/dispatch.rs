@@ -14,14 +14,14 @@
 //! them, so results do not depend on which worker ran what, or on how many
 //! there were.
 
-use crate::client::{GraphClient, Patience};
+use crate::client::{GraphClient, Patience, outcome_of};
 use crate::endpoint;
 use crate::qos;
 use kilobot_evolve::EvolveError;
 use kilobot_ga::Genome;
 use kilobot_msgs as wire;
 use kilobot_msgs::topics::{Namespace, Topic};
-use kilobot_sim::{EvaluationMetrics, EvaluationOutcome, EvaluationSeed};
+use kilobot_sim::{EvaluationOutcome, EvaluationSeed};
 use ros2_client::Context;
 use std::collections::{BTreeMap, VecDeque};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -74,6 +74,8 @@ struct State {
     stranded_since: Option<Instant>,
     /// Whether any worker ever finished an evaluation (then waits are for a rejoin, not a first contact).
     any_done: bool,
+    /// Why the run is over (one of its trials failed): what every further request is answered.
+    aborted: Option<String>,
 }
 
 struct Shared {
@@ -116,13 +118,12 @@ pub struct Dispatcher {
 }
 
 /// A snapshot of the dispatcher, for progress lines.
-#[derive(Clone, Debug, PartialEq)]
-pub struct DispatchStatus {
+struct DispatchStatus {
     /// Live workers and the evaluations each finished.
-    pub workers: Vec<(Namespace, u64)>,
-    pub queued: usize,
-    pub in_flight: usize,
-    pub done: u64,
+    workers: Vec<(Namespace, u64)>,
+    queued: usize,
+    in_flight: usize,
+    done: u64,
 }
 
 impl Dispatcher {
@@ -131,7 +132,8 @@ impl Dispatcher {
         let shared = Arc::new(Shared { state: Mutex::default(), wake: Condvar::new(), stop: AtomicBool::new(false) });
         let mut node = endpoint::node(ctx, "/", "kilobot_ga_dispatch")?;
         let t = endpoint::topic(&mut node, Topic::Workers, &qos::of(Topic::Workers.delivery()))?;
-        let announcements = node.create_subscription::<wire::Worker>(&t, None).map_err(crate::ctx("workers subscription"))?;
+        let announcements =
+            node.create_subscription::<wire::Worker>(&t, None).map_err(crate::ctx("workers subscription"))?;
         let (min_workers, first_contact) = (opts.min_workers, opts.patience.first_contact);
         let (s, c) = (shared.clone(), ctx.clone());
         let discovery = std::thread::spawn(move || discover(&s, &c, node, announcements, &opts));
@@ -147,8 +149,11 @@ impl Dispatcher {
         let mut answers = Vec::with_capacity(work.len());
         {
             let mut st = self.shared.lock();
-            while st.joined < self.min_workers && self.started.elapsed() < self.first_contact {
+            while st.joined < self.min_workers && self.started.elapsed() < self.first_contact && st.aborted.is_none() {
                 st = self.shared.wake.wait_timeout(st, Duration::from_millis(100)).unwrap_or_else(|p| p.into_inner()).0;
+            }
+            if let Some(why) = &st.aborted {
+                return Err(EvolveError::Transport(why.clone().into()));
             }
             for (swarm, seed) in work {
                 let (reply, answer) = mpsc::channel();
@@ -167,9 +172,15 @@ impl Dispatcher {
             .collect()
     }
 
-    /// Who is working on what, now.
-    pub fn status(&self) -> DispatchStatus {
-        status(&self.shared.lock())
+    /// Ends the run: the evaluations waiting for a worker, and every later
+    /// request, are answered with `why` (one trial failed; the others need not
+    /// run on). Evaluations already running finish.
+    pub fn abort(&self, why: &str) {
+        let mut st = self.shared.lock();
+        st.aborted.get_or_insert_with(|| why.to_string());
+        for t in st.queue.drain(..) {
+            let _ = t.reply.send(Err(why.to_string()));
+        }
     }
 
     /// The evaluations each worker finished so far, those gone included.
@@ -245,11 +256,7 @@ fn discover(
                 let why = format!(
                     "no simulator worker {what} within {bound:?} (heard on {}: {}); start kilobot_sim_node and kilobot_controller_node with the run's experiment, setting and flags",
                     kilobot_msgs::topics::WORKERS,
-                    if refused.is_empty() {
-                        "none".to_string()
-                    } else {
-                        format!("refused {}", refused.join(", "))
-                    }
+                    if refused.is_empty() { "none".to_string() } else { format!("refused {}", refused.join(", ")) }
                 );
                 for t in st.queue.drain(..) {
                     let _ = t.reply.send(Err(why.clone()));
@@ -354,7 +361,8 @@ fn work(shared: &Arc<Shared>, ctx: &Context, ns: &Namespace, opts: &DispatchOpti
                 task.attempts += 1;
                 let what = format!("evaluation {} of trial seed {}: {why}", task.seed.index, task.seed.trial_seed);
                 if task.attempts >= MAX_ATTEMPTS {
-                    let _ = task.reply.send(Err(format!("{what} (failed {MAX_ATTEMPTS} times, the last on worker {ns})")));
+                    let _ =
+                        task.reply.send(Err(format!("{what} (failed {MAX_ATTEMPTS} times, the last on worker {ns})")));
                 } else {
                     st.queue.push_front(task);
                 }
@@ -366,25 +374,16 @@ fn work(shared: &Arc<Shared>, ctx: &Context, ns: &Namespace, opts: &DispatchOpti
 }
 
 /// One evaluation on one worker: its LUTs loaded, then evaluate.
-fn run_on(client: &mut GraphClient, robots: &[usize], task: &Task, fingerprint: &str) -> Result<EvaluationOutcome, String> {
+fn run_on(
+    client: &mut GraphClient,
+    robots: &[usize],
+    task: &Task,
+    fingerprint: &str,
+) -> Result<EvaluationOutcome, String> {
     let luts: Vec<(usize, &[f64])> = robots.iter().map(|&i| (i, &task.swarm[i][..])).collect();
-    client.set_luts(&luts, false).map_err(|e| e.to_string())?;
-    let r = client.evaluate(task.seed.trial_seed, task.seed.index, fingerprint).map_err(|e| e.to_string())?;
+    let r = client.load_and_evaluate(&luts, false, task.seed, fingerprint).map_err(|e| e.to_string())?;
     if !r.success {
         return Err(r.message);
     }
     Ok(outcome_of(&r))
-}
-
-/// The outcome an evaluate answer carries.
-pub(crate) fn outcome_of(r: &wire::EvaluateResponse) -> EvaluationOutcome {
-    EvaluationOutcome {
-        fitness: r.fitness.clone(),
-        metrics: EvaluationMetrics {
-            mean_light_distance_m: r.mean_light_distance_m,
-            phototaxis_fraction: r.phototaxis_fraction,
-            clusters: r.clusters as usize,
-            largest_cluster_fraction: r.largest_cluster_fraction,
-        },
-    }
 }

@@ -3,12 +3,12 @@
 //! as ROS 2 nodes (in this process or in others).
 
 use crate::RosError;
-use crate::client::{GraphClient, Patience, StatsPublisher};
+use crate::client::{GraphClient, Patience, StatsPublisher, outcome_of};
 use crate::controller_node::{ControllerHost, Lockstep};
+use crate::dispatch::{DispatchOptions, Dispatcher};
 use crate::net::{Reach, context};
 use crate::recorder::LiveRecording;
 use crate::sim_node::{SimNode, SimNodeOptions};
-use crate::dispatch::{DispatchOptions, Dispatcher};
 use kilobot_evolve::evolve::{run_trial_scored, run_trial_with};
 use kilobot_evolve::generation::score_generation_over;
 use kilobot_evolve::{
@@ -52,10 +52,9 @@ impl EvaluationBackend for RosBackend {
         let mut rejoining = false;
         for attempt in 0.. {
             let luts: Vec<(usize, &[f64])> = robots.iter().map(|&i| (i, &swarm[i][..])).collect();
-            self.client.set_luts(&luts, rejoining).map_err(transport)?;
-            let r = self.client.evaluate(seed.trial_seed, seed.index, &self.fingerprint).map_err(transport)?;
+            let r = self.client.load_and_evaluate(&luts, rejoining, seed, &self.fingerprint).map_err(transport)?;
             if r.success {
-                return Ok(crate::dispatch::outcome_of(&r));
+                return Ok(outcome_of(&r));
             }
             if r.silent_robots.is_empty() || attempt >= MAX_REPEATS {
                 return Err(transport(RosError::Protocol(format!("evaluation {}: {}", seed.index, r.message))));
@@ -122,14 +121,23 @@ pub struct GraphOptions {
     pub patience: Patience,
     /// `None`: one simulator with bare names, trials one after the other,
     /// the bag recorded from DDS. `Some(n)`: evaluations dispatched over
-    /// simulator workers ([`crate::dispatch`]), trials side by side; a run
-    /// that starts its own graph starts `n` of them (`/sim_0` ...).
+    /// simulator workers ([`crate::dispatch`]), trials side by side, the bag
+    /// written from the seeds; a run that starts its own graph starts `n`
+    /// of them (`/sim_0` ...), ga_node none.
     pub simulators: Option<usize>,
     /// No status lines from the dispatcher.
     pub quiet: bool,
     /// With workers: how many to wait for before the first evaluation (at
     /// most the first-contact patience); a graph this process starts waits for all of its own.
     pub min_workers: usize,
+}
+
+impl GraphOptions {
+    /// Whether the bag is recorded from DDS as the run goes (one simulator),
+    /// rather than written from the evaluations' seeds afterwards (workers).
+    pub fn records_live(&self) -> bool {
+        self.simulators.is_none()
+    }
 }
 
 /// Runs the trials of one setting against a graph that is already running elsewhere.
@@ -221,14 +229,19 @@ pub fn run_setting_on_workers(
             .map(|trial| {
                 let (dispatcher, stats) = (&dispatcher, &stats);
                 scope.spawn(move || {
-                    run_trial_scored(
+                    let r = run_trial_scored(
                         cfg,
                         setting,
                         trial,
                         hooks,
                         |g| publish(stats.lock().map_or(Ok(()), |s| s.publish(generation_stats(g)))),
                         |pop, seed, g| score_generation_over(cfg, pop, seed, g, |work| dispatcher.evaluate_all(work)),
-                    )
+                    );
+                    // One failed trial fails the run: the others stop at their next evaluation.
+                    if let Err(e) = &r {
+                        dispatcher.abort(&format!("setting {setting} trial {trial}: {e}"));
+                    }
+                    r
                 })
             })
             .collect();
