@@ -41,9 +41,7 @@ fn run(mut args: Args) -> Result<ExitCode, Failure> {
     let sim = cfg.simulation(&setting).map_err(Failure::usage)?;
     let opts = SimNodeOptions {
         tick_timeout: std::time::Duration::from_millis(args.tick_timeout_ms),
-        fingerprint: cfg.fingerprint(&setting),
-        namespace: args.worker.namespace.clone(),
-        ..Default::default()
+        ..SimNodeOptions::for_setting(&cfg, &setting, args.worker.namespace.clone())
     };
     let ctx = kilobot_ros::net::context(args.graph.reach()).map_err(Failure::runtime)?;
     let mut node = SimNode::new(&ctx, sim, opts).map_err(Failure::runtime)?;

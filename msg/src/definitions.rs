@@ -26,6 +26,16 @@ pub const STANDARD: &[(&str, &str)] = &[
     ("visualization_msgs/msg/MarkerArray", "Marker[] markers\n"),
 ];
 
+/// The type of `/rosout`.
+pub const ROSOUT_LOG: &str = "rcl_interfaces/msg/Log";
+
+/// Standard types our nodes publish for ROS 2 tools but never record
+/// (`/rosout`): their hashes go into the DDS user data, as Jazzy's do.
+pub const TOOLS: &[(&str, &str)] = &[(
+    ROSOUT_LOG,
+    "byte DEBUG=10\nbyte INFO=20\nbyte WARN=30\nbyte ERROR=40\nbyte FATAL=50\nbuiltin_interfaces/Time stamp\nuint8 level\nstring name\nstring msg\nstring file\nstring function\nuint32 line\n",
+)];
+
 /// Our own definitions, from this package's `msg/` folder.
 pub const OURS: &[(&str, &str)] = &[
     ("kilobot_msgs/msg/LightReading", include_str!("../msg/LightReading.msg")),
@@ -45,9 +55,10 @@ const PRIMITIVES: [&str; 17] = [
     "uint64", "string", "wstring", "time", "duration",
 ];
 
-/// The definition text of `ros_type` (`pkg/msg/Type`), ours or standard.
+/// The definition text of `ros_type` (`pkg/msg/Type`), ours or standard
+/// (recorded or for tools).
 pub fn text(ros_type: &str) -> Option<&'static str> {
-    OURS.iter().chain(STANDARD).find(|(n, _)| *n == ros_type).map(|(_, t)| *t)
+    OURS.iter().chain(STANDARD).chain(TOOLS).find(|(n, _)| *n == ros_type).map(|(_, t)| *t)
 }
 
 /// The type a field refers to, as rosbag2 names a dependency: as written

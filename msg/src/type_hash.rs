@@ -152,7 +152,6 @@ mod tests {
             match t {
                 "std_msgs/msg/String" => "string data\n",
                 "builtin_interfaces/msg/Time" => "int32 sec\nuint32 nanosec\n",
-                "rcl_interfaces/msg/Log" => "byte DEBUG=10\nbyte INFO=20\nbyte WARN=30\nbyte ERROR=40\nbyte FATAL=50\nbuiltin_interfaces/Time stamp\nuint8 level\nstring name\nstring msg\nstring file\nstring function\nuint32 line\n",
                 _ => return None,
             }
             .to_string(),
@@ -166,15 +165,17 @@ mod tests {
             rihs01_with("std_msgs/msg/String", &jazzy).unwrap(),
             "RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18"
         );
+        // Log from our own table: the definition /rosout announces.
         assert_eq!(
-            rihs01_with("rcl_interfaces/msg/Log", &jazzy).unwrap(),
+            rihs01(crate::definitions::ROSOUT_LOG).unwrap(),
             "RIHS01_e28ce254ca8abc06abf92773b74602cdbf116ed34fbaf294fb9f81da9f318eac"
         );
     }
 
     #[test]
     fn every_type_we_publish_has_a_hash() {
-        for (t, _) in crate::definitions::OURS.iter().chain(crate::definitions::STANDARD) {
+        use crate::definitions::{OURS, STANDARD, TOOLS};
+        for (t, _) in OURS.iter().chain(STANDARD).chain(TOOLS) {
             let h = rihs01(t).unwrap_or_else(|| panic!("{t}: no hash"));
             assert!(h.starts_with("RIHS01_") && h.len() == 7 + 64, "{t}: {h}");
         }

@@ -14,6 +14,7 @@
 //! driving with a LUT the GA never gave it.
 
 use crate::endpoint::{self, Drops};
+use crate::introspect::{self, NodeTools, Param};
 use crate::qos;
 use crate::traffic;
 use crate::{Result, ctx};
@@ -54,9 +55,8 @@ struct HostedRobot {
     io: Option<RobotIo>,
 }
 
-/// The swarm path's two topics.
+/// The swarm path's two topics (on the host's own node).
 struct SwarmIo {
-    _node: Node,
     readings: Subscription<wire::SwarmReadings>,
     commands: Publisher<wire::SwarmCommands>,
     out: wire::SwarmCommands,
@@ -64,6 +64,10 @@ struct SwarmIo {
 
 /// LUT controllers for a set of robots.
 pub struct ControllerHost {
+    /// The host's own node (`kilobot_controllers_<first robot>`): the swarm
+    /// topics, the parameters and /rosout.
+    _node: Node,
+    tools: NodeTools,
     robots: Vec<HostedRobot>,
     swarm: Option<SwarmIo>,
     index: SituationIndex,
@@ -91,6 +95,27 @@ impl ControllerHost {
     ) -> Result<ControllerHost> {
         let lock = qos::of(Delivery::Lockstep);
         let poll = Poll::new().map_err(ctx("mio poll"))?;
+        // One name per host: hosts never share a robot, so the lowest one names it.
+        let name = format!("kilobot_controllers_{}", robots.first().copied().unwrap_or(0));
+        let mut host = endpoint::node_seen_by_tools(context, &endpoint::node_namespace(ns, "/"), &name)?;
+        let params = vec![
+            Param::string("robots", crate::args::robot_ranges(robots), "the robots this host controls"),
+            Param::string(
+                "lockstep",
+                format!("{lockstep:?}").to_lowercase(),
+                "swarm: one message per tick each way; perrobot: each robot's own topics",
+            ),
+            Param::string(
+                "namespace",
+                endpoint::node_namespace(ns, "/"),
+                "worker namespace of every topic and service (/ for bare names)",
+            ),
+        ];
+        let params = params
+            .into_iter()
+            .chain(introspect::flatten("index", &index, "how a robot turns its readings into a LUT row (SPEC 5)"))
+            .collect();
+        let tools = NodeTools::new(&mut host, "kilobot_controller_node", params)?;
         let mut out = Vec::with_capacity(robots.len());
         for (k, &i) in robots.iter().enumerate() {
             let robot_ns = ns.resolve(&topics::robot_namespace(i));
@@ -117,16 +142,17 @@ impl ControllerHost {
         let swarm = match lockstep {
             Lockstep::PerRobot => None,
             Lockstep::Swarm => {
-                let mut node = endpoint::node(context, &endpoint::node_namespace(ns, "/"), "kilobot_controllers")?;
-                let t = endpoint::topic_in(&mut node, ns, Topic::SwarmReadings, &lock)?;
-                let mut readings = node.create_subscription(&t, None).map_err(ctx("swarm readings subscription"))?;
+                let t = endpoint::topic_in(&mut host, ns, Topic::SwarmReadings, &lock)?;
+                let mut readings = host.create_subscription(&t, None).map_err(ctx("swarm readings subscription"))?;
                 poll.registry().register(&mut readings, SWARM, Interest::READABLE).map_err(ctx("registering"))?;
-                let t = endpoint::topic_in(&mut node, ns, Topic::SwarmCommands, &lock)?;
-                let commands = node.create_publisher(&t, None).map_err(ctx("swarm commands publisher"))?;
-                Some(SwarmIo { _node: node, readings, commands, out: wire::SwarmCommands::default() })
+                let t = endpoint::topic_in(&mut host, ns, Topic::SwarmCommands, &lock)?;
+                let commands = host.create_publisher(&t, None).map_err(ctx("swarm commands publisher"))?;
+                Some(SwarmIo { readings, commands, out: wire::SwarmCommands::default() })
             }
         };
         Ok(ControllerHost {
+            _node: host,
+            tools,
             robots: out,
             swarm,
             index,
@@ -210,13 +236,13 @@ impl ControllerHost {
     }
 
     fn warn_now_and_then(&mut self) {
-        self.drops.warn_now_and_then("kilobot_controller_node");
+        self.drops.warn_now_and_then(&self.tools);
         // At the first, then at each doubling: a dead peer is not forgotten for up to a minute.
         if self.unsent > self.unsent_reported && self.unsent >= 2 * self.unsent_reported {
-            eprintln!(
-                "warning: kilobot_controller_node: {} answers could not be sent so far (a peer stopped acknowledging; DDS forgets a dead one within a minute)",
+            self.tools.warn(&format!(
+                "{} answers could not be sent so far (a peer stopped acknowledging; DDS forgets a dead one within a minute)",
                 self.unsent
-            );
+            ));
             self.unsent_reported = self.unsent;
         }
     }

@@ -2,6 +2,7 @@
 //! names, message and service type names taken from the wire types'
 //! `ROS_TYPE`, never written out again here.
 
+use crate::introspect::NodeTools;
 use crate::{Result, RosError, ctx};
 use kilobot_msgs::Service;
 use kilobot_msgs::topics::{Namespace, Topic};
@@ -17,6 +18,18 @@ pub fn node(context: &ros2_client::Context, namespace: &str, name: &str) -> Resu
         .new_node(
             NodeName::new(namespace, name).map_err(ctx("node name"))?,
             NodeOptions::new().enable_rosout(false).start_parameter_services(false),
+        )
+        .map_err(ctx("creating a node"))
+}
+
+/// A node that ROS 2 tools see in full: it logs on `/rosout`; give it
+/// parameters with [`crate::introspect::NodeTools`]. (ros2-client's own
+/// parameter services need a Spinner, which would read `/clock`.)
+pub fn node_seen_by_tools(context: &ros2_client::Context, namespace: &str, name: &str) -> Result<Node> {
+    context
+        .new_node(
+            NodeName::new(namespace, name).map_err(ctx("node name"))?,
+            NodeOptions::new().enable_rosout(true).start_parameter_services(false),
         )
         .map_err(ctx("creating a node"))
 }
@@ -152,22 +165,22 @@ impl Drops {
         self.counts.iter().map(|((t, r), n)| (t.name(), r.to_string(), *n)).collect()
     }
 
-    /// Says on stderr what was dropped since the last report: at once the
-    /// first time, then after each further 1000, so that a flood cannot
-    /// flood the terminal too.
-    pub fn warn_now_and_then(&mut self, who: &str) {
+    /// Says (stderr and /rosout, through `tools`) what was dropped since
+    /// the last report: at once the first time, then after each further
+    /// 1000, so that a flood cannot flood the terminal too.
+    pub fn warn_now_and_then(&mut self, tools: &NodeTools) {
         if self.total > self.reported && (self.reported == 0 || self.total - self.reported >= 1000) {
-            self.warn(who);
+            self.warn(tools);
         }
     }
 
-    /// Says on stderr what was dropped since the last report, if anything.
-    pub fn warn(&mut self, who: &str) {
+    /// Says what was dropped since the last report, if anything.
+    pub fn warn(&mut self, tools: &NodeTools) {
         if self.total == self.reported {
             return;
         }
         let list: Vec<String> = self.counts.iter().map(|((t, r), n)| format!("{n} on {} ({r})", t.name())).collect();
-        eprintln!("warning: {who}: dropped samples so far: {}", list.join(", "));
+        tools.warn(&format!("dropped samples so far: {}", list.join(", ")));
         self.reported = self.total;
     }
 }

@@ -316,11 +316,7 @@ fn start_graph(
     let mut threads = Vec::new();
     for ns in workers {
         let sim = cfg.simulation(setting)?;
-        let opts = SimNodeOptions {
-            fingerprint: cfg.fingerprint(setting),
-            namespace: ns.clone(),
-            ..SimNodeOptions::default()
-        };
+        let opts = SimNodeOptions::for_setting(cfg, setting, ns.clone());
         let (s1, s2) = (stop.clone(), stop.clone());
         // Participants one after the other: rustdds participants created at
         // the same instant sometimes never discover each other

@@ -34,6 +34,7 @@ pub mod controller_node;
 pub mod dispatch;
 pub mod endpoint;
 pub mod graph;
+pub mod introspect;
 pub mod net;
 pub mod qos;
 pub mod record;

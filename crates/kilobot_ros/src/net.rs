@@ -58,7 +58,10 @@ pub fn context_on(reach: Reach, domain: u16) -> Result<Context> {
     // Every participant probes all 120 participant ids of this host, so that
     // a graph of many processes finds itself without loopback multicast
     // (rustdds probes 12 by default; vendor/rustdds/KILOBOTS_PATCH.md).
-    let mut b = DomainParticipantBuilder::new(domain).same_host_peer_count(SAME_HOST_PEERS);
+    // The participant's USER_DATA as Jazzy's RMWs write it (the enclave;
+    // `/` until the graph runs secured).
+    let mut b =
+        DomainParticipantBuilder::new(domain).same_host_peer_count(SAME_HOST_PEERS).user_data(b"enclave=/;".to_vec());
     match reach {
         // Binds 127.0.0.1 only and opens no multicast socket (the patch).
         Reach::Localhost => b = b.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]),
@@ -66,5 +69,23 @@ pub fn context_on(reach: Reach, domain: u16) -> Result<Context> {
         Reach::Lan => {}
     }
     let dp = b.build().map_err(ctx("creating the DDS participant"))?;
+    announce_type_hashes(&dp);
     Context::from_domain_participant(dp).map_err(ctx("creating the ROS 2 context"))
+}
+
+/// Every endpoint of a type we know announces its RIHS01 hash in its
+/// USER_DATA, `typehash=RIHS01_...;`, as Jazzy's RMWs do (`ros2 topic info
+/// -v` shows it; a Jazzy peer compares it). Service endpoints and
+/// ros2-client's own ParameterEvent and discovery topics announce none.
+fn announce_type_hashes(dp: &rustdds::DomainParticipant) {
+    use kilobot_msgs::definitions::{OURS, STANDARD, TOOLS};
+    for (ros_type, _) in OURS.iter().chain(STANDARD).chain(TOOLS) {
+        let (Some(hash), Some((pkg, name))) =
+            (kilobot_msgs::type_hash::rihs01(ros_type), kilobot_msgs::package_and_name(ros_type))
+        else {
+            continue;
+        };
+        let dds = ros2_client::MessageTypeName::new(pkg, name).dds_msg_type();
+        dp.set_type_user_data(&dds, format!("typehash={hash};").into_bytes());
+    }
 }

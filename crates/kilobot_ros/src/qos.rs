@@ -46,3 +46,9 @@ pub fn recording(delivery: Delivery) -> QosProfile {
     };
     q.reliability_reliable(WhenFull::Wait(std::time::Duration::from_secs(1)))
 }
+
+/// The parameter services of a node, as rclcpp offers them
+/// (`rmw_qos_profile_parameters`: reliable, volatile, KeepLast 1000).
+pub fn parameter_services() -> QosProfile {
+    reliable(1000)
+}

@@ -2,6 +2,7 @@
 //! stepping in lockstep with the controllers.
 
 use crate::endpoint::{self, Drops};
+use crate::introspect::{self, NodeTools, Param};
 use crate::qos;
 use crate::traffic;
 use crate::{Result, RosError, ctx};
@@ -43,6 +44,30 @@ pub struct SimNodeOptions {
     /// Where its topics and services live (bare names by default); it
     /// announces itself with it on /kilobots/workers.
     pub namespace: Namespace,
+    /// Settings the node cannot know itself (the experiment's name, the
+    /// setting), shown to `ros2 param` beside its own (`sim.*`, `node.*`).
+    pub parameters: Vec<Param>,
+}
+
+impl SimNodeOptions {
+    /// The options of a simulator of `cfg`'s `setting` in namespace `ns`:
+    /// its fingerprint, and the experiment and setting as parameters.
+    pub fn for_setting(
+        cfg: &kilobot_evolve::ExperimentConfig,
+        setting: &kilobot_evolve::Setting,
+        ns: Namespace,
+    ) -> SimNodeOptions {
+        SimNodeOptions {
+            fingerprint: cfg.fingerprint(setting),
+            namespace: ns,
+            parameters: vec![
+                Param::string("experiment", &cfg.name, "the experiment (preset or config file name)"),
+                Param::string("setting", setting.to_string(), "the setting whose situation index scores the fitness"),
+                Param::integer("seed", cfg.seed as i64, "the experiment's master seed"),
+            ],
+            ..SimNodeOptions::default()
+        }
+    }
 }
 
 impl Default for SimNodeOptions {
@@ -53,6 +78,7 @@ impl Default for SimNodeOptions {
             handshake_timeout: Duration::from_secs(30),
             fingerprint: String::new(),
             namespace: Namespace::default(),
+            parameters: Vec::new(),
         }
     }
 }
@@ -113,6 +139,36 @@ impl From<RosError> for Abort {
     }
 }
 
+/// What `ros2 param list /kilobot_sim` shows: the simulation config as the
+/// config file spells it (`sim.arena.size_m`, ...), the node's own options
+/// (`node.*`) and what its caller adds (the experiment, the setting).
+fn parameters(sim: &Simulation, opts: &SimNodeOptions) -> Vec<Param> {
+    let mut p = opts.parameters.clone();
+    p.extend(introspect::flatten("sim", sim.config(), "the simulation config (SPEC), as the config file spells it"));
+    p.push(Param::string(
+        "node.fingerprint",
+        &opts.fingerprint,
+        "digest of the config; evaluate requests naming another are refused",
+    ));
+    p.push(Param::string(
+        "node.namespace",
+        endpoint::node_namespace(&opts.namespace, "/"),
+        "worker namespace of every topic and service (/ for bare names)",
+    ));
+    p.push(Param::integer(
+        "node.tick_timeout_ms",
+        opts.tick_timeout.as_millis() as i64,
+        "how long a robot may stay silent within an evaluation",
+    ));
+    p.push(Param::integer(
+        "node.handshake_timeout_ms",
+        opts.handshake_timeout.as_millis() as i64,
+        "how long the first tick waits for every robot",
+    ));
+    p.push(Param::integer("node.robots", sim.robot_count() as i64, "robots in the swarm"));
+    p
+}
+
 /// Tokens: per robot i its motor_cmd (i); the swarm commands after them.
 fn swarm_token(robots: usize) -> Token {
     Token(robots)
@@ -122,6 +178,8 @@ fn swarm_token(robots: usize) -> Token {
 pub struct SimNode {
     context: Context,
     _node: Node,
+    /// Parameters and /rosout.
+    tools: NodeTools,
     sim: Simulation,
     opts: SimNodeOptions,
     robots: Vec<Robot>,
@@ -169,7 +227,8 @@ pub struct SimNode {
 impl SimNode {
     pub fn new(context: &Context, sim: Simulation, opts: SimNodeOptions) -> Result<SimNode> {
         let ns = opts.namespace.clone();
-        let mut node = endpoint::node(context, &endpoint::node_namespace(&ns, "/"), "kilobot_sim")?;
+        let mut node = endpoint::node_seen_by_tools(context, &endpoint::node_namespace(&ns, "/"), "kilobot_sim")?;
+        let tools = NodeTools::new(&mut node, "kilobot_sim", parameters(&sim, &opts))?;
         let poll = Poll::new().map_err(ctx("mio poll"))?;
         let n = sim.robot_count();
         let mut robots = Vec::with_capacity(n);
@@ -212,6 +271,7 @@ impl SimNode {
             context: context.clone(),
             _arena: arena,
             _node: node,
+            tools,
             sim,
             opts,
             robots,
@@ -290,11 +350,11 @@ impl SimNode {
             };
             // An answer that cannot go out now is asked for again (the client repeats).
             if let Err(e) = self.evaluate.send_response(id, resp) {
-                eprintln!("warning: kilobot_sim: answering evaluate: {e}");
+                self.tools.warn(&format!("answering evaluate: {e}"));
             }
             break;
         }
-        self.drops.warn_now_and_then("kilobot_sim");
+        self.drops.warn_now_and_then(&self.tools);
         Ok(any)
     }
 
@@ -310,7 +370,7 @@ impl SimNode {
 
     fn answer_reset(&mut self, id: ros2_client::RmwRequestId, resp: wire::ResetResponse) {
         if let Err(e) = self.reset.send_response(id, resp) {
-            eprintln!("warning: kilobot_sim: answering reset: {e}");
+            self.tools.warn(&format!("answering reset: {e}"));
         }
     }
 
@@ -365,7 +425,7 @@ impl SimNode {
             self.sim.step(&commands);
             self.commands = commands;
             self.tick += 1;
-            self.drops.warn_now_and_then("kilobot_sim");
+            self.drops.warn_now_and_then(&self.tools);
         }
         Ok(())
     }
@@ -444,7 +504,10 @@ impl SimNode {
 
     /// An answer carrying the drop counts, also sent on /kilobots/diagnostics.
     fn answer(&mut self, success: bool, message: String) -> wire::EvaluateResponse {
-        self.drops.warn("kilobot_sim");
+        self.drops.warn(&self.tools);
+        if !success {
+            self.tools.warn(&format!("evaluation failed: {message}"));
+        }
         let diagnostics = self.diagnostics();
         let _ = self.diagnostics.publish(diagnostics.clone());
         wire::EvaluateResponse {

@@ -1,0 +1,249 @@
+"""A ROS 2 tool's view of a running kilobots graph, from another vendor's DDS
+(Cyclone DDS, PyPI `cyclonedds`), as `ros2 node list`, `ros2 topic info -v`,
+`ros2 param` and rqt_console see it. Used by tests/ros_tools.rs, which
+starts the graph and checks the JSON this prints.
+
+    python3 ros_peer_cyclone.py SECONDS NODES TOPICS
+
+It waits (at most SECONDS in all) until every node of the comma-separated
+NODES is in ros_discovery_info and every DDS topic of TOPICS is published.
+
+Loopback only: Cyclone is told to use 127.0.0.1 and unicast discovery
+(CYCLONEDDS_URI below), as our participants do.
+"""
+
+import json
+import os
+import sys
+import time
+from dataclasses import dataclass
+
+os.environ["CYCLONEDDS_URI"] = (
+    "<CycloneDDS><Domain id='any'><General><Interfaces>"
+    "<NetworkInterface address='127.0.0.1'/></Interfaces>"
+    "<AllowMulticast>false</AllowMulticast></General>"
+    "<Discovery><ParticipantIndex>auto</ParticipantIndex>"
+    "<MaxAutoParticipantIndex>119</MaxAutoParticipantIndex>"
+    "<Peers><Peer address='127.0.0.1'/></Peers></Discovery></Domain></CycloneDDS>"
+)
+
+import cyclonedds.idl.types as types  # noqa: E402
+from cyclonedds.builtin import (  # noqa: E402
+    BuiltinDataReader,
+    BuiltinTopicDcpsParticipant,
+    BuiltinTopicDcpsPublication,
+)
+from cyclonedds.domain import DomainParticipant  # noqa: E402
+from cyclonedds.idl import IdlStruct  # noqa: E402
+from cyclonedds.pub import DataWriter  # noqa: E402
+from cyclonedds.qos import Policy, Qos  # noqa: E402
+from cyclonedds.sub import DataReader  # noqa: E402
+from cyclonedds.topic import Topic  # noqa: E402
+from cyclonedds.util import duration  # noqa: E402
+
+
+# rmw_dds_common (Jazzy): the ros_discovery_info topic.
+@dataclass
+class Gid(IdlStruct, typename="rmw_dds_common::msg::dds_::Gid_"):
+    data: types.array[types.uint8, 16]
+
+
+@dataclass
+class NodeEntitiesInfo(IdlStruct, typename="rmw_dds_common::msg::dds_::NodeEntitiesInfo_"):
+    node_namespace: str
+    node_name: str
+    reader_gid_seq: types.sequence[Gid]
+    writer_gid_seq: types.sequence[Gid]
+
+
+@dataclass
+class ParticipantEntitiesInfo(IdlStruct, typename="rmw_dds_common::msg::dds_::ParticipantEntitiesInfo_"):
+    gid: Gid
+    node_entities_info_seq: types.sequence[NodeEntitiesInfo]
+
+
+# rcl_interfaces: parameters and the log.
+@dataclass
+class ParameterValue(IdlStruct, typename="rcl_interfaces::msg::dds_::ParameterValue_"):
+    type: types.uint8
+    bool_value: bool
+    integer_value: types.int64
+    double_value: types.float64
+    string_value: str
+    byte_array_value: types.sequence[types.uint8]
+    bool_array_value: types.sequence[bool]
+    integer_array_value: types.sequence[types.int64]
+    double_array_value: types.sequence[types.float64]
+    string_array_value: types.sequence[str]
+
+
+@dataclass
+class Parameter(IdlStruct, typename="rcl_interfaces::msg::dds_::Parameter_"):
+    name: str
+    value: ParameterValue
+
+
+@dataclass
+class ListRequest(IdlStruct, typename="rcl_interfaces::srv::dds_::ListParameters_Request_"):
+    prefixes: types.sequence[str]
+    depth: types.uint64
+
+
+@dataclass
+class ListResult(IdlStruct, typename="rcl_interfaces::msg::dds_::ListParametersResult_"):
+    names: types.sequence[str]
+    prefixes: types.sequence[str]
+
+
+@dataclass
+class ListResponse(IdlStruct, typename="rcl_interfaces::srv::dds_::ListParameters_Response_"):
+    result: ListResult
+
+
+@dataclass
+class GetRequest(IdlStruct, typename="rcl_interfaces::srv::dds_::GetParameters_Request_"):
+    names: types.sequence[str]
+
+
+@dataclass
+class GetResponse(IdlStruct, typename="rcl_interfaces::srv::dds_::GetParameters_Response_"):
+    values: types.sequence[ParameterValue]
+
+
+@dataclass
+class SetRequest(IdlStruct, typename="rcl_interfaces::srv::dds_::SetParameters_Request_"):
+    parameters: types.sequence[Parameter]
+
+
+@dataclass
+class SetResult(IdlStruct, typename="rcl_interfaces::msg::dds_::SetParametersResult_"):
+    successful: bool
+    reason: str
+
+
+@dataclass
+class SetResponse(IdlStruct, typename="rcl_interfaces::srv::dds_::SetParameters_Response_"):
+    results: types.sequence[SetResult]
+
+
+@dataclass
+class Time(IdlStruct, typename="builtin_interfaces::msg::dds_::Time_"):
+    sec: types.int32
+    nanosec: types.uint32
+
+
+@dataclass
+class Log(IdlStruct, typename="rcl_interfaces::msg::dds_::Log_"):
+    stamp: Time
+    level: types.uint8
+    name: str
+    msg: str
+    file: str
+    function: str
+    line: types.uint32
+
+
+# A request too short for the simulator's evaluate service: it must be
+# dropped, counted, and said on /rosout.
+@dataclass
+class Garbage(IdlStruct, typename="kilobot_msgs::srv::dds_::Evaluate_Request_"):
+    x: types.uint8
+
+
+RELIABLE = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.History.KeepLast(100))
+# Keep all: ros_discovery_info has no key, so a kept-last history holds the
+# last samples of all participants together, and a late joiner gets every
+# participant's whole history at once (the last ones may all be one
+# participant's).
+LATCHED = Qos(
+    Policy.Reliability.Reliable(duration(seconds=1)),
+    Policy.Durability.TransientLocal,
+    Policy.History.KeepAll,
+)
+
+
+def user_data(qos):
+    try:
+        ud = qos[Policy.Userdata]
+    except KeyError:
+        return ""
+    return bytes(ud.data).decode(errors="replace") if ud is not None else ""
+
+
+def call(dp, service, req_type, resp_type, request, deadline):
+    """A ROS 2 service call in the Enhanced mapping (no header in the
+    payload), repeated until an answer comes: Cyclone matches later than
+    the Rust side."""
+    req_topic = Topic(dp, f"rq{service}Request", req_type)
+    resp_topic = Topic(dp, f"rr{service}Reply", resp_type)
+    writer = DataWriter(dp, req_topic, qos=RELIABLE)
+    reader = DataReader(dp, resp_topic, qos=RELIABLE)
+    while time.time() < deadline:
+        writer.write(request)
+        for _ in range(10):
+            got = reader.take(N=1)
+            if got:
+                return got[0]
+            time.sleep(0.05)
+    return None
+
+
+def main():
+    seconds = float(sys.argv[1])
+    want_nodes = set(sys.argv[2].split(","))
+    want_topics = set(sys.argv[3].split(","))
+    deadline = time.time() + seconds
+    dp = DomainParticipant(int(os.environ.get("ROS_DOMAIN_ID", "0")))
+    participants = BuiltinDataReader(dp, BuiltinTopicDcpsParticipant)
+    publications = BuiltinDataReader(dp, BuiltinTopicDcpsPublication)
+    discovery = DataReader(dp, Topic(dp, "ros_discovery_info", ParticipantEntitiesInfo), qos=LATCHED)
+    rosout = DataReader(dp, Topic(dp, "rt/rosout", Log), qos=LATCHED)
+
+    out = {"participant_user_data": [], "publications": {}, "nodes": [], "rosout": []}
+    nodes = {}
+    # Who is there: participants, publications, nodes.
+    def complete():
+        seen = {n for ns in nodes.values() for n in ns}
+        return want_nodes <= seen and want_topics <= set(out["publications"])
+
+    while time.time() < deadline and not complete():
+        for p in participants.take(N=100):
+            if p.key != dp.guid:
+                out["participant_user_data"].append(user_data(p.qos))
+        for p in publications.take(N=1000):
+            out["publications"][p.topic_name] = {"type": p.type_name, "user_data": user_data(p.qos)}
+        for info in discovery.take(N=100):
+            key = bytes(info.gid.data).hex()
+            nodes[key] = [f"{n.node_namespace.rstrip('/')}/{n.node_name}" for n in info.node_entities_info_seq]
+        time.sleep(0.1)
+    out["nodes"] = sorted({n for ns in nodes.values() for n in ns})
+
+    # Parameters, as `ros2 param list / get / set` ask for them.
+    listed = call(dp, "/kilobot_sim/list_parameters", ListRequest, ListResponse, ListRequest([], 0), deadline)
+    out["list"] = list(listed.result.names) if listed else None
+    names = ["sim.robots.count", "sim.arena.size_m", "experiment", "no_such"]
+    got = call(dp, "/kilobot_sim/get_parameters", GetRequest, GetResponse, GetRequest(names), deadline)
+    out["get"] = (
+        {
+            n: {"type": v.type, "integer": v.integer_value, "double": v.double_value, "string": v.string_value}
+            for n, v in zip(names, got.values)
+        }
+        if got
+        else None
+    )
+    value = ParameterValue(2, False, 7, 0.0, "", [], [], [], [], [])
+    setr = call(dp, "/kilobot_sim/set_parameters", SetRequest, SetResponse, SetRequest([Parameter("sim.robots.count", value)]), deadline)
+    out["set"] = [{"successful": r.successful, "reason": r.reason} for r in setr.results] if setr else None
+
+    # A malformed evaluate request: the simulator says so on /rosout.
+    garbage = DataWriter(dp, Topic(dp, "rq/kilobots/evaluateRequest", Garbage), qos=RELIABLE)
+    while time.time() < deadline and not out["rosout"]:
+        garbage.write(Garbage(1))
+        time.sleep(0.2)
+        for m in rosout.take(N=100):
+            out["rosout"].append({"name": m.name, "level": m.level, "msg": m.msg})
+    print(json.dumps(out))
+
+
+if __name__ == "__main__":
+    main()

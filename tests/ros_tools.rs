@@ -1,0 +1,106 @@
+//! What ROS 2 tools see of a running graph, checked from another vendor's
+//! DDS: a Cyclone DDS peer (PyPI `cyclonedds`, installed when missing; the
+//! script is tests/ros_peer_cyclone.py) joins a simulator node and a
+//! controller node in a network namespace of their own and reports what
+//! `ros2 node list`, `ros2 topic info -v`, `ros2 param` and rqt_console
+//! would show: our node names in `ros_discovery_info`, the participants'
+//! and publications' user data as Jazzy's RMWs write it (`enclave=/;`,
+//! `typehash=RIHS01_...;`), the simulator's parameters through the
+//! `rcl_interfaces` services (read-only: a set is refused by name), and a
+//! warning on `/rosout` when a peer sends a malformed request.
+
+mod graph;
+
+use graph::{bin_dir, in_namespace, one_graph_at_a_time, require_namespaces};
+use kilobot_msgs::topics::{RobotTopic, Topic};
+use std::process::{Command, Stdio};
+
+/// Installs Cyclone DDS's Python binding once if it is missing; fails the
+/// test with pip's words if that fails.
+fn ensure_cyclonedds() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let ok = Command::new("python3").args(["-c", "import cyclonedds.domain"]).status().is_ok_and(|s| s.success());
+        if !ok {
+            let o = Command::new("python3")
+                .args(["-m", "pip", "install", "--quiet", "--disable-pip-version-check", "cyclonedds==11.0.1"])
+                .output()
+                .expect("python3 and pip run");
+            assert!(o.status.success(), "installing cyclonedds failed:\n{}", String::from_utf8_lossy(&o.stderr));
+        }
+    });
+}
+
+/// The nodes and DDS topics the peer waits for (and the test checks).
+const NODES: &str = "/kilobot_sim,/kilobot_controllers_0,/kilobot_3/controller";
+const TOPICS: &str = "rt/kilobot_3/light,rt/kilobots/swarm_commands,rt/kilobots/arena,rt/rosout";
+
+/// Starts the simulator and a controller for robots 0-9, then the Cyclone
+/// peer; the peer's JSON report.
+fn what_a_cyclone_peer_sees() -> serde_json::Value {
+    ensure_cyclonedds();
+    let bin = bin_dir();
+    let peer = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/ros_peer_cyclone.py");
+    let script = format!(
+        "{sim} exp1a --setting N 2>/dev/null & S=$!; sleep 0.3; \
+         {ctl} exp1a --setting N --robots 0-9 2>/dev/null & C=$!; sleep 1; \
+         timeout 90 python3 {peer} 60 {NODES} {TOPICS}; rc=$?; kill $S $C; exit $rc",
+        sim = bin.join("kilobot_sim_node").display(),
+        ctl = bin.join("kilobot_controller_node").display(),
+    );
+    let o = in_namespace(&script).stdout(Stdio::piped()).stderr(Stdio::piped()).output().unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "the Cyclone peer failed:\n{stdout}\n{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_str(&stdout).unwrap_or_else(|e| panic!("{e}: {stdout}"))
+}
+
+#[test]
+fn a_cyclone_peer_sees_our_nodes_hashes_parameters_and_warnings() {
+    require_namespaces();
+    let _one = one_graph_at_a_time();
+    let seen = what_a_cyclone_peer_sees();
+
+    // Nodes, by the names ROS 2 tools list.
+    let nodes: Vec<&str> = seen["nodes"].as_array().unwrap().iter().map(|n| n.as_str().unwrap()).collect();
+    for n in NODES.split(',') {
+        assert!(nodes.contains(&n), "{n} is not in ros_discovery_info: {nodes:?}");
+    }
+
+    // User data as Jazzy's RMWs write it.
+    let participants = seen["participant_user_data"].as_array().unwrap();
+    assert!(participants.len() >= 2 && participants.iter().all(|u| u == "enclave=/;"), "{participants:?}");
+    let publications = seen["publications"].as_object().unwrap();
+    for topic in [Topic::Robot(3, RobotTopic::Light), Topic::SwarmCommands, Topic::Arena] {
+        let dds = format!("rt{}", topic.name());
+        let p = publications.get(&dds).unwrap_or_else(|| panic!("{dds} is not published: {:?}", publications.keys()));
+        let hash = kilobot_msgs::type_hash::rihs01(topic.ros_type()).unwrap();
+        assert_eq!(p["user_data"], format!("typehash={hash};"), "{dds}");
+    }
+    let log = kilobot_msgs::type_hash::rihs01(kilobot_msgs::definitions::ROSOUT_LOG).unwrap();
+    assert_eq!(publications["rt/rosout"]["user_data"], format!("typehash={log};"));
+
+    // Parameters, as `ros2 param list / get / set` ask for them.
+    let listed: Vec<&str> =
+        seen["list"].as_array().expect("list answered").iter().map(|n| n.as_str().unwrap()).collect();
+    for p in ["experiment", "setting", "sim.robots.count", "sim.arena.size_m", "node.fingerprint"] {
+        assert!(listed.contains(&p), "{p} not listed: {listed:?}");
+    }
+    let got = &seen["get"];
+    assert_eq!(got["sim.robots.count"]["type"], 2, "an integer");
+    assert_eq!(got["sim.robots.count"]["integer"], 50);
+    assert_eq!(got["sim.arena.size_m"]["double"], 1.0);
+    assert_eq!(got["experiment"]["string"], "exp1a");
+    assert_eq!(got["no_such"]["type"], 0, "an unknown name is NOT_SET");
+    let set = &seen["set"][0];
+    assert_eq!(set["successful"], false);
+    assert!(set["reason"].as_str().unwrap().contains("'sim.robots.count' is read-only"), "{set}");
+
+    // The malformed request, said on /rosout by the simulator.
+    let rosout = seen["rosout"].as_array().unwrap();
+    assert!(
+        rosout.iter().any(|m| m["name"] == "kilobot_sim"
+            && m["level"] == 30
+            && m["msg"].as_str().unwrap().contains("malformed evaluate request")),
+        "{rosout:?}"
+    );
+}
