@@ -201,6 +201,8 @@ def main():
 
     out = {"participant_user_data": [], "publications": {}, "nodes": [], "rosout": []}
     nodes = {}
+    # Per participant: each node's writers, as ros_discovery_info lists them.
+    writers = {}
     # Who is there: participants, publications, nodes.
     def complete():
         seen = {n for ns in nodes.values() for n in ns}
@@ -215,8 +217,13 @@ def main():
         for info in discovery.take(N=100):
             key = bytes(info.gid.data).hex()
             nodes[key] = [f"{n.node_namespace.rstrip('/')}/{n.node_name}" for n in info.node_entities_info_seq]
+            writers[key] = {
+                f"{n.node_namespace.rstrip('/')}/{n.node_name}": [bytes(g.data).hex() for g in n.writer_gid_seq]
+                for n in info.node_entities_info_seq
+            }
         time.sleep(0.1)
     out["nodes"] = sorted({n for ns in nodes.values() for n in ns})
+    out["node_writers"] = list(writers.values())
 
     # Parameters, as `ros2 param list / get / set` ask for them.
     listed = call(dp, "/kilobot_sim/list_parameters", ListRequest, ListResponse, ListRequest([], 0), deadline)

@@ -3,9 +3,9 @@
 //! script is tests/ros_peer_cyclone.py) joins a simulator node and a
 //! controller node in a network namespace of their own and reports what
 //! `ros2 node list`, `ros2 topic info -v`, `ros2 param` and rqt_console
-//! would show: our node names in `ros_discovery_info`, the participants'
-//! and publications' user data as Jazzy's RMWs write it (`enclave=/;`,
-//! `typehash=RIHS01_...;`), the simulator's parameters through the
+//! would show: our node names in `ros_discovery_info` (each writer under
+//! its own node only), the participants' and publications' user data as
+//! Jazzy's RMWs write it (`enclave=/;`, `typehash=RIHS01_...;`), the simulator's parameters through the
 //! `rcl_interfaces` services (read-only: a set is refused by name), and a
 //! warning on `/rosout` when a peer sends a malformed request.
 
@@ -64,6 +64,19 @@ fn a_cyclone_peer_sees_our_nodes_hashes_parameters_and_warnings() {
     let nodes: Vec<&str> = seen["nodes"].as_array().unwrap().iter().map(|n| n.as_str().unwrap()).collect();
     for n in NODES.split(',') {
         assert!(nodes.contains(&n), "{n} is not in ros_discovery_info: {nodes:?}");
+    }
+
+    // Each writer under one node only (the participant's own
+    // ros_discovery_info writer under none, as rmw_dds_common lists it).
+    for participant in seen["node_writers"].as_array().unwrap() {
+        let mut owner = std::collections::BTreeMap::new();
+        for (node, gids) in participant.as_object().unwrap() {
+            for g in gids.as_array().unwrap() {
+                if let Some(other) = owner.insert(g.as_str().unwrap(), node.as_str()) {
+                    panic!("writer {g} is listed under {other} and {node}");
+                }
+            }
+        }
     }
 
     // User data as Jazzy's RMWs write it.

@@ -14,7 +14,7 @@
 //! driving with a LUT the GA never gave it.
 
 use crate::endpoint::{self, Drops};
-use crate::introspect::{self, NodeTools, Param};
+use crate::introspect::NodeTools;
 use crate::qos;
 use crate::traffic;
 use crate::{Result, ctx};
@@ -55,8 +55,10 @@ struct HostedRobot {
     io: Option<RobotIo>,
 }
 
-/// The swarm path's two topics (on the host's own node).
+/// The swarm path's two topics, on the host's own node
+/// (`kilobot_controllers_<first robot>`), which also logs on /rosout.
 struct SwarmIo {
+    _node: Node,
     readings: Subscription<wire::SwarmReadings>,
     commands: Publisher<wire::SwarmCommands>,
     out: wire::SwarmCommands,
@@ -64,9 +66,7 @@ struct SwarmIo {
 
 /// LUT controllers for a set of robots.
 pub struct ControllerHost {
-    /// The host's own node (`kilobot_controllers_<first robot>`): the swarm
-    /// topics, the parameters and /rosout.
-    _node: Node,
+    /// Warnings: stderr, and /rosout on the swarm path's node.
     tools: NodeTools,
     robots: Vec<HostedRobot>,
     swarm: Option<SwarmIo>,
@@ -95,27 +95,6 @@ impl ControllerHost {
     ) -> Result<ControllerHost> {
         let lock = qos::of(Delivery::Lockstep);
         let poll = Poll::new().map_err(ctx("mio poll"))?;
-        // One name per host: hosts never share a robot, so the lowest one names it.
-        let name = format!("kilobot_controllers_{}", robots.first().copied().unwrap_or(0));
-        let mut host = endpoint::node_seen_by_tools(context, &endpoint::node_namespace(ns, "/"), &name)?;
-        let params = vec![
-            Param::string("robots", crate::args::robot_ranges(robots), "the robots this host controls"),
-            Param::string(
-                "lockstep",
-                format!("{lockstep:?}").to_lowercase(),
-                "swarm: one message per tick each way; perrobot: each robot's own topics",
-            ),
-            Param::string(
-                "namespace",
-                endpoint::node_namespace(ns, "/"),
-                "worker namespace of every topic and service (/ for bare names)",
-            ),
-        ];
-        let params = params
-            .into_iter()
-            .chain(introspect::flatten("index", &index, "how a robot turns its readings into a LUT row (SPEC 5)"))
-            .collect();
-        let tools = NodeTools::new(&mut host, "kilobot_controller_node", params)?;
         let mut out = Vec::with_capacity(robots.len());
         for (k, &i) in robots.iter().enumerate() {
             let robot_ns = ns.resolve(&topics::robot_namespace(i));
@@ -139,19 +118,22 @@ impl ControllerHost {
             };
             out.push(HostedRobot { robot: i, _node: node, set_lut, controller: None, io });
         }
-        let swarm = match lockstep {
-            Lockstep::PerRobot => None,
+        let (swarm, tools) = match lockstep {
+            Lockstep::PerRobot => (None, NodeTools::stderr_only("kilobot_controller_node")),
             Lockstep::Swarm => {
+                // One name per host: hosts never share a robot, so the lowest one names it.
+                let name = format!("kilobot_controllers_{}", robots.first().copied().unwrap_or(0));
+                let mut host = endpoint::node_seen_by_tools(context, &endpoint::node_namespace(ns, "/"), &name)?;
                 let t = endpoint::topic_in(&mut host, ns, Topic::SwarmReadings, &lock)?;
                 let mut readings = host.create_subscription(&t, None).map_err(ctx("swarm readings subscription"))?;
                 poll.registry().register(&mut readings, SWARM, Interest::READABLE).map_err(ctx("registering"))?;
                 let t = endpoint::topic_in(&mut host, ns, Topic::SwarmCommands, &lock)?;
                 let commands = host.create_publisher(&t, None).map_err(ctx("swarm commands publisher"))?;
-                Some(SwarmIo { readings, commands, out: wire::SwarmCommands::default() })
+                let tools = NodeTools::rosout_only(&host, "kilobot_controller_node");
+                (Some(SwarmIo { _node: host, readings, commands, out: wire::SwarmCommands::default() }), tools)
             }
         };
         Ok(ControllerHost {
-            _node: host,
             tools,
             robots: out,
             swarm,

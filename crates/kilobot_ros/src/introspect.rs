@@ -113,7 +113,8 @@ fn leaves(name: &str, v: &serde_yaml::Value, description: &str, out: &mut Vec<Pa
 /// parameter thread.
 pub struct NodeTools {
     who: String,
-    log: NodeLoggingHandle,
+    /// None for [`NodeTools::stderr_only`].
+    log: Option<NodeLoggingHandle>,
     stop: Arc<AtomicBool>,
     thread: Option<JoinHandle<()>>,
 }
@@ -152,7 +153,25 @@ impl NodeTools {
             .name(format!("{who} parameters"))
             .spawn(move || serve(servers, Store(params), &flag))
             .map_err(ctx("starting the parameter thread"))?;
-        Ok(NodeTools { who: who.to_string(), log: node.logging_handle(), stop, thread: Some(thread) })
+        Ok(NodeTools { who: who.to_string(), log: Some(node.logging_handle()), stop, thread: Some(thread) })
+    }
+
+    /// Warnings on stderr and `node`'s `/rosout`, no parameter services:
+    /// for nodes of which a graph may hold many processes (a controller
+    /// host: 50 controller processes would each add 12 service endpoints
+    /// that every other participant has to discover).
+    pub fn rosout_only(node: &Node, who: &str) -> NodeTools {
+        NodeTools {
+            who: who.to_string(),
+            log: Some(node.logging_handle()),
+            stop: Arc::new(AtomicBool::new(true)),
+            thread: None,
+        }
+    }
+
+    /// No node: warnings go to stderr only.
+    pub fn stderr_only(who: &str) -> NodeTools {
+        NodeTools { who: who.to_string(), log: None, stop: Arc::new(AtomicBool::new(true)), thread: None }
     }
 
     /// Says `msg` on stderr (`warning: <who>: msg`) and on `/rosout` at level WARN.
@@ -167,8 +186,10 @@ impl NodeTools {
     }
 
     fn rosout(&self, level: LogLevel, msg: &str) {
-        let now = ros2_client::builtin_interfaces::Time::now();
-        self.log.rosout_raw(now, level, self.log.base_name(), msg, file!(), "", line!());
+        if let Some(log) = &self.log {
+            let now = ros2_client::builtin_interfaces::Time::now();
+            log.rosout_raw(now, level, log.base_name(), msg, file!(), "", line!());
+        }
     }
 }
 
