@@ -14,22 +14,21 @@ use std::collections::BTreeMap;
 
 /// A node without rosout and parameter services (our nodes need neither).
 pub fn node(context: &ros2_client::Context, namespace: &str, name: &str) -> Result<Node> {
-    context
-        .new_node(
-            NodeName::new(namespace, name).map_err(ctx("node name"))?,
-            NodeOptions::new().enable_rosout(false).start_parameter_services(false),
-        )
-        .map_err(ctx("creating a node"))
+    new_node(context, namespace, name, false)
 }
 
 /// A node that ROS 2 tools see in full: it logs on `/rosout`; give it
 /// parameters with [`crate::introspect::NodeTools`]. (ros2-client's own
 /// parameter services need a Spinner, which would read `/clock`.)
 pub fn node_seen_by_tools(context: &ros2_client::Context, namespace: &str, name: &str) -> Result<Node> {
+    new_node(context, namespace, name, true)
+}
+
+fn new_node(context: &ros2_client::Context, namespace: &str, name: &str, rosout: bool) -> Result<Node> {
     context
         .new_node(
             NodeName::new(namespace, name).map_err(ctx("node name"))?,
-            NodeOptions::new().enable_rosout(true).start_parameter_services(false),
+            NodeOptions::new().enable_rosout(rosout).start_parameter_services(false),
         )
         .map_err(ctx("creating a node"))
 }

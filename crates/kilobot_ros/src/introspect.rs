@@ -239,9 +239,12 @@ impl Store {
                 || prefixes.iter().any(|p| n == p || n.strip_prefix(p.as_str()).is_some_and(|r| r.starts_with('.')))
         };
         let names: Vec<String> = self.0.iter().map(|p| p.name.clone()).filter(|n| wanted(n)).collect();
-        let mut spaces: Vec<String> =
-            names.iter().filter_map(|n| n.rsplit_once('.').map(|(s, _)| s.to_string())).collect();
-        spaces.dedup();
+        let mut spaces: Vec<String> = Vec::new();
+        for space in names.iter().filter_map(|n| n.rsplit_once('.').map(|(s, _)| s.to_string())) {
+            if !spaces.contains(&space) {
+                spaces.push(space);
+            }
+        }
         rcl::ListParametersResult { names, prefixes: spaces }
     }
 
