@@ -82,3 +82,36 @@ fn a_graph_on_loopback_binds_no_socket_beyond_127_0_0_1_and_lan_does() {
     let lan = udp_sockets("--lan");
     assert!(lan.iter().any(|a| a.starts_with("0.0.0.0:")), "--lan binds no wildcard socket: {lan:?}");
 }
+
+/// UDP datagrams delivered in the current network namespace so far
+/// (`InDatagrams` of `/proc/net/snmp`), read by the shell line this prints.
+const UDP_DELIVERED: &str = "awk '/^Udp:/ { if (h) print $2; h = 1 }' /proc/net/snmp";
+
+#[test]
+fn an_idle_graph_of_twenty_processes_falls_quiet() {
+    // Each DDS participant's reliable discovery writers are matched to its
+    // own discovery readers too; when those never acknowledged (a loopback-only
+    // participant could not reach itself), every writer heartbeated every
+    // reader ten times a second for ever: 20 idle processes exchanged about
+    // 22 600 datagrams a second, and 52 of them took both cores of this
+    // machine before the first tick. Once discovery is done, what remains is
+    // the periodic participant announcement: each process to each other one
+    // every 10 s (about 80 datagrams a second here).
+    let _serial = one_graph_at_a_time();
+    require_namespaces();
+    let ctl = bin_dir().join("kilobot_controller_node").display().to_string();
+    let script = format!(
+        "for i in $(seq 0 19); do {ctl} exp1a --setting N --robot-count 20 --robots $i >/dev/null 2>&1 & P=\"$P $!\"; done; \
+         sleep 12; a=$({UDP_DELIVERED}); sleep 10; b=$({UDP_DELIVERED}); \
+         alive=0; for p in $P; do kill -0 $p 2>/dev/null && alive=$((alive + 1)); done; kill $P; echo $alive $a $b"
+    );
+    let o = in_namespace(&script).output().unwrap();
+    let out = String::from_utf8_lossy(&o.stdout);
+    let n: Vec<u64> = out.split_whitespace().map(|w| w.parse().unwrap()).collect();
+    assert_eq!(n.len(), 3, "the script printed {out:?}");
+    assert_eq!(n[0], 20, "not every controller process was still running");
+    let per_s = (n[2] - n[1]) / 10;
+    eprintln!("20 idle processes: {per_s} datagrams a second");
+    assert!(n[1] > 0, "no datagram at all: the processes did not discover each other");
+    assert!(per_s < 1000, "20 idle processes still exchange {per_s} datagrams a second");
+}
