@@ -151,6 +151,7 @@ pub fn run_trial_scored(
     let mut generations = Vec::with_capacity(cfg.generations);
     let mut history = Vec::with_capacity(cfg.generations);
     let mut last_fitness = Vec::new();
+    let mut snapshots = None;
     for generation in 0..cfg.generations {
         if generation >= finished.len() && hooks.cancel.is_cancelled() {
             break;
@@ -181,6 +182,7 @@ pub fn run_trial_scored(
                     other => other?,
                 };
                 let fitness = score.fitness;
+                snapshots = score.snapshots;
                 let group: f64 = fitness.iter().sum();
                 let record = GenerationRecord {
                     setting: *setting,
@@ -210,7 +212,9 @@ pub fn run_trial_scored(
         .zip(&last_fitness)
         .map(|(genes, &fitness)| Individual { genes: genes.clone(), fitness })
         .collect();
-    Ok(TrialResult { setting: *setting, trial, trial_seed: seed, generations, final_population, history })
+    // Snapshots belong to the final generation only (a stopped run's last is not).
+    let snapshots = snapshots.filter(|_| generations.len() == cfg.generations);
+    Ok(TrialResult { setting: *setting, trial, trial_seed: seed, generations, final_population, history, snapshots })
 }
 
 /// A request to stop, shared by whoever asks (a Ctrl-C handler) and every

@@ -10,7 +10,7 @@ use crate::results::{Individual, MeanMetrics};
 use crate::setting::Setting;
 use kilobot_controller::{Lut, LutController, MotorCommand, Sensors, SituationIndex};
 use kilobot_ga::Genome;
-use kilobot_sim::{ConfigError, EvaluationMetrics, EvaluationOutcome, EvaluationSeed, Simulation};
+use kilobot_sim::{ConfigError, EvaluationMetrics, EvaluationOutcome, EvaluationSeed, Frame, Simulation};
 use rayon::prelude::*;
 use std::ops::ControlFlow;
 
@@ -103,6 +103,10 @@ impl Evaluator {
 pub struct GenerationScore {
     pub fitness: Vec<f64>,
     pub metrics: MeanMetrics,
+    /// The arena snapshots of the shown evaluation, captured as it ran: in
+    /// [`score_generation`]'s final generation when the shown evaluation is
+    /// known before the generation runs (heterogeneous), else `None`.
+    pub snapshots: Option<Vec<Frame>>,
 }
 
 /// Evaluates one generation as the config says (SPEC 7, and SPEC 10's options):
@@ -129,11 +133,45 @@ pub fn score_generation(
     Evaluator::new(cfg, setting)?;
     let new_evaluator = || Evaluator::new(cfg, setting).expect("config validated above").with_cancel(cancel);
     let jobs = generation_jobs(cfg, trial_seed, generation);
-    let outcomes: Vec<EvaluationOutcome> = jobs
+    // The final generation's shown evaluation is captured as it runs, when
+    // it is known in advance, instead of being run again for the figures.
+    let shown = shown_in_advance(cfg).filter(|_| generation + 1 == cfg.generations);
+    let runs: Vec<(EvaluationOutcome, Option<Vec<Frame>>)> = jobs
         .into_par_iter()
-        .map_init(new_evaluator, |ev, job| ev.evaluate(&job.swarm(population), job.seed))
+        .enumerate()
+        .map_init(new_evaluator, |ev, (position, job)| {
+            let swarm = job.swarm(population);
+            if shown == Some(position) {
+                capture_frames(cfg, ev, &swarm, job.seed).map(|(o, frames)| (o, Some(frames)))
+            } else {
+                ev.evaluate(&swarm, job.seed).map(|o| (o, None))
+            }
+        })
         .collect::<Result<_, _>>()?;
-    Ok(aggregate(cfg, population.len(), &outcomes))
+    let (outcomes, mut frames): (Vec<EvaluationOutcome>, Vec<Option<Vec<Frame>>>) = runs.into_iter().unzip();
+    let mut score = aggregate(cfg, population.len(), &outcomes);
+    score.snapshots = frames.iter_mut().find_map(Option::take);
+    Ok(score)
+}
+
+/// Runs one evaluation on `evaluator` and captures the swarm at
+/// `cfg.snapshots()` (before the step of each such tick, and after the last
+/// tick): the same outcome as [`Evaluator::evaluate`], and the frames.
+pub fn capture_frames(
+    cfg: &ExperimentConfig,
+    evaluator: &mut Evaluator,
+    swarm: &[Genome],
+    seed: EvaluationSeed,
+) -> Result<(EvaluationOutcome, Vec<Frame>), EvolveError> {
+    let ticks = cfg.snapshots();
+    let link = cfg.metrics.cluster_link_m;
+    let mut frames = Vec::with_capacity(ticks.len());
+    let outcome = evaluator.evaluate_observed(swarm, seed, |sim| {
+        if ticks.contains(&sim.tick()) {
+            frames.push(Frame::of(sim, link));
+        }
+    })?;
+    Ok((outcome, frames))
 }
 
 /// As [`score_generation`], one evaluation after the other on `backend`
@@ -228,6 +266,16 @@ pub struct ShownEvaluation {
     pub seed: EvaluationSeed,
 }
 
+/// The position of the shown evaluation among a generation's jobs when it
+/// does not depend on the generation's fitness: the first placement of a
+/// heterogeneous generation. A clonal generation shows its fittest clone.
+fn shown_in_advance(cfg: &ExperimentConfig) -> Option<usize> {
+    match cfg.evaluation {
+        EvaluationMode::Heterogeneous => Some(0),
+        EvaluationMode::Clonal => None,
+    }
+}
+
 /// The [`ShownEvaluation`] of generation `generation`, whose population scored `population`.
 pub fn shown_evaluation(
     cfg: &ExperimentConfig,
@@ -236,17 +284,15 @@ pub fn shown_evaluation(
     generation: usize,
 ) -> ShownEvaluation {
     let genomes: Vec<Genome> = population.iter().map(|i| i.genes.clone()).collect();
-    let position = match cfg.evaluation {
-        EvaluationMode::Heterogeneous => 0,
-        EvaluationMode::Clonal => {
-            let best = population
-                .iter()
-                .enumerate()
-                .max_by(|(ia, a), (ib, b)| a.fitness.total_cmp(&b.fitness).then(ib.cmp(ia)))
-                .map_or(0, |(i, _)| i);
-            best * cfg.evaluations_per_generation
-        }
-    };
+    // Else the fittest clone: its first placement.
+    let position = shown_in_advance(cfg).unwrap_or_else(|| {
+        let best = population
+            .iter()
+            .enumerate()
+            .max_by(|(ia, a), (ib, b)| a.fitness.total_cmp(&b.fitness).then(ib.cmp(ia)))
+            .map_or(0, |(i, _)| i);
+        best * cfg.evaluations_per_generation
+    });
     let job = generation_jobs(cfg, trial_seed, generation)[position];
     ShownEvaluation { position, swarm: job.swarm(&genomes).into_owned(), seed: job.seed }
 }
@@ -271,5 +317,5 @@ fn aggregate(cfg: &ExperimentConfig, n: usize, outcomes: &[EvaluationOutcome]) -
             .collect(),
     };
     let metrics: Vec<EvaluationMetrics> = outcomes.iter().map(|o| o.metrics).collect();
-    GenerationScore { fitness, metrics: MeanMetrics::mean_of(&metrics) }
+    GenerationScore { fitness, metrics: MeanMetrics::mean_of(&metrics), snapshots: None }
 }

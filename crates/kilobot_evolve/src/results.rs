@@ -166,6 +166,11 @@ pub struct TrialResult {
     /// written to populations/ (empty when read back).
     #[serde(skip)]
     pub history: Vec<Vec<Individual>>,
+    /// The arena snapshots of the final generation's shown evaluation, when
+    /// they were captured as it ran (an in-process heterogeneous run); not
+    /// written to populations/ (`None` when read back: a figure reruns it).
+    #[serde(skip)]
+    pub snapshots: Option<Vec<kilobot_sim::Frame>>,
 }
 
 /// One genome and the fitness it scored.

@@ -12,6 +12,7 @@
 //! numbers.
 
 mod config;
+mod frame;
 mod grid;
 mod light;
 mod metrics;
@@ -25,6 +26,7 @@ pub use config::{
     ArenaConfig, CommConfig, ConfigError, FitnessConfig, LightConfig, MAX_ARENA_M, MAX_ROBOTS, MAX_TICKS, NoiseConfig,
     PhysicsBackend, PhysicsConfig, RobotConfig, SimConfig, UnknownBackend,
 };
+pub use frame::Frame;
 pub use light::{Light, light_reading};
 pub use metrics::{EvaluationMetrics, MetricsConfig, cluster_labels, cluster_sizes};
 pub use physics::{KinematicPhysics, Physics, Pose, RapierPhysics};
