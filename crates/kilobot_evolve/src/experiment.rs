@@ -153,8 +153,15 @@ fn check(ok: bool, field: &str, message: impl FnOnce() -> String) -> Result<(), 
 impl ExperimentConfig {
     /// Loads a preset by name, or else a YAML file at that path.
     pub fn load(preset_or_path: &str) -> Result<ExperimentConfig, LoadError> {
+        let cfg = ExperimentConfig::parse(preset_or_path)?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// A preset or file, parsed but not yet validated.
+    fn parse(preset_or_path: &str) -> Result<ExperimentConfig, LoadError> {
         if let Some((_, text)) = PRESETS.iter().find(|(n, _)| *n == preset_or_path) {
-            return ExperimentConfig::from_yaml(text, &format!("preset {preset_or_path}"));
+            return ExperimentConfig::parse_yaml(text, &format!("preset {preset_or_path}"));
         }
         let path = std::path::Path::new(preset_or_path);
         if !path.exists() {
@@ -162,15 +169,18 @@ impl ExperimentConfig {
         }
         let text = std::fs::read_to_string(path)
             .map_err(|source| LoadError::Read { path: preset_or_path.to_string(), source })?;
-        ExperimentConfig::from_yaml(&text, preset_or_path)
+        ExperimentConfig::parse_yaml(&text, preset_or_path)
     }
 
     /// Parses and validates YAML text; `origin` names it in errors.
     pub fn from_yaml(text: &str, origin: &str) -> Result<ExperimentConfig, LoadError> {
-        let cfg: ExperimentConfig =
-            serde_yaml::from_str(text).map_err(|source| LoadError::Yaml { origin: origin.to_string(), source })?;
+        let cfg = ExperimentConfig::parse_yaml(text, origin)?;
         cfg.validate()?;
         Ok(cfg)
+    }
+
+    fn parse_yaml(text: &str, origin: &str) -> Result<ExperimentConfig, LoadError> {
+        serde_yaml::from_str(text).map_err(|source| LoadError::Yaml { origin: origin.to_string(), source })
     }
 
     /// The config as YAML, enough to re-run exactly.
@@ -178,9 +188,11 @@ impl ExperimentConfig {
         serde_yaml::to_string(self).expect("an ExperimentConfig always serialises")
     }
 
-    /// Loads a preset or file (as [`ExperimentConfig::load`]) and applies `overrides`.
+    /// Loads a preset or file (as [`ExperimentConfig::load`]) and applies
+    /// `overrides`; what is validated is the config with the overrides (a
+    /// file too large to run whole may be run a generation at a time).
     pub fn resolve(preset_or_path: &str, overrides: &Overrides) -> Result<ExperimentConfig, LoadError> {
-        Ok(ExperimentConfig::load(preset_or_path)?.with_overrides(overrides)?)
+        Ok(ExperimentConfig::parse(preset_or_path)?.with_overrides(overrides)?)
     }
 
     /// Applies command-line overrides, then validates again.

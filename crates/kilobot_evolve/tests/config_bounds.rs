@@ -60,6 +60,33 @@ fn the_largest_allowed_values_pass_and_one_past_them_is_refused() {
     assert_eq!(small().with_overrides(&o).unwrap_err().field, "sim.ticks");
 }
 
+/// A file is judged with the command line's overrides applied: one too
+/// large to run whole (5000 robots, 150 generations, 10 trials of 6
+/// settings: 7 GiB of populations) runs a generation at a time, and is
+/// refused, naming the field, when the overrides leave it too large.
+#[test]
+fn a_file_is_validated_with_its_overrides_applied() {
+    let text = ExperimentConfig::load("exp1a")
+        .unwrap()
+        .to_yaml()
+        .replace("count: 50", "count: 5000")
+        .replace("size_m: 1.0", "size_m: 10.0");
+    assert!(text.contains("count: 5000") && text.contains("size_m: 10.0"));
+    let path = std::env::temp_dir().join(format!("kilobots-big-{}.yaml", std::process::id()));
+    std::fs::write(&path, text).unwrap();
+    let path = path.to_str().unwrap();
+    assert!(
+        matches!(ExperimentConfig::load(path), Err(kilobot_evolve::LoadError::Invalid(e)) if e.field == "generations")
+    );
+    let one = Overrides { trials: Some(1), generations: Some(1), ..Overrides::default() };
+    assert_eq!(ExperimentConfig::resolve(path, &one).unwrap().generations, 1);
+    let zero = Overrides { sim: SimOverrides { ticks: Some(0), ..SimOverrides::default() }, ..one };
+    assert!(
+        matches!(ExperimentConfig::resolve(path, &zero), Err(kilobot_evolve::LoadError::Invalid(e)) if e.field == "sim.ticks")
+    );
+    std::fs::remove_file(path).unwrap();
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 300, .. ProptestConfig::default() })]
 
