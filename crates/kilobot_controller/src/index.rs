@@ -33,16 +33,46 @@ pub enum DistanceAggregate {
     Mean,
 }
 
+/// The distance term of a robot that hears no neighbour (SPEC 5).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Alone {
+    /// The aggregate's largest value (`dist_max`: 400 for the sum of 4
+    /// messages, 100 for the mean at the paper's range): being alone is the
+    /// worst case under every aggregate, so sum and mean settings score on
+    /// one scale. SPEC 5's default.
+    #[default]
+    Worst,
+    /// The communication range (100 mm) under both aggregates, the first
+    /// edition of SPEC: a lone robot falls in row 10 under the mean but in
+    /// row 3 under the sum.
+    Range,
+}
+
+impl std::str::FromStr for Alone {
+    type Err = String;
+
+    /// `worst` or `range`, as a config file spells them.
+    fn from_str(s: &str) -> Result<Alone, String> {
+        match s {
+            "worst" => Ok(Alone::Worst),
+            "range" => Ok(Alone::Range),
+            _ => Err(format!("'{s}' is neither 'worst' nor 'range'")),
+        }
+    }
+}
+
 /// Everything needed to turn [`Sensors`] into a LUT row index.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SituationIndex {
     pub task: Task,
     pub light: LightTerm,
     pub distance: DistanceAggregate,
-    /// The communication range in mm: the largest distance one message can carry,
-    /// and the distance term used when no neighbour is heard (being alone is
-    /// the worst case).
+    /// The communication range in mm: the largest distance one message can carry.
     pub range_mm: f64,
+    /// What the distance term is when no neighbour is heard.
+    #[serde(default)]
+    pub alone: Alone,
 }
 
 /// The inverse light term of negP is capped: `1 / max(light_term, FLOOR)`.
@@ -63,7 +93,10 @@ impl SituationIndex {
     fn distance_term(&self, sensors: &Sensors) -> f64 {
         let d = sensors.distances();
         if d.is_empty() {
-            return self.range_mm;
+            return match self.alone {
+                Alone::Worst => self.dist_max(),
+                Alone::Range => self.range_mm,
+            };
         }
         let sum: f64 = d.iter().sum();
         match self.distance {
@@ -84,13 +117,19 @@ impl SituationIndex {
         dist + light
     }
 
+    /// The largest value the distance term can take: every message from the edge of the range.
+    #[inline]
+    pub fn dist_max(&self) -> f64 {
+        match self.distance {
+            DistanceAggregate::Sum => self.range_mm * MAX_MESSAGES as f64,
+            DistanceAggregate::Mean => self.range_mm,
+        }
+    }
+
     /// The largest value p can take under this setting (the top of bin 10).
     #[inline]
     pub fn max_value(&self) -> f64 {
-        let dist_max = match self.distance {
-            DistanceAggregate::Sum => self.range_mm * MAX_MESSAGES as f64,
-            DistanceAggregate::Mean => self.range_mm,
-        };
+        let dist_max = self.dist_max();
         let light_max = match (self.task, self.light) {
             (_, LightTerm::Blind) => 0.0,
             (Task::Positive, LightTerm::Original) => 1.0,
@@ -119,7 +158,7 @@ mod tests {
     use super::*;
 
     fn idx(task: Task, light: LightTerm, distance: DistanceAggregate) -> SituationIndex {
-        SituationIndex { task, light, distance, range_mm: 100.0 }
+        SituationIndex { task, light, distance, range_mm: 100.0, alone: Alone::Worst }
     }
 
     #[test]
@@ -133,13 +172,32 @@ mod tests {
     }
 
     #[test]
-    fn original_positive_alone_counts_the_range() {
-        // alone: distance term 100; p = 100 + (1 - 0.5) = 100.5; p_max = 401; 10 * 100.5 / 401 = 2.51 -> row 3
-        let i = idx(Task::Positive, LightTerm::Original, DistanceAggregate::Sum);
+    fn alone_is_the_worst_distance_of_either_aggregate() {
+        // sum: distance term 400; p = 400 + (1 - 0.5) = 400.5; p_max = 401; 10 * 400.5 / 401 = 9.99 -> row 10
+        let sum = idx(Task::Positive, LightTerm::Original, DistanceAggregate::Sum);
         let s = Sensors::alone(0.5);
-        assert_eq!(i.value(&s), 100.5);
-        assert_eq!(i.max_value(), 401.0);
-        assert_eq!(i.row(&s), 3);
+        assert_eq!(sum.value(&s), 400.5);
+        assert_eq!(sum.max_value(), 401.0);
+        assert_eq!(sum.row(&s), 10);
+        // mean: distance term 100; p = 100.5; p_max = 101 -> row 10 too
+        let mean = idx(Task::Positive, LightTerm::Original, DistanceAggregate::Mean);
+        assert_eq!(mean.value(&s), 100.5);
+        assert_eq!(mean.row(&s), 10);
+        // a lone robot is never better off than one with four neighbours at 80 mm (row 8 under the sum)
+        assert!(sum.row(&s) > sum.row(&Sensors::new(0.5, &[80.0; 4])));
+    }
+
+    #[test]
+    fn alone_range_counts_the_range_under_both_aggregates() {
+        // The first edition of SPEC: distance term 100; p = 100.5; p_max = 401; 2.51 -> row 3 under the sum
+        let sum =
+            SituationIndex { alone: Alone::Range, ..idx(Task::Positive, LightTerm::Original, DistanceAggregate::Sum) };
+        let s = Sensors::alone(0.5);
+        assert_eq!(sum.value(&s), 100.5);
+        assert_eq!(sum.row(&s), 3);
+        let mean = SituationIndex { alone: Alone::Range, ..sum };
+        let mean = SituationIndex { distance: DistanceAggregate::Mean, ..mean };
+        assert_eq!(mean.row(&s), 10);
     }
 
     #[test]

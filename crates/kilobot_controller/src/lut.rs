@@ -100,6 +100,7 @@ mod tests {
             light: LightTerm::Normalised,
             distance: DistanceAggregate::Sum,
             range_mm: 100.0,
+            alone: crate::Alone::Worst,
         };
         let mut c = LutController::new(Lut::from_genes(&genes).unwrap(), index);
         // row 2 (see index tests): genes 2 and 3

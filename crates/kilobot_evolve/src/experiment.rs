@@ -3,7 +3,7 @@
 
 use crate::overrides::Overrides;
 use crate::setting::Setting;
-use kilobot_controller::{DistanceAggregate, GENOME_LEN, SituationIndex, Task};
+use kilobot_controller::{Alone, DistanceAggregate, GENOME_LEN, SituationIndex, Task};
 use kilobot_ga::GaParams;
 use kilobot_sim::{ConfigError, FitnessConfig, MetricsConfig, SimConfig};
 use serde::{Deserialize, Serialize};
@@ -89,6 +89,10 @@ pub struct ExperimentConfig {
     /// Master seed; trial t of every setting uses the same trial seed.
     pub seed: u64,
     pub distance_aggregate: DistanceChoice,
+    /// A lone robot's distance term: `worst` (SPEC 5, the aggregate's
+    /// largest value) or `range` (the first SPEC edition's 100 mm).
+    #[serde(default)]
+    pub alone: Alone,
     /// heterogeneous (paper) or clonal (SPEC 10).
     #[serde(default)]
     pub evaluation: EvaluationMode,
@@ -218,6 +222,9 @@ impl ExperimentConfig {
         if let Some(v) = o.sim.physics {
             self.sim.physics.backend = v;
         }
+        if let Some(v) = o.alone {
+            self.alone = v;
+        }
         if let Some(v) = o.evaluation {
             self.evaluation = v;
         }
@@ -319,7 +326,13 @@ impl ExperimentConfig {
             DistanceChoice::Sum => DistanceAggregate::Sum,
             DistanceChoice::Mean => DistanceAggregate::Mean,
         };
-        SituationIndex { task: self.task, light: setting.light, distance, range_mm: self.sim.comm.range_mm }
+        SituationIndex {
+            task: self.task,
+            light: setting.light,
+            distance,
+            range_mm: self.sim.comm.range_mm,
+            alone: self.alone,
+        }
     }
 
     /// A simulation of this experiment whose fitness scores `setting`.

@@ -57,6 +57,10 @@ pub struct Overrides {
     /// Per-gene mutation probability (settings with M).
     #[arg(long)]
     pub mutation_rate: Option<f64>,
+    /// A lone robot's distance term: worst (SPEC 5, the aggregate's largest
+    /// value) or range (100 mm under both aggregates, the first SPEC edition).
+    #[arg(long)]
+    pub alone: Option<kilobot_controller::Alone>,
     /// Exponent of the local performance P(k) = max_k k^-alpha.
     #[arg(long)]
     pub alpha: Option<f64>,

@@ -375,6 +375,7 @@ mod tests {
             light: LightTerm::Normalised,
             distance: DistanceAggregate::Mean,
             range_mm: cfg.comm.range_mm,
+            alone: kilobot_controller::Alone::Worst,
         };
         let fitness = FitnessConfig { max_k: 20.0, alpha: 3.0 };
         let metrics = MetricsConfig { near_light_m: 0.2, far_light_m: 0.4, cluster_link_m: 0.1 };
