@@ -143,13 +143,20 @@ impl SituationIndex {
     /// A NaN value maps to row 10 (the worst situation).
     #[inline]
     pub fn row(&self, sensors: &Sensors) -> usize {
-        let bin = LUT_ROWS as f64 * self.value(sensors) / self.max_value();
-        if bin.is_nan() {
-            return LUT_ROWS;
-        }
-        // p >= 0, so truncation is floor (and saturates below 0 to 0).
-        ((bin as usize) + 1).min(LUT_ROWS)
+        row_of_value(self.value(sensors), self.max_value())
     }
+}
+
+/// getIndex on a value: `clamp(floor(10 p / p_max) + 1, 1, 10)`, NaN to 10.
+#[inline]
+fn row_of_value(p: f64, p_max: f64) -> usize {
+    let bin = LUT_ROWS as f64 * p / p_max;
+    if bin.is_nan() {
+        return LUT_ROWS;
+    }
+    // p >= 0, so truncation is floor (and saturates below 0 to 0, and an
+    // infinite p to usize::MAX, which must not wrap to row 0).
+    (bin as usize).saturating_add(1).min(LUT_ROWS)
 }
 
 #[cfg(test)]
@@ -225,6 +232,15 @@ mod tests {
         assert_eq!(i.row(&Sensors::new(0.0, &[100.0; 4])), 10); // p = p_max
         assert_eq!(i.row(&Sensors::new(1.0, &[0.0])), 1); // p = 0
         assert_eq!(i.row(&Sensors::new(f64::NAN, &[10.0])), 10);
+    }
+
+    #[test]
+    fn an_infinite_value_is_row_10_not_a_wrapped_row_0() {
+        // A foreign simulator's reading may carry an infinite distance.
+        let i = idx(Task::Positive, LightTerm::Normalised, DistanceAggregate::Sum);
+        assert_eq!(i.row(&Sensors::new(0.5, &[f64::INFINITY])), 10);
+        assert_eq!(i.row(&Sensors::new(f64::NEG_INFINITY, &[10.0])), 10);
+        assert_eq!(i.row(&Sensors::new(0.5, &[f64::NEG_INFINITY])), 1);
     }
 
     #[test]
