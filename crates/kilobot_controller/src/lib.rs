@@ -69,6 +69,12 @@ impl Sensors {
     pub fn distances(&self) -> &[f64] {
         &self.distances[..self.count as usize]
     }
+
+    /// The neighbour distances, to be changed in place (a simulator adding noise).
+    #[inline]
+    pub fn distances_mut(&mut self) -> &mut [f64] {
+        &mut self.distances[..self.count as usize]
+    }
 }
 
 /// Left and right motor speeds, each in `[0, 1]` of the maximum wheel speed.

@@ -157,9 +157,13 @@ impl Physics for RapierPhysics {
 /// a robot radius, so the cost is linear in the number of robots.
 pub struct KinematicPhysics {
     poses: Vec<Pose>,
-    /// (cos, sin) of each heading, kept beside theta so that a step needs no
-    /// trigonometric call (they were 13% of a tick).
-    headings: Vec<(f64, f64)>,
+    /// cos and sin of each heading, kept beside theta so that a step needs no
+    /// trigonometric call (they were 13% of a tick); in arrays of their own
+    /// so that the drive loop vectorises.
+    cos: Vec<f64>,
+    sin: Vec<f64>,
+    /// This substep's (dx, dy, dtheta) of each robot.
+    moves: Vec<(f64, f64, f64)>,
     contacts: NeighbourList,
     half: f64,
     radius: f64,
@@ -182,7 +186,9 @@ impl KinematicPhysics {
         let r = cfg.robots.radius_m;
         KinematicPhysics {
             poses: Vec::new(),
-            headings: Vec::new(),
+            cos: Vec::new(),
+            sin: Vec::new(),
+            moves: Vec::new(),
             contacts: contact_list(cfg),
             half: cfg.arena.size_m / 2.0,
             radius: r,
@@ -248,31 +254,54 @@ impl Physics for KinematicPhysics {
     fn reset(&mut self, poses: &[Pose]) {
         self.poses.clear();
         self.poses.extend_from_slice(poses);
-        self.headings.clear();
-        self.headings.extend(poses.iter().map(|p| (p.theta.cos(), p.theta.sin())));
+        self.cos.clear();
+        self.cos.extend(poses.iter().map(|p| p.theta.cos()));
+        self.sin.clear();
+        self.sin.extend(poses.iter().map(|p| p.theta.sin()));
+        self.moves.clear();
+        self.moves.resize(poses.len(), (0.0, 0.0, 0.0));
         self.contacts.invalidate();
     }
 
     fn step(&mut self, commands: &[MotorCommand], poses: &mut [Pose]) {
-        use std::f64::consts::PI;
+        // The series serves every robot unless some command turns one more
+        // than 0.1 rad in half a step (never at the Kilobot's speeds): then
+        // the robot-by-robot loop with its libm fallback runs instead.
+        let small = commands.iter().all(|cmd| (0.5 * self.drive.velocities(cmd).1 * self.dt).abs() <= 0.1);
         for _ in 0..self.substeps {
-            for ((p, h), cmd) in self.poses.iter_mut().zip(self.headings.iter_mut()).zip(commands) {
-                let (v, w) = self.drive.velocities(cmd);
-                // Midpoint rule: translate along the heading turned by half
-                // this step's rotation, then turn the rest of the way.
-                let (c, s) = small_angle_cos_sin(0.5 * w * self.dt);
-                let mid = (h.0 * c - h.1 * s, h.0 * s + h.1 * c);
-                p.x += v * mid.0 * self.dt;
-                p.y += v * mid.1 * self.dt;
-                let turned = (mid.0 * c - mid.1 * s, mid.0 * s + mid.1 * c);
-                // Renormalise (one Newton step towards length 1) so rounding cannot drift.
-                let k = 1.5 - 0.5 * (turned.0 * turned.0 + turned.1 * turned.1);
-                *h = (turned.0 * k, turned.1 * k);
-                p.theta += w * self.dt;
-                if p.theta > PI {
-                    p.theta -= 2.0 * PI;
-                } else if p.theta <= -PI {
-                    p.theta += 2.0 * PI;
+            if small {
+                // Branch-free over all robots, so that the compiler vectorises it.
+                let KinematicPhysics { cos, sin, moves, drive, dt, .. } = self;
+                for (((c0, s0), m), cmd) in cos.iter_mut().zip(sin.iter_mut()).zip(moves.iter_mut()).zip(commands) {
+                    let (v, w) = drive.velocities(cmd);
+                    let (c, s) = cos_sin_series(0.5 * w * *dt);
+                    let mid = (*c0 * c - *s0 * s, *c0 * s + *s0 * c);
+                    let turned = (mid.0 * c - mid.1 * s, mid.0 * s + mid.1 * c);
+                    let k = 1.5 - 0.5 * (turned.0 * turned.0 + turned.1 * turned.1);
+                    (*c0, *s0) = (turned.0 * k, turned.1 * k);
+                    *m = (v * mid.0 * *dt, v * mid.1 * *dt, w * *dt);
+                }
+                for (p, &(dx, dy, dtheta)) in self.poses.iter_mut().zip(&self.moves) {
+                    p.x += dx;
+                    p.y += dy;
+                    p.theta = wrap_angle(p.theta + dtheta);
+                }
+            } else {
+                for (((p, c0), s0), cmd) in
+                    self.poses.iter_mut().zip(self.cos.iter_mut()).zip(self.sin.iter_mut()).zip(commands)
+                {
+                    let (v, w) = self.drive.velocities(cmd);
+                    // Midpoint rule: translate along the heading turned by half
+                    // this step's rotation, then turn the rest of the way.
+                    let (c, s) = small_angle_cos_sin(0.5 * w * self.dt);
+                    let mid = (*c0 * c - *s0 * s, *c0 * s + *s0 * c);
+                    p.x += v * mid.0 * self.dt;
+                    p.y += v * mid.1 * self.dt;
+                    let turned = (mid.0 * c - mid.1 * s, mid.0 * s + mid.1 * c);
+                    // Renormalise (one Newton step towards length 1) so rounding cannot drift.
+                    let k = 1.5 - 0.5 * (turned.0 * turned.0 + turned.1 * turned.1);
+                    (*c0, *s0) = (turned.0 * k, turned.1 * k);
+                    p.theta = wrap_angle(p.theta + w * self.dt);
                 }
             }
             for _ in 0..self.passes {
@@ -289,9 +318,12 @@ impl Physics for KinematicPhysics {
 /// cos and sin of an angle, by Taylor series for the small angles one step
 /// turns (|a| <= 0.1 rad: error below 1e-14), by libm otherwise.
 fn small_angle_cos_sin(a: f64) -> (f64, f64) {
-    if a.abs() > 0.1 {
-        return cos_sin_libm(a);
-    }
+    if a.abs() > 0.1 { cos_sin_libm(a) } else { cos_sin_series(a) }
+}
+
+/// The Taylor series of cos and sin, for |a| <= 0.1 rad only.
+#[inline(always)]
+fn cos_sin_series(a: f64) -> (f64, f64) {
     // Multiplications by the reciprocals: divisions by constants stay
     // divisions in IEEE arithmetic, and eight of them were a tenth of a step.
     let a2 = a * a;
@@ -299,6 +331,19 @@ fn small_angle_cos_sin(a: f64) -> (f64, f64) {
     let sin = a
         * (1.0 - a2 * (1.0 / 6.0) * (1.0 - a2 * (1.0 / 20.0) * (1.0 - a2 * (1.0 / 42.0) * (1.0 - a2 * (1.0 / 72.0)))));
     (cos, sin)
+}
+
+/// An angle brought back into (-pi, pi] after one step's turn.
+#[inline(always)]
+fn wrap_angle(theta: f64) -> f64 {
+    use std::f64::consts::PI;
+    if theta > PI {
+        theta - 2.0 * PI
+    } else if theta <= -PI {
+        theta + 2.0 * PI
+    } else {
+        theta
+    }
 }
 
 /// The rare large turn. Out of line on purpose: LLVM treats `cos` and `sin`
@@ -350,6 +395,31 @@ mod tests {
             "the test must cross list rebuilds, and not rebuild every tick ({builds})"
         );
         assert_eq!(all_pairs.contacts.builds, 1);
+    }
+
+    /// One robot turning hard sends the whole swarm through the
+    /// robot-by-robot loop; every other robot moves exactly as it does in
+    /// the branch-free loop that serves swarms of small turns.
+    #[test]
+    fn the_large_turn_fallback_moves_small_turners_as_the_fast_loop_does() {
+        let mut cfg = SimConfig::paper_for_tests(4);
+        cfg.robots.max_speed_m_s = 0.2; // a full-speed spin turns 0.4 rad in half a step
+        // Far apart: no contacts.
+        let start: Vec<Pose> =
+            (0..4).map(|i| Pose { x: -0.3 + 0.2 * i as f64, y: 0.1, theta: 0.3 * i as f64 }).collect();
+        let gentle = MotorCommand { left: 0.02, right: 0.03 };
+        let spin = MotorCommand { left: 0.0, right: 1.0 };
+        let (mut fast, mut fallback) = (KinematicPhysics::new(&cfg), KinematicPhysics::new(&cfg));
+        fast.reset(&start);
+        fallback.reset(&start);
+        let (mut a, mut b) = (start.clone(), start.clone());
+        for _ in 0..500 {
+            fast.step(&[gentle, gentle, gentle, gentle], &mut a);
+            fallback.step(&[gentle, gentle, gentle, spin], &mut b);
+        }
+        assert_eq!(a[..3], b[..3]);
+        assert_ne!(a[3], b[3]);
+        assert!(b[3].theta.abs() <= std::f64::consts::PI);
     }
 
     #[test]

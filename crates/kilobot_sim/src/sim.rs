@@ -253,21 +253,28 @@ impl Simulation {
             }
         }
         let noise = &cfg.noise;
-        let (drop_p, conflicts, cap) = (cfg.comm.drop_probability, cfg.comm.conflicts, cfg.comm.max_messages);
-        for i in 0..poses.len() {
-            let p = poses[i];
-            let mut light = light_reading(&p, lights, &cfg.light);
+        // In passes over all robots, each a short loop without the others'
+        // branches and dependencies in it. Every noise stream is still drawn
+        // robot by robot in ascending order, so the passes change nothing
+        // but the speed.
+        for (s, p) in sensors.iter_mut().zip(poses.iter()) {
+            *s = Sensors::alone(light_reading(p, lights, &cfg.light));
+        }
+        let a = noise.light_amplitude;
+        for s in sensors.iter_mut() {
             if self.light_rng.random_bool(noise.light_probability) {
-                let a = noise.light_amplitude;
-                light = (light + self.light_rng.random_range(-a..=a)).clamp(0.0, 1.0);
+                s.light = (s.light + self.light_rng.random_range(-a..=a)).clamp(0.0, 1.0);
             }
+        }
+        let (drop_p, conflicts, cap) = (cfg.comm.drop_probability, cfg.comm.conflicts, cfg.comm.max_messages);
+        let comm_rng = &mut self.comm_rng;
+        for (i, (p, s)) in poses.iter().zip(sensors.iter_mut()).enumerate() {
             // The nearest `cap` messages that get through, kept sorted by
             // distance; senders are considered in ascending index order.
             let mut heard = [f64::INFINITY; MAX_MESSAGES];
-            let comm_rng = &mut self.comm_rng;
             for &j in radio.of(i) {
                 let j = j as usize;
-                let d2 = dist2(&p, &poses[j]);
+                let d2 = dist2(p, &poses[j]);
                 if d2 > range2 || d2 >= heard[cap - 1] {
                     // Out of range, or farther than all `cap` already heard: it
                     // would not be among the nearest whether or not it got through.
@@ -286,19 +293,21 @@ impl Simulation {
                 }
                 heard[slot] = d2;
             }
-            // Written in place: a reading built on the stack and copied whole
-            // stalled on store forwarding (its count is a byte).
-            let s = &mut sensors[i];
-            *s = Sensors::alone(light);
+            // Squared distances for now; the next pass turns them into readings.
             for &d2 in heard[..cap].iter().take_while(|d| d.is_finite()) {
-                let noise_mm: f64 = self.distance_rng.sample(StandardNormal);
-                s.push_distance(
-                    (d2.sqrt() * 1000.0 + noise.distance_sigma_mm * noise_mm).clamp(0.0, cfg.comm.range_mm),
-                );
+                s.push_distance(d2);
             }
-            let row = index.row(s);
-            rows[i] = row as u8;
-            fitness[i] += performance[row];
+        }
+        for s in sensors.iter_mut() {
+            for d in s.distances_mut() {
+                let noise_mm: f64 = self.distance_rng.sample(StandardNormal);
+                *d = (d.sqrt() * 1000.0 + noise.distance_sigma_mm * noise_mm).clamp(0.0, cfg.comm.range_mm);
+            }
+        }
+        for ((s, row), f) in sensors.iter().zip(rows.iter_mut()).zip(fitness.iter_mut()) {
+            let r = index.row(s);
+            *row = r as u8;
+            *f += performance[r];
         }
     }
 }
