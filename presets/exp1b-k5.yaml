@@ -10,8 +10,9 @@ trials: 5                 # independent evolutionary runs per setting
 generations: 150          # generations per run
 seed: 1                   # master seed; trial t uses the same seed in every setting
 distance_aggregate: auto  # auto (D letter decides: mean with D, sum without) | sum | mean
-alone: worst  # a lone robot's distance term: worst (SPEC 5: the aggregate's largest, 400 sum / 100 mean) | range (100 under both, the first SPEC edition)
+alone: worst              # lone robot's distance term: worst (SPEC 5: 400 sum, 100 mean) | range (100 both)
 evaluation: heterogeneous # heterogeneous (paper: robot i runs individual i) | clonal (SPEC 10)
+optimizer: ga             # ga (the paper's GA, SPEC 7) | cmaes (CMA-ES) | es ((mu/mu, lambda)-ES); cmaes and es ignore the ga section and M
 evaluations_per_generation: 5  # placements per generation, fitness averaged (SPEC 10)
 snapshot_ticks: [0, 5000]  # arena snapshots of a final-generation evaluation (figures)
 

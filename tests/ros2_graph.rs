@@ -203,21 +203,17 @@ fn every_topic_carries_messages_seen_from_another_process() {
     }
 }
 
-#[test]
-fn clonal_evaluation_over_the_graph_matches_the_embedded_run() {
-    let _serial = one_graph_at_a_time();
-    // Clonal evaluation loads the same LUT on every robot before each
-    // evaluation; with one evaluation per generation every individual's
-    // request names the same seed, so none may be answered from the cache
-    // of another's (the simulator caches only a resend of the same call).
+/// Runs a small exp1a NDM evolution with `extra` flags embedded and over
+/// the graph, and asserts that both wrote the same generations.csv.
+fn graph_matches_embedded(extra: &[&str]) {
     let dir = tempfile::tempdir().unwrap();
-    let args = ["exp1a", "--setting", "NDM", "--trials", "1", "--generations", "2", "--ticks", "100", "--robots", "6"];
-    let extra = ["--seed", "3", "-q", "--evaluation", "clonal", "--evaluations-per-generation", "1"];
+    let args = ["exp1a", "--setting", "NDM", "--trials", "1", "--generations", "3", "--ticks", "100", "--robots", "6"];
     let (emb, ros) = (dir.path().join("emb"), dir.path().join("ros"));
     let go = |out: &Path, transport: &str| {
         run(Command::new(env!("CARGO_BIN_EXE_kilobots"))
             .arg("evolve")
             .args(args)
+            .args(["--seed", "3", "-q"])
             .args(extra)
             .args(["--transport", transport, "--out", out.to_str().unwrap()])
             .env("ROS_DOMAIN_ID", DOMAIN_CLONAL.to_string()));
@@ -225,7 +221,26 @@ fn clonal_evaluation_over_the_graph_matches_the_embedded_run() {
     go(&emb, "embedded");
     go(&ros, "ros2");
     let read = |p: &Path| std::fs::read(p.join("generations.csv")).unwrap();
-    assert_eq!(read(&emb), read(&ros));
+    assert_eq!(read(&emb), read(&ros), "embedded and ros2 differ with {extra:?}");
+}
+
+#[test]
+fn clonal_evaluation_over_the_graph_matches_the_embedded_run() {
+    let _serial = one_graph_at_a_time();
+    // Clonal evaluation loads the same LUT on every robot before each
+    // evaluation; with one evaluation per generation every individual's
+    // request names the same seed, so none may be answered from the cache
+    // of another's (the simulator caches only a resend of the same call).
+    graph_matches_embedded(&["--evaluation", "clonal", "--evaluations-per-generation", "1"]);
+}
+
+#[test]
+fn cma_es_and_the_es_over_the_graph_match_the_embedded_run() {
+    let _serial = one_graph_at_a_time();
+    // The GA node is the optimiser node: whichever optimiser breeds, the
+    // graph only evaluates what it asks.
+    graph_matches_embedded(&["--optimizer", "cmaes", "--evaluation", "clonal"]);
+    graph_matches_embedded(&["--optimizer", "es"]);
 }
 
 #[test]

@@ -7,7 +7,7 @@ use crate::generation::{EvaluationBackend, GenerationScore, score_generation, sc
 use crate::results::{GenerationRecord, Individual, TrialResult};
 use crate::setting::Setting;
 use kilobot_controller::LUT_ROWS;
-use kilobot_ga::{Ga, GaError, Genome};
+use kilobot_ga::{GaError, Genome, Optimizer};
 use kilobot_sim::{ConfigError, PlacementError, Stream, stream_seed};
 use rayon::prelude::*;
 use std::sync::Arc;
@@ -147,7 +147,7 @@ pub fn run_trial_scored(
 ) -> Result<TrialResult, EvolveError> {
     let seed = trial_seed(cfg.seed, trial);
     let finished = hooks.journal.finished(*setting, trial)?;
-    let mut ga = Ga::new(cfg.ga_params(setting.mutation), stream_seed(seed, Stream::Ga, 0))?;
+    let mut ga = Optimizer::new(cfg.optimizer, cfg.ga_params(setting.mutation), stream_seed(seed, Stream::Ga, 0))?;
     let mut generations = Vec::with_capacity(cfg.generations);
     let mut history = Vec::with_capacity(cfg.generations);
     let mut last_fitness = Vec::new();

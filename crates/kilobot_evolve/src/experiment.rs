@@ -4,7 +4,7 @@
 use crate::overrides::Overrides;
 use crate::setting::Setting;
 use kilobot_controller::{Alone, DistanceAggregate, GENOME_LEN, SituationIndex, Task};
-use kilobot_ga::GaParams;
+use kilobot_ga::{GaParams, OptimizerKind};
 use kilobot_sim::{ConfigError, FitnessConfig, MetricsConfig, SimConfig};
 use serde::{Deserialize, Serialize};
 
@@ -96,6 +96,10 @@ pub struct ExperimentConfig {
     /// heterogeneous (paper) or clonal (SPEC 10).
     #[serde(default)]
     pub evaluation: EvaluationMode,
+    /// ga (the paper's, SPEC 7) or cmaes; the `ga` section's operators and
+    /// a setting's M letter apply to the GA only.
+    #[serde(default)]
+    pub optimizer: OptimizerKind,
     /// Independent placements per generation, fitness averaged (1).
     #[serde(default = "one")]
     pub evaluations_per_generation: usize,
@@ -221,6 +225,9 @@ impl ExperimentConfig {
         }
         if let Some(v) = o.sim.physics {
             self.sim.physics.backend = v;
+        }
+        if let Some(v) = o.optimizer {
+            self.optimizer = v;
         }
         if let Some(v) = o.alone {
             self.alone = v;

@@ -42,6 +42,9 @@ pub struct Overrides {
     /// (every robot runs the individual scored).
     #[arg(long)]
     pub evaluation: Option<EvaluationMode>,
+    /// The optimiser: ga (the paper's), cmaes (CMA-ES) or es ((mu/mu, lambda)-ES).
+    #[arg(long)]
+    pub optimizer: Option<kilobot_ga::OptimizerKind>,
     /// Placements per generation, fitness averaged.
     #[arg(long)]
     pub evaluations_per_generation: Option<usize>,

@@ -33,6 +33,22 @@ fn generations_csv_is_byte_identical_for_any_jobs() {
     assert_ne!(one, other, "a different seed must give different results");
 }
 
+#[test]
+fn every_optimizer_is_deterministic_for_any_jobs_and_each_evolves_its_own_way() {
+    let csv = |optimizer: &str, jobs| {
+        let o = Overrides { optimizer: Some(optimizer.parse().unwrap()), trials: Some(2), ..Overrides::default() };
+        let cfg = small(7).with_overrides(&o).unwrap();
+        generations_csv(&run_experiment(&cfg, jobs, Hooks::new(&Cancel::new())).unwrap())
+    };
+    let ga = csv("ga", 1);
+    for optimizer in ["cmaes", "es"] {
+        let one = csv(optimizer, 1);
+        assert_eq!(one, csv(optimizer, 2), "{optimizer} depends on the thread count");
+        assert_ne!(one, ga, "{optimizer} ran as the GA");
+    }
+    assert_ne!(csv("cmaes", 1), csv("es", 1));
+}
+
 /// FNV-1a over the bit patterns of a stream of floats.
 #[derive(Default)]
 struct Digest(u64);

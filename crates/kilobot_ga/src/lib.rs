@@ -8,6 +8,16 @@
 //! the same populations.
 //!
 //! A NaN fitness counts as the worst possible fitness, never a panic.
+//!
+//! Beside the GA, two evolution strategies over the same genes keep the same
+//! ask/tell shape: [`Cmaes`] and [`Es`]; [`Optimizer`] is whichever of the
+//! three a config names ([`OptimizerKind`]).
+
+mod cmaes;
+mod es;
+
+pub use cmaes::{Cmaes, INITIAL_SIGMA};
+pub use es::Es;
 
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
@@ -181,9 +191,7 @@ impl Ga {
         let fitness: Vec<f64> = fitness.iter().map(|&f| if f.is_nan() { f64::NEG_INFINITY } else { f }).collect();
 
         // Elites: the best individuals by fitness; ties go to the lower index.
-        let mut order: Vec<usize> = (0..n).collect();
-        order.sort_by(|&a, &b| fitness[b].total_cmp(&fitness[a]).then(a.cmp(&b)));
-        for (slot, &i) in order.iter().take(self.params.elites).enumerate() {
+        for (slot, &i) in best_first(&fitness).iter().take(self.params.elites).enumerate() {
             self.next[slot].clone_from(&self.population[i]);
         }
 
@@ -203,6 +211,82 @@ impl Ga {
         self.generation += 1;
         Ok(())
     }
+}
+
+/// Which optimiser breeds the genomes (config key `optimizer`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OptimizerKind {
+    /// The paper's generational GA (SPEC 7).
+    #[default]
+    Ga,
+    /// CMA-ES over the same genes, lambda = the population ([`Cmaes`]).
+    Cmaes,
+    /// A (mu/mu, lambda)-ES with self-adapted step size, lambda = the
+    /// population ([`Es`]).
+    Es,
+}
+
+impl std::str::FromStr for OptimizerKind {
+    type Err = String;
+
+    /// `ga`, `cmaes` or `es`, as a config file spells them.
+    fn from_str(s: &str) -> Result<OptimizerKind, String> {
+        match s {
+            "ga" => Ok(OptimizerKind::Ga),
+            "cmaes" => Ok(OptimizerKind::Cmaes),
+            "es" => Ok(OptimizerKind::Es),
+            _ => Err(format!("'{s}' is none of 'ga', 'cmaes', 'es'")),
+        }
+    }
+}
+
+/// One of the ask/tell optimisers; whoever evaluates sees only genomes and
+/// hands back one fitness per genome.
+#[derive(Clone, Debug)]
+pub enum Optimizer {
+    Ga(Ga),
+    Cmaes(Cmaes),
+    Es(Es),
+}
+
+impl Optimizer {
+    /// An optimiser of `kind` for `params` (CMA-ES and the ES use only the
+    /// population and the genome length), seeded with `seed`.
+    pub fn new(kind: OptimizerKind, params: GaParams, seed: u64) -> Result<Optimizer, GaError> {
+        Ok(match kind {
+            OptimizerKind::Ga => Optimizer::Ga(Ga::new(params, seed)?),
+            OptimizerKind::Cmaes => Optimizer::Cmaes(Cmaes::new(params.population, params.genome_len, seed)?),
+            OptimizerKind::Es => Optimizer::Es(Es::new(params.population, params.genome_len, seed)?),
+        })
+    }
+
+    /// The genomes to evaluate now.
+    pub fn ask(&self) -> &[Genome] {
+        match self {
+            Optimizer::Ga(ga) => ga.ask(),
+            Optimizer::Cmaes(es) => es.ask(),
+            Optimizer::Es(es) => es.ask(),
+        }
+    }
+
+    /// One fitness per genome of [`Optimizer::ask`]; higher is better, NaN worst.
+    pub fn tell(&mut self, fitness: &[f64]) -> Result<(), GaError> {
+        match self {
+            Optimizer::Ga(ga) => ga.tell(fitness),
+            Optimizer::Cmaes(es) => es.tell(fitness),
+            Optimizer::Es(es) => es.tell(fitness),
+        }
+    }
+}
+
+/// Indices of `fitness` from the fittest down, NaN counted as the worst
+/// value and ties going to the lower index.
+pub(crate) fn best_first(fitness: &[f64]) -> Vec<usize> {
+    let key = |f: f64| if f.is_nan() { f64::NEG_INFINITY } else { f };
+    let mut order: Vec<usize> = (0..fitness.len()).collect();
+    order.sort_by(|&a, &b| key(fitness[b]).total_cmp(&key(fitness[a])).then(a.cmp(&b)));
+    order
 }
 
 /// Draws `size` distinct individuals (never `exclude`) and returns the

@@ -1,5 +1,5 @@
-# Resolved config of this run (config hash 2fa93abcebad0737); re-run with
-#   kilobots evolve results/repro/exp1a/config.yaml
+# Resolved config of this run (config hash 4bc36e9d4f9249ca); re-run with
+#   kilobots evolve /tmp/repro/exp1a/config.yaml
 name: exp1a
 description: positive phototaxis, one static light at the centre
 task: positive
@@ -14,7 +14,9 @@ trials: 10
 generations: 150
 seed: 1
 distance_aggregate: auto
+alone: worst
 evaluation: heterogeneous
+optimizer: ga
 evaluations_per_generation: 1
 snapshot_ticks:
 - 0

@@ -1,5 +1,5 @@
-# Resolved config of this run (config hash 8bb0df3c4933e5fe); re-run with
-#   kilobots evolve results/repro/exp1b/config.yaml
+# Resolved config of this run (config hash 876256179bdf01cd); re-run with
+#   kilobots evolve /tmp/repro/exp1b/config.yaml
 name: exp1b
 description: negative phototaxis, one static light at the centre
 task: negative
@@ -14,7 +14,9 @@ trials: 10
 generations: 150
 seed: 1
 distance_aggregate: auto
+alone: worst
 evaluation: heterogeneous
+optimizer: ga
 evaluations_per_generation: 1
 snapshot_ticks:
 - 0

@@ -1,5 +1,5 @@
-# Resolved config of this run (config hash f5d52ec4cc7ceb18); re-run with
-#   kilobots evolve results/repro/exp2a/config.yaml
+# Resolved config of this run (config hash babac82fa3ceff19); re-run with
+#   kilobots evolve /tmp/repro/exp2a/config.yaml
 name: exp2a
 description: positive phototaxis, two corner lights, the top-left one off at tick 2000
 task: positive
@@ -14,7 +14,9 @@ trials: 10
 generations: 150
 seed: 1
 distance_aggregate: auto
+alone: worst
 evaluation: heterogeneous
+optimizer: ga
 evaluations_per_generation: 1
 snapshot_ticks:
 - 0

@@ -1,5 +1,5 @@
-# Resolved config of this run (config hash bf2315ae8173a757); re-run with
-#   kilobots evolve results/repro/exp2b/config.yaml
+# Resolved config of this run (config hash 82b43c5d1c3cdc20); re-run with
+#   kilobots evolve /tmp/repro/exp2b/config.yaml
 name: exp2b
 description: positive phototaxis, one light moving from bottom right to top left
 task: positive
@@ -14,7 +14,9 @@ trials: 10
 generations: 200
 seed: 1
 distance_aggregate: auto
+alone: worst
 evaluation: heterogeneous
+optimizer: ga
 evaluations_per_generation: 1
 snapshot_ticks:
 - 0
