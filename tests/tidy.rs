@@ -21,7 +21,7 @@ const CORE: [&str; 3] = ["kilobot_sim", "kilobot_controller", "kilobot_ga"];
 fn core_allowed(krate: &str) -> &'static [&'static str] {
     match krate {
         "kilobot_controller" => &["serde", "thiserror"],
-        "kilobot_ga" => &["rand", "rand_pcg", "serde", "thiserror"],
+        "kilobot_ga" => &["nalgebra", "rand", "rand_pcg", "rand_distr", "serde", "thiserror"],
         "kilobot_sim" => &["kilobot_controller", "rapier2d", "rand", "rand_pcg", "rand_distr", "serde", "thiserror"],
         _ => &[],
     }
