@@ -180,38 +180,29 @@ impl Cmaes {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::strategy_tests::{is_deterministic, solves_a_sphere};
 
-    /// Maximising -|x - target|^2 from the centre: CMA-ES must close in on
-    /// a target inside the box, and the step size must shrink as it does.
     #[test]
     fn finds_the_optimum_of_a_sphere_inside_the_box() {
-        let target: Vec<f64> = (0..20).map(|i| 0.1 + 0.04 * i as f64).collect();
-        let mut es = Cmaes::new(50, 20, 7).unwrap();
-        for _ in 0..150 {
-            let fitness: Vec<f64> =
-                es.ask().iter().map(|x| -x.iter().zip(&target).map(|(a, b)| (a - b) * (a - b)).sum::<f64>()).collect();
-            es.tell(&fitness).unwrap();
-        }
-        let err: f64 = es.mean().iter().zip(&target).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-        assert!(err < 1e-3, "mean off by {err}");
-        assert!(es.sigma() < 0.01, "sigma {}", es.sigma());
+        solves_a_sphere::<Cmaes>(150, 1e-3);
     }
 
     #[test]
-    fn same_seed_and_fitness_give_the_same_candidates_and_nan_is_worst() {
-        let run = |seed| {
-            let mut es = Cmaes::new(10, 4, seed).unwrap();
-            for g in 0..5 {
-                let f: Vec<f64> = (0..10).map(|i| if i == g { f64::NAN } else { es.ask()[i][0] }).collect();
-                es.tell(&f).unwrap();
-            }
-            es.ask().to_vec()
-        };
-        assert_eq!(run(3), run(3));
-        assert_ne!(run(3), run(4));
-        let es = Cmaes::new(10, 4, 1).unwrap();
-        assert!(es.ask().iter().flatten().all(|g| (0.0..=1.0).contains(g)));
-        let mut es = es;
-        assert_eq!(es.tell(&[1.0; 9]), Err(GaError::FitnessCount { expected: 10, got: 9 }));
+    fn same_seed_and_fitness_give_the_same_candidates() {
+        is_deterministic::<Cmaes>();
+    }
+
+    /// The best mu = lambda / 2 candidates set the new mean: with every
+    /// candidate tied but a NaN (worst), the NaN one must not pull it.
+    #[test]
+    fn a_nan_fitness_is_the_worst() {
+        let mut with_nan = Cmaes::new(4, 2, 1).unwrap();
+        let mut without = with_nan.clone();
+        with_nan.tell(&[f64::NAN, 0.0, 0.0, 0.0]).unwrap();
+        without.tell(&[f64::NEG_INFINITY, 0.0, 0.0, 0.0]).unwrap();
+        assert_eq!(with_nan.mean(), without.mean());
+        let mut first_best = Cmaes::new(4, 2, 1).unwrap();
+        first_best.tell(&[0.0, 0.0, 0.0, 0.0]).unwrap();
+        assert_ne!(with_nan.mean(), first_best.mean(), "the NaN candidate was ranked first");
     }
 }

@@ -109,35 +109,20 @@ impl Es {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::strategy_tests::{is_deterministic, solves_a_sphere};
 
-    /// Maximising -|x - target|^2 from the centre: the ES must close in on
-    /// a target inside the box, its step size shrinking as it does.
     #[test]
     fn finds_the_optimum_of_a_sphere_inside_the_box() {
-        let target: Vec<f64> = (0..20).map(|i| 0.1 + 0.04 * i as f64).collect();
-        let mut es = Es::new(50, 20, 7).unwrap();
-        for _ in 0..300 {
-            let fitness: Vec<f64> =
-                es.ask().iter().map(|x| -x.iter().zip(&target).map(|(a, b)| (a - b) * (a - b)).sum::<f64>()).collect();
-            es.tell(&fitness).unwrap();
-        }
-        let err: f64 = es.mean().iter().zip(&target).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-        assert!(err < 1e-2, "centroid off by {err}");
-        assert!(es.sigma() < 0.01, "sigma {}", es.sigma());
+        solves_a_sphere::<Es>(300, 1e-2);
     }
 
     #[test]
-    fn same_seed_and_fitness_give_the_same_offspring_and_nan_is_worst() {
-        let run = |seed| {
-            let mut es = Es::new(12, 4, seed).unwrap();
-            for g in 0..5 {
-                let f: Vec<f64> = (0..12).map(|i| if i == g { f64::NAN } else { es.ask()[i][0] }).collect();
-                es.tell(&f).unwrap();
-            }
-            es.ask().to_vec()
-        };
-        assert_eq!(run(3), run(3));
-        assert_ne!(run(3), run(4));
+    fn same_seed_and_fitness_give_the_same_offspring() {
+        is_deterministic::<Es>();
+    }
+
+    #[test]
+    fn a_nan_fitness_is_the_worst() {
         // Candidate 1 is best, the rest tie; NaN at 0 must lose the tie that
         // index order would otherwise win, so mu = 2 picks candidates 1 and 2.
         let mut es = Es::new(8, 2, 1).unwrap();
@@ -147,7 +132,5 @@ mod tests {
         f[1] = 1.0;
         es.tell(&f).unwrap();
         assert_eq!(es.mean(), &expected[..]);
-        assert!(es.ask().iter().flatten().all(|g| (0.0..=1.0).contains(g)));
-        assert_eq!(es.tell(&[1.0; 7]), Err(GaError::FitnessCount { expected: 8, got: 7 }));
     }
 }

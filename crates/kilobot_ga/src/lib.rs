@@ -280,6 +280,84 @@ impl Optimizer {
     }
 }
 
+/// Tests both evolution strategies share: what they must do on a smooth
+/// problem inside the box, and determinism.
+#[cfg(test)]
+pub(crate) mod strategy_tests {
+    use crate::{Cmaes, Es, GaError, Genome};
+
+    /// What the tests need of a strategy.
+    pub trait Strategy: Sized {
+        fn create(population: usize, genome_len: usize, seed: u64) -> Result<Self, GaError>;
+        fn candidates(&self) -> &[Genome];
+        fn learn(&mut self, fitness: &[f64]) -> Result<(), GaError>;
+        fn centre(&self) -> &[f64];
+        fn step_size(&self) -> f64;
+    }
+
+    macro_rules! strategy {
+        ($t:ty) => {
+            impl Strategy for $t {
+                fn create(population: usize, genome_len: usize, seed: u64) -> Result<Self, GaError> {
+                    <$t>::new(population, genome_len, seed)
+                }
+                fn candidates(&self) -> &[Genome] {
+                    self.ask()
+                }
+                fn learn(&mut self, fitness: &[f64]) -> Result<(), GaError> {
+                    self.tell(fitness)
+                }
+                fn centre(&self) -> &[f64] {
+                    self.mean()
+                }
+                fn step_size(&self) -> f64 {
+                    self.sigma()
+                }
+            }
+        };
+    }
+    strategy!(Cmaes);
+    strategy!(Es);
+
+    /// Maximising -|x - target|^2 from the centre of the box (50 candidates,
+    /// 20 genes): the mean must end within `tolerance` of a target inside
+    /// the box in every gene, the step size below 0.01.
+    pub fn solves_a_sphere<S: Strategy>(generations: usize, tolerance: f64) {
+        let target: Vec<f64> = (0..20).map(|i| 0.1 + 0.04 * i as f64).collect();
+        let mut es = S::create(50, 20, 7).unwrap();
+        for _ in 0..generations {
+            let fitness: Vec<f64> = es
+                .candidates()
+                .iter()
+                .map(|x| -x.iter().zip(&target).map(|(a, b)| (a - b) * (a - b)).sum::<f64>())
+                .collect();
+            es.learn(&fitness).unwrap();
+        }
+        let err = es.centre().iter().zip(&target).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        assert!(err < tolerance, "mean off by {err}");
+        assert!(es.step_size() < 0.01, "step size {}", es.step_size());
+    }
+
+    /// The same seed and fitness give the same candidates (a NaN among
+    /// them), another seed others; every gene is in [0, 1]; a wrong
+    /// fitness count is an error.
+    pub fn is_deterministic<S: Strategy>() {
+        let run = |seed| {
+            let mut es = S::create(12, 4, seed).unwrap();
+            for g in 0..5 {
+                let f: Vec<f64> = (0..12).map(|i| if i == g { f64::NAN } else { es.candidates()[i][0] }).collect();
+                es.learn(&f).unwrap();
+            }
+            es.candidates().to_vec()
+        };
+        assert_eq!(run(3), run(3));
+        assert_ne!(run(3), run(4));
+        assert!(run(5).iter().flatten().all(|g| (0.0..=1.0).contains(g)));
+        let mut es = S::create(12, 4, 1).unwrap();
+        assert_eq!(es.learn(&[1.0; 11]), Err(GaError::FitnessCount { expected: 12, got: 11 }));
+    }
+}
+
 /// Indices of `fitness` from the fittest down, NaN counted as the worst
 /// value and ties going to the lower index.
 pub(crate) fn best_first(fitness: &[f64]) -> Vec<usize> {
