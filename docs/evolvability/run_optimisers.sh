@@ -7,7 +7,7 @@
 # Runs go to results/optimisers/<variant>; then `kilobots compare` draws
 # docs/evolvability/optimisers-exp1a/ (figure and compare.md).
 #
-#   bash docs/evolvability/run_optimisers.sh       # about 35 min on 2 cores
+#   bash docs/evolvability/run_optimisers.sh       # about 30 min on 2 cores
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 cargo build --release --quiet
