@@ -36,7 +36,18 @@ fn kilobots() -> Command {
 }
 
 fn start(out: &Path) -> Child {
-    kilobots().args(RUN).args(["-q", "--out", out.to_str().unwrap()]).stderr(Stdio::piped()).spawn().unwrap()
+    start_with(out, &[])
+}
+
+/// [`RUN`] with `extra` flags, writing to `out`.
+fn start_with(out: &Path, extra: &[&str]) -> Child {
+    kilobots()
+        .args(RUN)
+        .args(extra)
+        .args(["-q", "--out", out.to_str().unwrap()])
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
 }
 
 fn resume(out: &Path) -> Command {
@@ -95,9 +106,14 @@ fn assert_same(reference: &[(String, Vec<u8>)], dir: &Path, how: &str) {
 
 /// An uninterrupted run in `tmp/reference`: what it wrote, and how long it took.
 fn uninterrupted(tmp: &Path) -> (Vec<(String, Vec<u8>)>, Duration) {
+    uninterrupted_with(tmp, &[])
+}
+
+/// [`uninterrupted`] with `extra` flags.
+fn uninterrupted_with(tmp: &Path, extra: &[&str]) -> (Vec<(String, Vec<u8>)>, Duration) {
     let dir = tmp.join("reference");
     let began = Instant::now();
-    finished(start(&dir).wait_with_output().unwrap());
+    finished(start_with(&dir, extra).wait_with_output().unwrap());
     (outputs(&dir), began.elapsed())
 }
 
@@ -157,6 +173,25 @@ fn sigkill_at_any_moment_then_resume_writes_the_same_bytes() {
         assert_same(&reference, &dir, &format!("SIGKILL at {:.0}% of the run", at * 100.0));
     }
     assert!(partial_seen, "no kill landed in the middle of the evolution");
+}
+
+#[test]
+fn a_killed_cma_es_or_es_run_resumes_to_the_same_bytes() {
+    // The strategies' state (mean, step size, evolution paths, covariance) is
+    // in no checkpoint: --resume rebuilds it by asking and telling again over
+    // the journal's fitness, so it must come back bit for bit, and the
+    // optimiser must come back from the run's config.yaml.
+    for optimizer in ["cmaes", "es"] {
+        let tmp = tempfile::tempdir().unwrap();
+        let extra = ["--optimizer", optimizer];
+        let (reference, took) = uninterrupted_with(tmp.path(), &extra);
+        let dir = tmp.path().join("killed");
+        let status = kill_at(start_with(&dir, &extra), took.mul_f64(0.45), "-KILL");
+        assert!(!status.success(), "{optimizer}: the run ended before SIGKILL");
+        assert!(journal_lines(&dir) > 0, "{optimizer}: killed before its first checkpoint");
+        resume_to_the_end(&dir);
+        assert_same(&reference, &dir, &format!("SIGKILL of a {optimizer} run"));
+    }
 }
 
 #[test]
