@@ -246,7 +246,8 @@ impl std::str::FromStr for OptimizerKind {
 #[derive(Clone, Debug)]
 pub enum Optimizer {
     Ga(Ga),
-    Cmaes(Cmaes),
+    /// Boxed: its matrices make it the largest by far.
+    Cmaes(Box<Cmaes>),
     Es(Es),
 }
 
@@ -256,7 +257,7 @@ impl Optimizer {
     pub fn new(kind: OptimizerKind, params: GaParams, seed: u64) -> Result<Optimizer, GaError> {
         Ok(match kind {
             OptimizerKind::Ga => Optimizer::Ga(Ga::new(params, seed)?),
-            OptimizerKind::Cmaes => Optimizer::Cmaes(Cmaes::new(params.population, params.genome_len, seed)?),
+            OptimizerKind::Cmaes => Optimizer::Cmaes(Box::new(Cmaes::new(params.population, params.genome_len, seed)?)),
             OptimizerKind::Es => Optimizer::Es(Es::new(params.population, params.genome_len, seed)?),
         })
     }
