@@ -228,7 +228,7 @@ pub fn run_and_write(
     if !quiet {
         let settings: Vec<String> = cfg.settings.iter().map(Setting::to_string).collect();
         eprintln!(
-            "kilobots {}: settings {}, {} trials x {} generations x {} evaluations x {} ticks, {} robots, {} physics, seed {}, {jobs} jobs -> {}",
+            "kilobots {}: settings {}, {} trials x {} generations x {} evaluations x {} ticks, {} robots, optimizer {}, {} physics, seed {}, {jobs} jobs -> {}",
             cfg.name,
             settings.join(","),
             cfg.trials,
@@ -236,6 +236,7 @@ pub fn run_and_write(
             cfg.runs_per_generation(),
             cfg.sim.ticks,
             cfg.sim.robots.count,
+            cfg.optimizer,
             cfg.sim.physics.backend,
             cfg.seed,
             out.display()

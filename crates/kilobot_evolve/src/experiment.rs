@@ -97,8 +97,8 @@ pub struct ExperimentConfig {
     /// heterogeneous (paper) or clonal (SPEC 10).
     #[serde(default)]
     pub evaluation: EvaluationMode,
-    /// ga (the paper's, SPEC 7) or cmaes; the `ga` section's operators and
-    /// a setting's M letter apply to the GA only.
+    /// ga (the paper's, SPEC 7), cmaes or es; the `ga` section's operators
+    /// and a setting's M letter apply to the GA only.
     #[serde(default)]
     pub optimizer: OptimizerKind,
     /// Independent placements per generation, fitness averaged (1).

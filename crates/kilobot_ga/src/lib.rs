@@ -241,6 +241,17 @@ impl std::str::FromStr for OptimizerKind {
     }
 }
 
+impl std::fmt::Display for OptimizerKind {
+    /// As a config file spells it.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            OptimizerKind::Ga => "ga",
+            OptimizerKind::Cmaes => "cmaes",
+            OptimizerKind::Es => "es",
+        })
+    }
+}
+
 /// One of the ask/tell optimisers; whoever evaluates sees only genomes and
 /// hands back one fitness per genome.
 #[derive(Clone, Debug)]

@@ -98,12 +98,13 @@ pub fn experiment_report(cfg: &ExperimentConfig, results: &[TrialResult], figure
     let _ = writeln!(out, "# {}: {}\n", cfg.name, cfg.description);
     let _ = writeln!(
         out,
-        "{trials} trials x {} generations x {} ticks, {} robots, {} evaluation x {}, physics {}, seed {}, config hash {}.\n",
+        "{trials} trials x {} generations x {} ticks, {} robots, {} evaluation x {}, optimizer {}, physics {}, seed {}, config hash {}.\n",
         cfg.generations,
         cfg.sim.ticks,
         cfg.sim.robots.count,
         cfg.evaluation,
         cfg.evaluations_per_generation,
+        cfg.optimizer,
         cfg.sim.physics.backend,
         cfg.seed,
         cfg.config_hash()
