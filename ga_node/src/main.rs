@@ -10,7 +10,7 @@ use kilobot_evolve::exit::{BadArgument, Failure, StopSignals, exit_code};
 use kilobot_evolve::{ExperimentConfig, Hooks, RunOptions, Setting};
 use kilobot_report::checkpoint::{FolderArgs, RunFolder};
 use kilobot_report::progress::{Bars, summary};
-use kilobot_ros::args::{GraphArgs, RejoinArgs, strip_ros_args};
+use kilobot_ros::args::{GraphArgs, RejoinArgs, ros_args_enclave, strip_ros_args};
 use kilobot_ros::controller_node::Lockstep;
 use kilobot_ros::graph::GraphOptions;
 use kilobot_ros::recorder::LiveRecording;
@@ -80,6 +80,7 @@ fn run(mut args: Args) -> Result<ExitCode, Failure> {
     let graph = GraphOptions {
         external,
         reach: args.graph.reach(),
+        security: args.graph.security().map_err(Failure::usage)?,
         lockstep: Lockstep::default(),
         patience: args.rejoin.patience(),
         // Workers: none of its own, every one it hears.
@@ -87,9 +88,10 @@ fn run(mut args: Args) -> Result<ExitCode, Failure> {
         quiet: args.run.quiet,
         min_workers: args.min_workers,
     };
+    graph.check_security(&cfg, false, args.record != RecordMode::None).map_err(Failure::usage)?;
     let recording = match graph.records_live() {
         false => None,
-        true => LiveRecording::start(&cfg, graph.reach, &args.record, &out.join("bag"))
+        true => LiveRecording::start(&cfg, graph.reach, &graph.security, &args.record, &out.join("bag"))
             .map_err(|e| Failure::runtime(format!("starting the recorder: {e}")))?,
     };
     let hooks = Hooks { progress: &progress, journal: &journal, cancel: signals.cancel() };
@@ -120,5 +122,7 @@ fn run(mut args: Args) -> Result<ExitCode, Failure> {
 }
 
 fn main() -> ExitCode {
-    exit_code(run(Args::parse_from(strip_ros_args(std::env::args()))))
+    let mut args = Args::parse_from(strip_ros_args(std::env::args()));
+    args.graph.reach.enclave = args.graph.reach.enclave.or_else(|| ros_args_enclave(std::env::args()));
+    exit_code(run(args))
 }

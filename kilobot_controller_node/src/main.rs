@@ -4,8 +4,10 @@
 use clap::Parser;
 use kilobot_evolve::exit::{BadArgument, Failure, exit_code};
 use kilobot_evolve::{ExperimentConfig, Overrides, Setting, SimOverrides};
-use kilobot_ros::args::{ReachArgs, WorkerArgs, parse_robots, strip_ros_args};
+use kilobot_ros::args::{ReachArgs, WorkerArgs, parse_robots, ros_args_enclave, strip_ros_args};
 use kilobot_ros::controller_node::{ControllerHost, Lockstep};
+use kilobot_ros::security::Role;
+use kilobot_ros::security::permissions::{CONTROLLERS_ENCLAVE, Robots};
 use std::process::ExitCode;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
@@ -56,7 +58,12 @@ fn run(args: Args) -> Result<ExitCode, Failure> {
         return Err(Failure::usage(BadArgument::new("--robots", "the list is empty")));
     }
     let index = cfg.index(&cfg.settings[0]);
-    let ctx = kilobot_ros::net::context(args.reach.reach()).map_err(Failure::runtime)?;
+    let security = args.reach.security().map_err(Failure::usage)?;
+    let role = Role::Controllers(Robots::Only(robots.clone()));
+    let enclave = security
+        .enclave_for(CONTROLLERS_ENCLAVE, &role, args.worker.namespace.as_str(), &Robots::Only((0..n).collect()))
+        .map_err(Failure::usage)?;
+    let ctx = kilobot_ros::net::secure_context(args.reach.reach(), enclave.as_ref()).map_err(Failure::runtime)?;
     let mut host =
         ControllerHost::new(&ctx, &args.worker.namespace, &robots, index, args.lockstep).map_err(Failure::runtime)?;
     eprintln!("kilobot_controller_node: controlling {} robots", robots.len());
@@ -65,5 +72,7 @@ fn run(args: Args) -> Result<ExitCode, Failure> {
 }
 
 fn main() -> ExitCode {
-    exit_code(run(Args::parse_from(strip_ros_args(std::env::args()))))
+    let mut args = Args::parse_from(strip_ros_args(std::env::args()));
+    args.reach.enclave = args.reach.enclave.or_else(|| ros_args_enclave(std::env::args()));
+    exit_code(run(args))
 }

@@ -4,7 +4,9 @@
 use clap::Parser;
 use kilobot_evolve::exit::{Failure, exit_code};
 use kilobot_evolve::{ExperimentConfig, RunOptions, Setting};
-use kilobot_ros::args::{GraphArgs, WorkerArgs, strip_ros_args};
+use kilobot_ros::args::{GraphArgs, WorkerArgs, ros_args_enclave, strip_ros_args};
+use kilobot_ros::security::Role;
+use kilobot_ros::security::permissions::{Robots, SIM_ENCLAVE};
 use kilobot_ros::sim_node::{SimNode, SimNodeOptions};
 use std::process::ExitCode;
 use std::sync::Arc;
@@ -43,7 +45,12 @@ fn run(mut args: Args) -> Result<ExitCode, Failure> {
         tick_timeout: std::time::Duration::from_millis(args.tick_timeout_ms),
         ..SimNodeOptions::for_setting(&cfg, &setting, args.worker.namespace.clone())
     };
-    let ctx = kilobot_ros::net::context(args.graph.reach()).map_err(Failure::runtime)?;
+    let security = args.graph.security().map_err(Failure::usage)?;
+    let robots = Robots::Only((0..cfg.sim.robots.count).collect());
+    let enclave = security
+        .enclave_for(SIM_ENCLAVE, &Role::Sim, args.worker.namespace.as_str(), &robots)
+        .map_err(Failure::usage)?;
+    let ctx = kilobot_ros::net::secure_context(args.graph.reach(), enclave.as_ref()).map_err(Failure::runtime)?;
     let mut node = SimNode::new(&ctx, sim, opts).map_err(Failure::runtime)?;
     let stop = Arc::new(AtomicBool::new(false));
     let mode = if args.realtime { "real time" } else { "serving /kilobots/evaluate" };
@@ -64,5 +71,7 @@ fn run(mut args: Args) -> Result<ExitCode, Failure> {
 }
 
 fn main() -> ExitCode {
-    exit_code(run(Args::parse_from(strip_ros_args(std::env::args()))))
+    let mut args = Args::parse_from(strip_ros_args(std::env::args()));
+    args.graph.reach.enclave = args.graph.reach.enclave.or_else(|| ros_args_enclave(std::env::args()));
+    exit_code(run(args))
 }

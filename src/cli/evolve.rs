@@ -69,19 +69,39 @@ pub struct TransportArgs {
 }
 
 impl TransportArgs {
-    /// The transport these flags ask for, for runs of `cfg` (embedded: on `jobs` threads).
-    pub fn choose(&self, cfg: &ExperimentConfig, jobs: usize, quiet: bool) -> Result<Transport, Failure> {
+    /// The transport these flags ask for, for runs of `cfg` (embedded: on
+    /// `jobs` threads) recording `record`; a secured graph has its enclaves
+    /// checked here, before anything starts.
+    pub fn choose(
+        &self,
+        cfg: &ExperimentConfig,
+        jobs: usize,
+        quiet: bool,
+        record: &RecordMode,
+    ) -> Result<Transport, Failure> {
         let external = self.graph.external(cfg.sim.robots.count).map_err(Failure::usage)?;
+        let security = self.graph.security().map_err(Failure::usage)?;
+        if security.is_on() && self.transport == TransportKind::Embedded {
+            return Err(Failure::usage(BadArgument::new(
+                "--secure",
+                "secures the ROS 2 graph: needs --transport ros2",
+            )));
+        }
         Ok(match self.transport {
-            TransportKind::Ros2 => Transport::Ros2(GraphOptions {
-                external,
-                reach: self.graph.reach(),
-                lockstep: self.lockstep,
-                patience: self.rejoin.patience(),
-                simulators: self.simulators.map(usize::from),
-                quiet,
-                min_workers: 1,
-            }),
+            TransportKind::Ros2 => {
+                let graph = GraphOptions {
+                    external,
+                    reach: self.graph.reach(),
+                    security,
+                    lockstep: self.lockstep,
+                    patience: self.rejoin.patience(),
+                    simulators: self.simulators.map(usize::from),
+                    quiet,
+                    min_workers: 1,
+                };
+                graph.check_security(cfg, true, *record != RecordMode::None).map_err(Failure::usage)?;
+                Transport::Ros2(graph)
+            }
             TransportKind::Embedded if !external.is_empty() => {
                 return Err(Failure::usage(BadArgument::new("--external-robots", "needs --transport ros2")));
             }
@@ -153,7 +173,7 @@ pub fn evolve(mut args: EvolveArgs) -> Result<ExitCode, Failure> {
     args.run.overrides.settings = std::mem::take(&mut args.settings);
     let (cfg, out) = resolve_run(args.experiment.as_deref(), &args.run.overrides, args.out.as_deref(), &args.folder)?;
     let jobs = args.run.jobs().map_err(Failure::usage)?;
-    let transport = args.transport.choose(&cfg, jobs, args.run.quiet)?;
+    let transport = args.transport.choose(&cfg, jobs, args.run.quiet, &args.record)?;
     warn_unused_options(&cfg, &args.run.overrides);
     // Last of the checks, first of the writes: nothing is written before it.
     let folder = RunFolder::open(&out, &cfg, args.folder.mode()).map_err(Failure::usage)?;
@@ -202,7 +222,7 @@ fn ros_with_recording(
     if !graph.records_live() {
         return run_experiment_in_process_graph(cfg, graph, hooks, None);
     }
-    let recording = LiveRecording::start(cfg, graph.reach, record, &out.join("bag")).map_err(t)?;
+    let recording = LiveRecording::start(cfg, graph.reach, &graph.security, record, &out.join("bag")).map_err(t)?;
     let results = run_experiment_in_process_graph(cfg, graph, hooks, recording.as_ref());
     if let Some(r) = recording {
         r.finish().map_err(t)?;

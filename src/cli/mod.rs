@@ -7,6 +7,7 @@ mod bag;
 mod evaluate;
 mod evolve;
 mod results;
+mod security;
 
 use clap::{Parser, Subcommand};
 pub use kilobot_evolve::RunOptions as RunArgs;
@@ -56,6 +57,10 @@ pub enum Command {
     Replay(bag::ReplayArgs),
     /// List the presets and the parameter settings.
     Presets,
+    /// Secure the graph (DDS Security as SROS2 sets it up): make a keystore
+    /// and its enclaves; run with `--secure KEYSTORE` or ROS_SECURITY_* set.
+    #[command(subcommand)]
+    Security(security::SecurityCommand),
 }
 
 pub fn main() -> ExitCode {
@@ -69,6 +74,7 @@ pub fn main() -> ExitCode {
         Command::Inspect(args) => bag::inspect(args),
         Command::Replay(args) => bag::replay(args),
         Command::Compare { out, runs } => results::compare(&out, &runs),
+        Command::Security(cmd) => security::security(cmd),
     })
 }
 

@@ -71,7 +71,7 @@ pub fn reproduce(mut args: ReproduceArgs) -> Result<ExitCode, Failure> {
         };
         let folder = RunFolder::open(&out, cfg, mode).map_err(Failure::usage)?;
         let journal = folder.journal(args.checkpoint_every as usize).map_err(Failure::runtime)?;
-        let transport = args.transport.choose(cfg, jobs, args.run.quiet)?;
+        let transport = args.transport.choose(cfg, jobs, args.run.quiet, &RecordMode::None)?;
         let cancel = signals.cancel();
         let results = run_and_write(cfg, &transport, &RecordMode::None, args.run.quiet, &out, &journal, cancel)?;
         all.push((cfg.clone(), results));

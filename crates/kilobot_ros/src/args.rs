@@ -2,6 +2,7 @@
 //! `--ros-args` stripping, robot lists, and the graph's own flags.
 
 use crate::net::Reach;
+use crate::security::{Security, SecurityError};
 use kilobot_msgs::topics::Namespace;
 
 /// Options of the ROS 2 graph, for every binary that starts or joins one.
@@ -25,6 +26,18 @@ pub struct ReachArgs {
     /// --lan): e.g. the one link to the other hosts of a run.
     #[arg(long, value_name = "ADDR")]
     pub lan_address: Option<std::net::Ipv4Addr>,
+    /// Run secured (DDS Security, as SROS2): every participant
+    /// authenticates with its enclave of this keystore, its traffic
+    /// encrypted; enforced. Without it, ROS_SECURITY_ENABLE=true and
+    /// ROS_SECURITY_KEYSTORE do the same (ROS_SECURITY_STRATEGY=Enforce to
+    /// enforce). Make one with `kilobots security create-keystore`.
+    #[arg(long, value_name = "KEYSTORE")]
+    pub secure: Option<std::path::PathBuf>,
+    /// The enclave of every participant of this process (default: each
+    /// node's own, /kilobots/sim, /kilobots/controllers, /kilobots/ga);
+    /// ROS_SECURITY_ENCLAVE_OVERRIDE wins over it, as in ROS 2.
+    #[arg(long, value_name = "NAME")]
+    pub enclave: Option<String>,
 }
 
 impl ReachArgs {
@@ -34,6 +47,11 @@ impl ReachArgs {
             Some(a) => Reach::Address(a),
             None => Reach::from_env(self.lan),
         }
+    }
+
+    /// Whether to run secured: `--secure`, then the SROS2 environment variables.
+    pub fn security(&self) -> Result<Security, SecurityError> {
+        Security::from_env(self.secure.as_deref(), self.enclave.as_deref())
     }
 }
 
@@ -61,6 +79,11 @@ impl GraphArgs {
     /// Where DDS may talk: the flags, then the environment.
     pub fn reach(&self) -> Reach {
         self.reach.reach()
+    }
+
+    /// Whether to run secured: `--secure`, then the SROS2 environment variables.
+    pub fn security(&self) -> Result<Security, SecurityError> {
+        self.reach.security()
     }
 }
 
@@ -115,6 +138,22 @@ pub fn strip_ros_args(args: impl IntoIterator<Item = String>) -> Vec<String> {
     out
 }
 
+/// The enclave given inside `--ros-args` (`--enclave NAME` or `-e NAME`),
+/// as `ros2 run` and `ros2 launch` pass it to a node.
+pub fn ros_args_enclave(args: impl IntoIterator<Item = String>) -> Option<String> {
+    let mut in_ros = false;
+    let mut it = args.into_iter();
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--ros-args" => in_ros = true,
+            "--" if in_ros => in_ros = false,
+            "--enclave" | "-e" if in_ros => return it.next(),
+            _ => {}
+        }
+    }
+    None
+}
+
 /// Parses a robot list such as `0-9`, `3`, `0-4,7,9-10` into sorted,
 /// distinct indices, each below `count`.
 pub fn parse_robots(spec: &str, count: usize) -> Result<Vec<usize>, RobotListError> {
@@ -165,6 +204,8 @@ mod tests {
         let v = |s: &[&str]| s.iter().map(|x| x.to_string()).collect::<Vec<_>>();
         assert_eq!(strip_ros_args(v(&["a", "--ros-args", "-r", "x:=y", "--", "b"])), v(&["a", "b"]));
         assert_eq!(strip_ros_args(v(&["a", "--ros-args", "-p", "q:=1"])), v(&["a"]));
+        assert_eq!(ros_args_enclave(v(&["a", "--ros-args", "--enclave", "/k/sim", "--", "b"])), Some("/k/sim".into()));
+        assert_eq!(ros_args_enclave(v(&["a", "--enclave", "/k/sim"])), None, "only inside --ros-args");
     }
 
     #[test]

@@ -6,8 +6,10 @@ use crate::RosError;
 use crate::client::{GraphClient, Patience, StatsPublisher, outcome_of};
 use crate::controller_node::{ControllerHost, Lockstep};
 use crate::dispatch::{DispatchOptions, Dispatcher};
-use crate::net::{Reach, context};
+use crate::net::{Reach, secure_context};
 use crate::recorder::LiveRecording;
+use crate::security::permissions::{CONTROLLERS_ENCLAVE, GA_ENCLAVE, RECORDER_ENCLAVE, Robots, SIM_ENCLAVE};
+use crate::security::{Role, Security};
 use crate::sim_node::{SimNode, SimNodeOptions};
 use kilobot_evolve::evolve::{run_trial_scored, run_trial_with};
 use kilobot_evolve::generation::score_generation_over;
@@ -116,6 +118,8 @@ pub struct GraphOptions {
     /// Robots driven by a controller that is not ours (no `set_lut`).
     pub external: Vec<usize>,
     pub reach: Reach,
+    /// Plain DDS, or each participant secured with its enclave.
+    pub security: Security,
     /// How the controllers this process starts talk to the simulator.
     pub lockstep: Lockstep,
     pub patience: Patience,
@@ -138,6 +142,45 @@ impl GraphOptions {
     pub fn records_live(&self) -> bool {
         self.simulators.is_none()
     }
+
+    /// A participant for a node in `role` (default enclave `enclave`) in
+    /// simulator namespace `ns`: secured with its enclave, its
+    /// permissions checked first, when the run is secured.
+    pub fn participant(
+        &self,
+        cfg: &ExperimentConfig,
+        enclave: &str,
+        role: &Role,
+        ns: &Namespace,
+    ) -> crate::Result<ros2_client::Context> {
+        let robots = Robots::Only((0..cfg.sim.robots.count).collect());
+        let enclave = self.security.enclave_for(enclave, role, ns.as_str(), &robots)?;
+        secure_context(self.reach, enclave.as_ref())
+    }
+
+    /// The GA's participant.
+    fn ga_participant(&self, cfg: &ExperimentConfig) -> crate::Result<ros2_client::Context> {
+        self.participant(cfg, GA_ENCLAVE, &Role::Ga, &Namespace::default())
+    }
+
+    /// Checks, before any participant starts, every enclave a run of `cfg`
+    /// in this process uses: the GA's, the recorder's when it records from
+    /// DDS (`records`), and when it starts its own graph (`with_nodes`) the
+    /// simulator's and the controllers'.
+    pub fn check_security(&self, cfg: &ExperimentConfig, with_nodes: bool, records: bool) -> crate::Result<()> {
+        let robots = Robots::Only((0..cfg.sim.robots.count).collect());
+        let ns = "";
+        self.security.enclave_for(GA_ENCLAVE, &Role::Ga, ns, &robots)?;
+        if records && self.records_live() {
+            self.security.enclave_for(RECORDER_ENCLAVE, &Role::Recorder, ns, &Robots::All)?;
+        }
+        if with_nodes {
+            self.security.enclave_for(SIM_ENCLAVE, &Role::Sim, ns, &robots)?;
+            let own = Role::Controllers(Robots::Only(lut_robots(cfg, &self.external)));
+            self.security.enclave_for(CONTROLLERS_ENCLAVE, &own, ns, &robots)?;
+        }
+        Ok(())
+    }
 }
 
 /// Runs the trials of one setting against a graph that is already running elsewhere.
@@ -148,7 +191,7 @@ pub fn run_setting_on_graph(
     hooks: Hooks<'_>,
     recording: Option<&LiveRecording>,
 ) -> Result<Vec<TrialResult>, EvolveError> {
-    let ctx = context(graph.reach).map_err(transport)?;
+    let ctx = graph.ga_participant(cfg).map_err(transport)?;
     let mut client = GraphClient::new(&ctx, &lut_robots(cfg, &graph.external)).map_err(transport)?;
     client.patience = graph.patience;
     let stats = StatsPublisher::new(&ctx).map_err(transport)?;
@@ -209,7 +252,7 @@ pub fn run_setting_on_workers(
     graph: &GraphOptions,
     hooks: Hooks<'_>,
 ) -> Result<Vec<TrialResult>, EvolveError> {
-    let ctx = context(graph.reach).map_err(transport)?;
+    let ctx = graph.ga_participant(cfg).map_err(transport)?;
     let opts = DispatchOptions {
         fingerprint: cfg.fingerprint(setting),
         lut_robots: lut_robots(cfg, &graph.external),
@@ -312,7 +355,7 @@ fn start_graph(
     workers: &[Namespace],
 ) -> Result<Nodes, EvolveError> {
     let stop = Arc::new(AtomicBool::new(false));
-    let (reach, lockstep) = (graph.reach, graph.lockstep);
+    let lockstep = graph.lockstep;
     let mut threads = Vec::new();
     for ns in workers {
         let sim = cfg.simulation(setting)?;
@@ -321,12 +364,13 @@ fn start_graph(
         // Participants one after the other: rustdds participants created at
         // the same instant sometimes never discover each other
         // (ARCHITECTURE.md, "Open findings").
-        let ctx = context(reach).map_err(transport)?;
+        let ctx = graph.participant(cfg, SIM_ENCLAVE, &Role::Sim, ns).map_err(transport)?;
         threads.push(std::thread::spawn(move || -> crate::Result<()> { SimNode::new(&ctx, sim, opts)?.spin(&s1) }));
         let robots = lut_robots(cfg, &graph.external);
         let index = cfg.index(setting);
+        let own = Role::Controllers(Robots::Only(robots.clone()));
+        let ctx = graph.participant(cfg, CONTROLLERS_ENCLAVE, &own, ns).map_err(transport)?;
         let ns = ns.clone();
-        let ctx = context(reach).map_err(transport)?;
         threads.push(std::thread::spawn(move || -> crate::Result<()> {
             ControllerHost::new(&ctx, &ns, &robots, index, lockstep)?.spin(&s2)
         }));

@@ -40,6 +40,7 @@ pub mod qos;
 pub mod record;
 pub mod recorder;
 pub mod replay;
+pub mod security;
 pub mod sim_node;
 pub mod traffic;
 mod wire_types;
@@ -56,6 +57,9 @@ pub enum RosError {
     /// The environment asks for something impossible.
     #[error("{0}")]
     Environment(String),
+    /// A security file (keystore, enclave) cannot be used.
+    #[error(transparent)]
+    Security(#[from] security::SecurityError),
     /// A bag could not be read or written.
     #[error(transparent)]
     Bag(#[from] kilobot_bag::BagError),

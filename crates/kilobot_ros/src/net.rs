@@ -1,6 +1,7 @@
 //! DDS participants: on loopback unless the user asks for the LAN, on the
 //! domain `ROS_DOMAIN_ID` names (ros2-client's own `Context::new` ignores it).
 
+use crate::security::Enclave;
 use crate::{Result, RosError, ctx};
 use ros2_client::Context;
 use rustdds::DomainParticipantBuilder;
@@ -55,13 +56,32 @@ pub fn context(reach: Reach) -> Result<Context> {
 
 /// A ROS 2 context on a fresh DDS participant on `domain`.
 pub fn context_on(reach: Reach, domain: u16) -> Result<Context> {
+    secure_context_on(reach, domain, None)
+}
+
+/// A ROS 2 context on a fresh participant, on the domain of
+/// `ROS_DOMAIN_ID`, secured with `enclave` when there is one (rustdds's
+/// DDS Security plugins: authentication, access control, encryption).
+pub fn secure_context(reach: Reach, enclave: Option<&Enclave>) -> Result<Context> {
+    secure_context_on(reach, domain_id()?, enclave)
+}
+
+/// [`secure_context`] on `domain`.
+pub fn secure_context_on(reach: Reach, domain: u16, enclave: Option<&Enclave>) -> Result<Context> {
     // Every participant probes all 120 participant ids of this host, so that
     // a graph of many processes finds itself without loopback multicast
     // (rustdds probes 12 by default; vendor/rustdds/KILOBOTS_PATCH.md).
-    // The participant's USER_DATA as Jazzy's RMWs write it (the enclave;
-    // `/` until the graph runs secured).
-    let mut b =
-        DomainParticipantBuilder::new(domain).same_host_peer_count(SAME_HOST_PEERS).user_data(b"enclave=/;".to_vec());
+    // The participant's USER_DATA as Jazzy's RMWs write it: the enclave,
+    // `/` when not secured.
+    let user_data = enclave.map_or(b"enclave=/;".to_vec(), Enclave::user_data);
+    let mut b = DomainParticipantBuilder::new(domain).same_host_peer_count(SAME_HOST_PEERS).user_data(user_data);
+    if let Some(e) = enclave {
+        // The file names rmw uses in an enclave folder; keys are not encrypted (as SROS2 writes them).
+        b = b.builtin_security(rustdds::DomainParticipantSecurityConfigFiles::with_ros_default_names(
+            &e.dir,
+            String::new(),
+        ));
+    }
     match reach {
         // Binds 127.0.0.1 only and opens no multicast socket (the patch).
         Reach::Localhost => b = b.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]),

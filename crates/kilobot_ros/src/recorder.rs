@@ -6,7 +6,7 @@
 //! traffic on and off per generation as the record mode asks.
 
 use crate::endpoint::{self, named_topic};
-use crate::net::{Reach, context};
+use crate::net::Reach;
 use crate::qos;
 use crate::traffic;
 use crate::wire_types::{Stamped, with_wire_type};
@@ -233,16 +233,24 @@ fn poisoned<T>(_: T) -> RosError {
 
 impl LiveRecording {
     /// Starts recording into `bag_dir`; None when `mode` records nothing.
+    /// Secured with the recorder's enclave (/kilobots/recorder) when `security` is on.
     pub fn start(
         cfg: &ExperimentConfig,
         reach: Reach,
+        security: &crate::security::Security,
         mode: &RecordMode,
         bag_dir: &std::path::Path,
     ) -> Result<Option<LiveRecording>> {
         if *mode == RecordMode::None {
             return Ok(None);
         }
-        let ctx = context(reach)?;
+        let enclave = security.enclave_for(
+            crate::security::permissions::RECORDER_ENCLAVE,
+            &crate::security::Role::Recorder,
+            "",
+            &crate::security::permissions::Robots::All,
+        )?;
+        let ctx = crate::net::secure_context(reach, enclave.as_ref())?;
         let robots = cfg.sim.robots.count;
         let mut rec = DdsRecorder::new(&ctx, &live_topics(robots), bag_dir, &cfg.to_yaml(), cfg.sim.tick_s, robots)?;
         let traffic = Arc::new(AtomicBool::new(false));
