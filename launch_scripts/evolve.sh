@@ -15,6 +15,11 @@
 # other hosts: start them there with the same flags, --namespace NAME and
 # --lan (or --lan-address ADDR), as this script does below.
 #
+# --secure KEYSTORE (or ROS_SECURITY_ENABLE=true with ROS_SECURITY_KEYSTORE,
+# as in ROS 2) runs every node secured with its own enclave of the keystore:
+# /kilobots/sim, /kilobots/controllers, /kilobots/ga (and /kilobots/recorder
+# when the GA records); `kilobots security create-keystore` makes one.
+#
 # Binaries: $KILOBOTS_BIN (default target/release; build with `cargo build --release`).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -25,7 +30,7 @@ done
 
 [ $# -ge 1 ] || { echo "usage: $0 <preset|FILE> --setting S [kilobots evolve flags]" >&2; exit 2; }
 experiment=$1; shift
-settings=""; out=""; robots=""; external=""; lan=(); simulators=""; node_args=(); ga_args=()
+settings=""; out=""; robots=""; external=""; lan=(); sec=(); simulators=""; node_args=(); ga_args=()
 while [ $# -gt 0 ]; do
   case "$1" in
     -s|--setting) settings=$2; shift 2 ;;
@@ -38,6 +43,8 @@ while [ $# -gt 0 ]; do
     --record=*) ga_args+=("$1"); shift ;;
     --lan) lan=(--lan); shift ;;
     --lan-address) lan=(--lan-address "$2"); shift 2 ;;
+    --secure) sec=(--secure "$2"); shift 2 ;;
+    --secure=*) sec=("$1"); shift ;;
     --simulators) simulators=$2; shift 2 ;;
     --transport|--transport=*) echo "error: evolve.sh is the ros2 transport; drop $1" >&2; exit 2 ;;
     -q|--quiet) node_args+=("$1"); shift ;;
@@ -70,20 +77,20 @@ for s in "${setting_list[@]}"; do
   ext_args=()
   [ -n "$external" ] && ext_args=(--external-robots "$external")
   if [ -z "$simulators" ]; then
-    "$bin/kilobot_sim_node" "$experiment" --setting "$s" "${node_args[@]}" "${lan[@]}" & pids+=($!)
-    "$bin/kilobot_controller_node" "$experiment" --setting "$s" "${count_args[@]}" ${external:+--except "$external"} "${lan[@]}" & pids+=($!)
-    "$bin/ga_node" "$experiment" --setting "$s" "${node_args[@]}" "${ga_args[@]}" "${ext_args[@]}" "${lan[@]}" --out "$dir"
+    "$bin/kilobot_sim_node" "$experiment" --setting "$s" "${node_args[@]}" "${lan[@]}" "${sec[@]}" & pids+=($!)
+    "$bin/kilobot_controller_node" "$experiment" --setting "$s" "${count_args[@]}" ${external:+--except "$external"} "${lan[@]}" "${sec[@]}" & pids+=($!)
+    "$bin/ga_node" "$experiment" --setting "$s" "${node_args[@]}" "${ga_args[@]}" "${ext_args[@]}" "${lan[@]}" "${sec[@]}" --out "$dir"
   else
     for ((k = 0; k < simulators; k++)); do
       # One process every 0.3 s: rustdds participants started at the same
       # instant sometimes never discover each other (ARCHITECTURE.md).
-      "$bin/kilobot_sim_node" "$experiment" --setting "$s" "${node_args[@]}" --namespace "sim_$k" "${lan[@]}" & pids+=($!)
+      "$bin/kilobot_sim_node" "$experiment" --setting "$s" "${node_args[@]}" --namespace "sim_$k" "${lan[@]}" "${sec[@]}" & pids+=($!)
       sleep 0.3
       "$bin/kilobot_controller_node" "$experiment" --setting "$s" "${count_args[@]}" ${external:+--except "$external"} \
-        --namespace "sim_$k" "${lan[@]}" & pids+=($!)
+        --namespace "sim_$k" "${lan[@]}" "${sec[@]}" & pids+=($!)
       sleep 0.3
     done
-    "$bin/ga_node" "$experiment" --setting "$s" "${node_args[@]}" "${ga_args[@]}" "${ext_args[@]}" "${lan[@]}" \
+    "$bin/ga_node" "$experiment" --setting "$s" "${node_args[@]}" "${ga_args[@]}" "${ext_args[@]}" "${lan[@]}" "${sec[@]}" \
       --workers --min-workers "$simulators" --out "$dir"
   fi
   cleanup

@@ -65,3 +65,23 @@ pub fn require_namespaces() {
     let ok = Command::new("unshare").args(["-n", "true"]).status().is_ok_and(|s| s.success());
     assert!(ok, "these tests make network namespaces (unshare -n, ip netns): run them as root, as CI does");
 }
+
+/// Runs `f` on a thread of its own in a fresh network namespace holding
+/// only `lo`, up: every socket the thread opens (DDS participants of this
+/// test process included) and every process it starts lives there, so
+/// nothing reaches another address or another test's graph.
+pub fn in_own_network_namespace<T: Send>(f: impl FnOnce() -> T + Send) -> T {
+    require_namespaces();
+    std::thread::scope(|s| {
+        s.spawn(|| {
+            // SAFETY: unshare(2) with CLONE_NEWNET changes only this thread's network namespace.
+            let rc = unsafe { libc::unshare(libc::CLONE_NEWNET) };
+            assert_eq!(rc, 0, "unshare(CLONE_NEWNET): {}", std::io::Error::last_os_error());
+            let up = Command::new("ip").args(["link", "set", "lo", "up"]).status().expect("ip runs");
+            assert!(up.success(), "bringing lo up in the new namespace");
+            f()
+        })
+        .join()
+        .unwrap_or_else(|e| std::panic::resume_unwind(e))
+    })
+}

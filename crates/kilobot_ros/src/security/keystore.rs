@@ -82,6 +82,19 @@ pub fn create_keystore(root: &Path, domain: u16) -> Result<(), SecurityError> {
 /// existing certificate and key are kept (as SROS2 does); the permissions
 /// are written anew.
 pub fn create_enclave(root: &Path, name: &str, role: &Role, domain: u16) -> Result<PathBuf, SecurityError> {
+    create_enclave_issued_at(root, name, role, domain, now_unix())
+}
+
+/// [`create_enclave`] with a new certificate issued as if at unix time
+/// `issued` (valid from a day before it for ten years): e.g. one that has
+/// expired, to see a participant refuse it.
+pub fn create_enclave_issued_at(
+    root: &Path,
+    name: &str,
+    role: &Role,
+    domain: u16,
+    issued: i64,
+) -> Result<PathBuf, SecurityError> {
     if !is_keystore(root) {
         return Err(SecurityError::new(root, "not a keystore (make it with `kilobots security create-keystore`)"));
     }
@@ -94,7 +107,7 @@ pub fn create_enclave(root: &Path, name: &str, role: &Role, domain: u16) -> Resu
     }
     link(&rel_to_root.join("enclaves/governance.p7s"), &dir.join("governance.p7s"))?;
     let (cert_path, key_path) = (dir.join("cert.pem"), dir.join("key.pem"));
-    let now = now_unix();
+    let now = issued;
     if !(cert_path.is_file() && key_path.is_file()) {
         let ca_key = read_key(&root.join("private/identity_ca.key.pem"))?;
         let ca_cert = read_cert(&root.join("public/identity_ca.cert.pem"))?;
@@ -198,17 +211,26 @@ fn link(src: &Path, dst: &Path) -> Result<(), SecurityError> {
     std::os::unix::fs::symlink(src, dst).map_err(io(dst))
 }
 
-/// Makes a certificate for `name` from another CA than the keystore's (a
-/// stranger's identity, for tests and for checking that the graph refuses it):
-/// a fresh CA, the certificate and key written into `dir` as an enclave's
-/// `cert.pem` and `key.pem`.
+/// Makes an identity for `name` from another CA than the keystore's (a
+/// stranger's, to check that the graph refuses it): a fresh CA and a
+/// certificate and key from it, written into the enclave folder `dir` as
+/// its `identity_ca.cert.pem`, `cert.pem` and `key.pem` (links replaced).
 pub fn create_foreign_identity(dir: &Path, name: &str) -> Result<(), SecurityError> {
     let now = now_unix();
     let ca_key = new_key(dir)?;
     let ca = new_cert("stranger CA", &ca_key, None, dir, now)?;
     let key = new_key(dir)?;
     let cert = new_cert(name, &key, Some((&ca, &ca_key)), dir, now)?;
-    let cert_path = dir.join("cert.pem");
-    write_key(&dir.join("key.pem"), &key)?;
-    std::fs::write(&cert_path, cert.to_pem().map_err(err(&cert_path))?).map_err(io(&cert_path))
+    for (file, pem) in [("identity_ca.cert.pem", &ca), ("cert.pem", &cert)] {
+        let path = dir.join(file);
+        if path.symlink_metadata().is_ok() {
+            std::fs::remove_file(&path).map_err(io(&path))?;
+        }
+        std::fs::write(&path, pem.to_pem().map_err(err(&path))?).map_err(io(&path))?;
+    }
+    let key_path = dir.join("key.pem");
+    if key_path.symlink_metadata().is_ok() {
+        std::fs::remove_file(&key_path).map_err(io(&key_path))?;
+    }
+    write_key(&key_path, &key)
 }

@@ -279,18 +279,20 @@ impl Enclave {
         Ok(Enclave { name: name.to_string(), dir: dir.to_path_buf(), permissions })
     }
 
-    /// Checks that the permissions allow every access in `needs`: the
-    /// first that they do not is the error, naming `permissions.p7s`.
+    /// Checks that the permissions allow every access in `needs`; the
+    /// error names `permissions.p7s`, the first access they do not allow
+    /// and how many more.
     pub fn check_allows(&self, needs: &[Access]) -> Result<(), SecurityError> {
-        for a in needs {
-            if !self.permissions.allows(a) {
-                return Err(SecurityError::new(
-                    self.dir.join("permissions.p7s"),
-                    format!("enclave {} may not {a} (its permissions do not cover it)", self.name),
-                ));
-            }
-        }
-        Ok(())
+        let denied: Vec<&Access> = needs.iter().filter(|a| !self.permissions.allows(a)).collect();
+        let Some(first) = denied.first() else { return Ok(()) };
+        let more = match denied.len() - 1 {
+            0 => String::new(),
+            n => format!(" (nor {n} more of what this node does)"),
+        };
+        Err(SecurityError::new(
+            self.dir.join("permissions.p7s"),
+            format!("enclave {} may not {first}{more}: its permissions do not cover it", self.name),
+        ))
     }
 
     /// The participant's USER_DATA as Jazzy's RMWs write it: `enclave=<name>;`.
