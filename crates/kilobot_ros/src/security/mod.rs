@@ -349,3 +349,78 @@ fn verified_smime(path: &Path, ca: &X509) -> Result<String, SecurityError> {
         .map_err(|_| SecurityError::new(path, "signature does not verify against permissions_ca.cert.pem"))?;
     String::from_utf8(out).map_err(|_| SecurityError::new(path, "signed content is not UTF-8 text"))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn vars<'a>(set: &'a [(&'a str, &'a str)]) -> impl Fn(&str) -> Option<String> + 'a {
+        move |k| set.iter().find(|(n, _)| *n == k).map(|(_, v)| v.to_string())
+    }
+
+    #[test]
+    fn the_sros2_variables_decide_as_rcl_does() {
+        let dir = tempfile::tempdir().unwrap();
+        let ks = dir.path().to_str().unwrap();
+        // Off unless ROS_SECURITY_ENABLE is exactly "true".
+        assert!(!Security::from_vars(None, None, vars(&[("ROS_SECURITY_ENABLE", "1")])).unwrap().is_on());
+        assert!(!Security::from_vars(None, None, vars(&[])).unwrap().is_on());
+        let on = Security::from_vars(None, None, vars(&[("ROS_SECURITY_ENABLE", "true"), ("ROS_SECURITY_KEYSTORE", ks)]));
+        assert_eq!(on.unwrap().keystore.unwrap().strategy, Strategy::Permissive);
+        let enforced = Security::from_vars(
+            None,
+            None,
+            vars(&[("ROS_SECURITY_ENABLE", "true"), ("ROS_SECURITY_KEYSTORE", ks), ("ROS_SECURITY_STRATEGY", "Enforce")]),
+        );
+        assert_eq!(enforced.unwrap().keystore.unwrap().strategy, Strategy::Enforce);
+        // The flag enforces; the override wins over --enclave.
+        let flag = Security::from_vars(
+            Some(dir.path()),
+            Some("/a/b"),
+            vars(&[("ROS_SECURITY_ENCLAVE_OVERRIDE", "/c")]),
+        )
+        .unwrap();
+        let k = flag.keystore.unwrap();
+        assert_eq!((k.strategy, k.enclave.as_deref()), (Strategy::Enforce, Some("/c")));
+        let e = Security::from_vars(None, None, vars(&[("ROS_SECURITY_ENABLE", "true")])).unwrap_err();
+        assert!(e.to_string().contains("ROS_SECURITY_KEYSTORE: not set"), "{e}");
+        let e = Security::from_vars(Some(Path::new("/no/such")), None, vars(&[])).unwrap_err();
+        assert_eq!(e.to_string(), "/no/such: no such keystore (make one with `kilobots security create-keystore`)");
+    }
+
+    #[test]
+    fn enclave_names_are_ros_namespaces() {
+        for ok in ["/", "/kilobots/sim", "/a_1/b"] {
+            assert!(valid_enclave_name(ok).is_ok(), "{ok}");
+        }
+        for bad in ["kilobots", "/a//b", "/a/", "/1a", "/a-b", "/a/../b"] {
+            assert!(valid_enclave_name(bad).is_err(), "{bad}");
+        }
+        assert_eq!(enclave_dir(Path::new("/ks"), "/kilobots/sim").unwrap(), Path::new("/ks/enclaves/kilobots/sim"));
+    }
+
+    #[test]
+    fn a_keystore_made_here_checks_out_and_its_certificates_are_sros2s() {
+        let dir = tempfile::tempdir().unwrap();
+        let ks = dir.path().join("ks");
+        keystore::create_keystore(&ks, 0).unwrap();
+        assert!(keystore::create_keystore(&ks, 0).unwrap_err().why.contains("already a keystore"));
+        keystore::create_enclave(&ks, "/kilobots/ga", &Role::Ga, 0).unwrap();
+        let e = Security::enforced(&ks).enclave("/kilobots/ga").unwrap().unwrap();
+        e.check_allows(&Role::Ga.accesses("/sim_2", &permissions::Robots::Only(vec![0, 1]))).unwrap();
+        let denied = e.check_allows(&Role::Sim.accesses("", &permissions::Robots::All)).unwrap_err();
+        assert!(denied.why.starts_with("enclave /kilobots/ga may not publish"), "{denied}");
+        let cert = read_cert(&e.dir.join("cert.pem")).unwrap();
+        assert_eq!(subject_name(&cert), "CN=/kilobots/ga");
+        let ca = read_cert(&ks.join("public/ca.cert.pem")).unwrap();
+        assert_eq!(subject_name(&ca), "CN=sros2CA");
+        let curve = cert.public_key().unwrap().ec_key().unwrap().group().curve_name();
+        assert_eq!(curve, Some(openssl::nid::Nid::X9_62_PRIME256V1));
+        // A tampered permissions document no longer verifies.
+        let p7s = e.dir.join("permissions.p7s");
+        let text = std::fs::read_to_string(&p7s).unwrap().replace("rt/ga/generation", "rt/ga/generatioN");
+        std::fs::write(&p7s, text).unwrap();
+        let err = Enclave::open("/kilobots/ga", &e.dir).unwrap_err();
+        assert!(err.why.contains("signature does not verify"), "{err}");
+    }
+}
