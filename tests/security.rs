@@ -57,14 +57,20 @@ fn keystore(dir: &Path) -> PathBuf {
     ks
 }
 
+/// A temporary folder with a keystore (returned) and the embedded run's results in `emb/`.
+fn keystore_and_embedded_run() -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let ks = keystore(dir.path());
+    run(evolve(&dir.path().join("emb"), &[]));
+    (dir, ks)
+}
+
 #[test]
 fn a_secure_run_gives_the_embedded_bytes_over_the_cli_and_the_launch_script() {
     let _serial = one_graph_at_a_time();
     in_own_network_namespace(|| {
-        let dir = tempfile::tempdir().unwrap();
+        let (dir, ks) = keystore_and_embedded_run();
         let d = dir.path();
-        let ks = keystore(d);
-        run(evolve(&d.join("emb"), &[]));
         let o = run(evolve(&d.join("sec"), &["--transport", "ros2", "--secure", ks.to_str().unwrap()]));
         assert_eq!(csv(&d.join("emb")), csv(&d.join("sec")), "the secure run differs: {}", stderr(&o));
         // evolve.sh: its nodes secured by the SROS2 variables alone, enforced.
@@ -144,10 +150,8 @@ fn beside(stranger: Stranger, mut cmd: Command) -> (Output, u64) {
 fn a_stranger_without_credentials_loads_no_lut_and_changes_nothing() {
     let _serial = one_graph_at_a_time();
     in_own_network_namespace(|| {
-        let dir = tempfile::tempdir().unwrap();
+        let (dir, ks) = keystore_and_embedded_run();
         let d = dir.path();
-        let ks = keystore(d);
-        run(evolve(&d.join("emb"), &[]));
         // The control: on a plain graph the same stranger gets its LUT loaded.
         let (o, loaded) = beside(Stranger::start(None), evolve(&d.join("plain"), &["--transport", "ros2"]));
         assert!(loaded > 0, "the stranger never reached a plain graph, so this test proves nothing: {}", stderr(&o));
@@ -163,10 +167,8 @@ fn a_stranger_without_credentials_loads_no_lut_and_changes_nothing() {
 fn a_certificate_from_another_ca_is_refused_by_the_graph() {
     let _serial = one_graph_at_a_time();
     in_own_network_namespace(|| {
-        let dir = tempfile::tempdir().unwrap();
+        let (dir, ks) = keystore_and_embedded_run();
         let d = dir.path();
-        let ks = keystore(d);
-        run(evolve(&d.join("emb"), &[]));
         // The GA's enclave, its files copied, its identity replaced by one
         // from a stranger's CA under the same name; governance and
         // permissions stay the keystore's own, validly signed.

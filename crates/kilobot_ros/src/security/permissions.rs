@@ -108,16 +108,9 @@ impl Role {
                     pub_(&mut a, robot(&i, RobotTopic::Neighbours));
                     sub(&mut a, robot(&i, RobotTopic::MotorCmd));
                 }
-                for t in [
-                    Topic::Clock,
-                    Topic::Poses,
-                    Topic::Markers,
-                    Topic::Arena,
-                    Topic::Lights,
-                    Topic::Diagnostics,
-                    Topic::SwarmReadings,
-                    Topic::Heartbeat,
-                ] {
+                // The graph-wide topics but the GA's, and the swarm readings and heartbeat.
+                let own = Topic::SHARED.into_iter().filter(|t| !matches!(t, Topic::Generation | Topic::Population));
+                for t in own.chain([Topic::SwarmReadings, Topic::Heartbeat]) {
                     pub_(&mut a, shared(t));
                 }
                 sub(&mut a, shared(Topic::SwarmCommands));
