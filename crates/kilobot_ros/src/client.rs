@@ -287,8 +287,7 @@ impl GraphClient {
             }
             // Woken by an answer or a heartbeat: an evaluation takes seconds,
             // and a busy wait here would take CPU from the lockstep.
-            self.poll
-                .poll(&mut self.events, Some(Duration::from_millis(100)))
+            crate::endpoint::poll_retrying(&mut self.poll, &mut self.events, Duration::from_millis(100))
                 .map_err(ctx("waiting for the simulator"))?;
         }
     }

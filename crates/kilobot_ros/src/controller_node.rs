@@ -151,7 +151,8 @@ impl ControllerHost {
         let mut events = Events::with_capacity(256);
         let mut woken = vec![false; self.robots.len()];
         while !stop.load(Ordering::Relaxed) {
-            self.poll.poll(&mut events, Some(Duration::from_millis(5))).map_err(ctx("waiting for readings"))?;
+            crate::endpoint::poll_retrying(&mut self.poll, &mut events, Duration::from_millis(5))
+                .map_err(ctx("waiting for readings"))?;
             // Serve what woke us; every 50 ms (or on a quiet wake) everything,
             // in case a wake-up was coalesced away.
             let sweep = events.is_empty() || self.last_sweep.elapsed() > Duration::from_millis(50);

@@ -108,6 +108,23 @@ where
         .map_err(ctx(&format!("{what} client")))
 }
 
+/// Waits up to `timeout` for events on `poll`. A signal that interrupts the
+/// wait (EINTR: Ctrl-C, a child process ending) is a short wait, not an
+/// error: the caller's loop looks at its stop flag and waits again.
+pub fn poll_retrying(
+    poll: &mut rustdds::mio1::Poll,
+    events: &mut rustdds::mio1::Events,
+    timeout: std::time::Duration,
+) -> std::io::Result<()> {
+    match poll.poll(events, Some(timeout)) {
+        Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {
+            events.clear();
+            Ok(())
+        }
+        other => other,
+    }
+}
+
 /// The next sample of `sub` that decodes. A sample that does not (a peer's
 /// malformed message: too short, another layout) is dropped and counted in
 /// `dropped`, never the end of the node: rustdds moves past a sample it

@@ -419,7 +419,8 @@ impl SimNode {
                 if now >= next {
                     break;
                 }
-                self.poll.poll(&mut self.events, Some(next - now)).map_err(ctx("waiting for commands"))?;
+                crate::endpoint::poll_retrying(&mut self.poll, &mut self.events, next - now)
+                    .map_err(ctx("waiting for commands"))?;
             }
             let commands = std::mem::take(&mut self.commands);
             self.sim.step(&commands);
@@ -689,7 +690,8 @@ impl SimNode {
                 last_send = now;
             }
             let wait = Duration::from_millis(if first { 20 } else { 50 });
-            self.poll.poll(&mut self.events, Some(wait)).map_err(ctx("waiting for commands"))?;
+            crate::endpoint::poll_retrying(&mut self.poll, &mut self.events, wait)
+                .map_err(ctx("waiting for commands"))?;
             woken.iter_mut().for_each(|w| *w = false);
             if self.events.is_empty() {
                 woken.iter_mut().for_each(|w| *w = true);

@@ -67,7 +67,8 @@ fn main() -> ExitCode {
         let enclave_arg = kilobot_ros::args::ros_args_enclave(std::env::args());
         let security = kilobot_ros::security::Security::from_env(None, enclave_arg.as_deref())?;
         let enclave = security.enclave(kilobot_ros::security::permissions::CONTROLLERS_ENCLAVE)?;
-        let ctx: Context = kilobot_ros::net::secure_context(kilobot_ros::net::Reach::from_env(false), enclave.as_ref())?;
+        let ctx: Context =
+            kilobot_ros::net::secure_context(kilobot_ros::net::Reach::from_env(false), enclave.as_ref())?;
         let mut node = ctx.new_node(NodeName::new("/", "rule_controller")?, NodeOptions::new().enable_rosout(false))?;
         let mut all = Vec::new();
         for i in robots {

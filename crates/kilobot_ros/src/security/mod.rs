@@ -365,21 +365,23 @@ mod tests {
         // Off unless ROS_SECURITY_ENABLE is exactly "true".
         assert!(!Security::from_vars(None, None, vars(&[("ROS_SECURITY_ENABLE", "1")])).unwrap().is_on());
         assert!(!Security::from_vars(None, None, vars(&[])).unwrap().is_on());
-        let on = Security::from_vars(None, None, vars(&[("ROS_SECURITY_ENABLE", "true"), ("ROS_SECURITY_KEYSTORE", ks)]));
+        let on =
+            Security::from_vars(None, None, vars(&[("ROS_SECURITY_ENABLE", "true"), ("ROS_SECURITY_KEYSTORE", ks)]));
         assert_eq!(on.unwrap().keystore.unwrap().strategy, Strategy::Permissive);
         let enforced = Security::from_vars(
             None,
             None,
-            vars(&[("ROS_SECURITY_ENABLE", "true"), ("ROS_SECURITY_KEYSTORE", ks), ("ROS_SECURITY_STRATEGY", "Enforce")]),
+            vars(&[
+                ("ROS_SECURITY_ENABLE", "true"),
+                ("ROS_SECURITY_KEYSTORE", ks),
+                ("ROS_SECURITY_STRATEGY", "Enforce"),
+            ]),
         );
         assert_eq!(enforced.unwrap().keystore.unwrap().strategy, Strategy::Enforce);
         // The flag enforces; the override wins over --enclave.
-        let flag = Security::from_vars(
-            Some(dir.path()),
-            Some("/a/b"),
-            vars(&[("ROS_SECURITY_ENCLAVE_OVERRIDE", "/c")]),
-        )
-        .unwrap();
+        let flag =
+            Security::from_vars(Some(dir.path()), Some("/a/b"), vars(&[("ROS_SECURITY_ENCLAVE_OVERRIDE", "/c")]))
+                .unwrap();
         let k = flag.keystore.unwrap();
         assert_eq!((k.strategy, k.enclave.as_deref()), (Strategy::Enforce, Some("/c")));
         let e = Security::from_vars(None, None, vars(&[("ROS_SECURITY_ENABLE", "true")])).unwrap_err();
