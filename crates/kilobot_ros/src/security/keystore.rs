@@ -17,7 +17,7 @@
 //! already, so it costs no new dependency.
 
 use super::permissions::{Role, governance_xml, permissions_xml};
-use super::{SecurityError, enclave_dir, now_unix};
+use super::{SecurityError, enclave_dir, now_unix, read_cert};
 use openssl::asn1::{Asn1Integer, Asn1Time};
 use openssl::bn::{BigNum, MsbOption};
 use openssl::ec::{EcGroup, EcKey};
@@ -193,21 +193,23 @@ fn read_key(path: &Path) -> Result<PKey<Private>, SecurityError> {
     PKey::private_key_from_pem(&pem).map_err(|_| SecurityError::new(path, "not a PEM private key"))
 }
 
-fn read_cert(path: &Path) -> Result<X509, SecurityError> {
-    super::read_cert(path)
-}
-
 /// Unix seconds of an ASN.1 time.
 fn unix_of(t: &openssl::asn1::Asn1TimeRef, path: &Path) -> Result<i64, SecurityError> {
     let d = Asn1Time::from_unix(0).map_err(err(path))?.diff(t).map_err(err(path))?;
     Ok(i64::from(d.days) * DAY + i64::from(d.secs))
 }
 
+/// Removes the file or link at `path`, if there is one.
+fn remove_if_there(path: &Path) -> Result<(), SecurityError> {
+    match path.symlink_metadata() {
+        Ok(_) => std::fs::remove_file(path).map_err(io(path)),
+        Err(_) => Ok(()),
+    }
+}
+
 /// A relative symlink `dst -> src`, replacing what `dst` was (as SROS2's `create_symlink`).
 fn link(src: &Path, dst: &Path) -> Result<(), SecurityError> {
-    if dst.symlink_metadata().is_ok() {
-        std::fs::remove_file(dst).map_err(io(dst))?;
-    }
+    remove_if_there(dst)?;
     std::os::unix::fs::symlink(src, dst).map_err(io(dst))
 }
 
@@ -223,14 +225,10 @@ pub fn create_foreign_identity(dir: &Path, name: &str) -> Result<(), SecurityErr
     let cert = new_cert(name, &key, Some((&ca, &ca_key)), dir, now)?;
     for (file, pem) in [("identity_ca.cert.pem", &ca), ("cert.pem", &cert)] {
         let path = dir.join(file);
-        if path.symlink_metadata().is_ok() {
-            std::fs::remove_file(&path).map_err(io(&path))?;
-        }
+        remove_if_there(&path)?;
         std::fs::write(&path, pem.to_pem().map_err(err(&path))?).map_err(io(&path))?;
     }
     let key_path = dir.join("key.pem");
-    if key_path.symlink_metadata().is_ok() {
-        std::fs::remove_file(&key_path).map_err(io(&key_path))?;
-    }
+    remove_if_there(&key_path)?;
     write_key(&key_path, &key)
 }
