@@ -48,8 +48,16 @@ fn kilobots(args: &[&str]) -> Command {
 }
 
 fn evolve(out: &Path, extra: &[&str]) -> Command {
+    evolve_for(SMALL[6], out, extra)
+}
+
+/// [`evolve`] with SMALL's run but `generations` generations.
+fn evolve_for(generations: &str, out: &Path, extra: &[&str]) -> Command {
+    let mut args = SMALL;
+    assert_eq!(args[5], "--generations");
+    args[6] = generations;
     let mut c = kilobots(&["evolve"]);
-    c.args(SMALL).args(["-q", "--record", "none", "--out", out.to_str().unwrap()]).args(extra);
+    c.args(args).args(["-q", "--record", "none", "--out", out.to_str().unwrap()]).args(extra);
     c
 }
 
@@ -166,8 +174,28 @@ fn a_stranger_without_credentials_loads_no_lut_and_changes_nothing() {
         let (dir, ks) = keystore_and_embedded_run();
         let d = dir.path();
         // The control: on a plain graph the same stranger gets its LUT loaded.
-        let (o, loaded) = beside(Stranger::start(None), evolve(&d.join("plain"), &["--transport", "ros2"]));
-        assert!(loaded > 0, "the stranger never reached a plain graph, so this test proves nothing: {}", stderr(&o));
+        // That graph runs (far longer than SMALL) until it has, or a minute passed.
+        let stranger = Stranger::start(None);
+        let mut plain = evolve_for("100000", &d.join("plain"), &["--transport", "ros2"])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        let start = std::time::Instant::now();
+        while stranger.loaded.load(Ordering::Relaxed) == 0 && start.elapsed() < Duration::from_secs(60) {
+            if plain.try_wait().unwrap().is_some() {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        let exited = plain.try_wait().unwrap();
+        let _ = plain.kill();
+        let _ = plain.wait();
+        let loaded = stranger.finish();
+        assert!(
+            loaded > 0,
+            "the stranger never reached a plain graph in 60 s (graph exited: {exited:?}), so this test proves nothing"
+        );
         let secure = evolve(&d.join("sec"), &["--transport", "ros2", "--secure", ks.to_str().unwrap()]);
         let (o, loaded) = beside(Stranger::start(None), secure);
         assert!(o.status.success(), "{}", stderr(&o));
