@@ -33,6 +33,7 @@ const DOMAIN_EXTERNAL: u16 = 72;
 const DOMAIN_TOPICS: u16 = 73;
 const DOMAIN_CLONAL: u16 = 74;
 const DOMAIN_REALTIME: u16 = 75;
+const DOMAIN_EXTERNAL_DRIVEN: u16 = 76;
 
 #[test]
 fn three_transports_give_byte_identical_generations_csv() {
@@ -85,6 +86,39 @@ fn an_external_controller_drives_two_robots_in_lockstep() {
     let lut_only = dir.path().join("lut");
     run(kilobots(DOMAIN_EXTERNAL, &["--out", lut_only.to_str().unwrap()]));
     assert_ne!(read(&outs[0]), read(&lut_only), "robots 3 and 7 ran the rule, not a LUT");
+}
+
+/// Robots declared external to ga_node while our own LUT controller still
+/// serves them (its node started without `--except`): the GA refuses,
+/// naming them, instead of scoring LUTs it never loaded.
+#[test]
+fn the_ga_refuses_external_robots_that_a_lut_controller_still_drives() {
+    let _serial = one_graph_at_a_time();
+    let dir = tempfile::tempdir().unwrap();
+    let domain = DOMAIN_EXTERNAL_DRIVEN.to_string();
+    let node = |bin: &str, extra: &[&str]| {
+        Killed(
+            Command::new(bin_dir().join(bin))
+                .args(["exp1a", "--setting", "N"])
+                .args(extra)
+                .env("ROS_DOMAIN_ID", &domain)
+                .stderr(Stdio::null())
+                .spawn()
+                .unwrap(),
+        )
+    };
+    let _sim = node("kilobot_sim_node", &["--ticks", "300", "--robots", "10"]);
+    let _controllers = node("kilobot_controller_node", &["--robot-count", "10"]);
+    let out = dir.path().join("ga");
+    let o = Command::new(bin_dir().join("ga_node"))
+        .args(SMALL)
+        .args(["--seed", "7", "-q", "--external-robots", "3,7", "--out", out.to_str().unwrap()])
+        .env("ROS_DOMAIN_ID", &domain)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "the GA ran robots 3 and 7 on LUTs it never loaded: {stderr}");
+    assert!(stderr.contains("robots 3,7 are external (--external-robots), yet a LUT controller serves"), "{stderr}");
 }
 
 /// Reliable, deep enough to lose nothing; transient local only for the

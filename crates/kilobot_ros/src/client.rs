@@ -60,6 +60,10 @@ pub struct GraphClient {
     /// The id of the last evaluate call: random start (no two clients, nor
     /// a restarted one, share ids), one more per call.
     calls: u64,
+    context: Context,
+    /// For each robot left to an external controller, the DDS topic a LUT
+    /// controller serving its `set_lut` reads ([`GraphClient::leave_external`]).
+    external: Vec<(usize, String)>,
 }
 
 fn call<Req: Message + Clone + 'static, Resp: Message + 'static>(
@@ -132,7 +136,37 @@ impl GraphClient {
                 use std::hash::{BuildHasher, Hasher};
                 std::collections::hash_map::RandomState::new().build_hasher().finish() >> 1
             },
+            context: context.clone(),
+            external: Vec::new(),
         })
+    }
+
+    /// Declares `robots` (in this client's namespace) driven by external
+    /// controllers: from now on every [`GraphClient::set_luts`] fails,
+    /// naming them, while DDS discovery shows a LUT controller serving one
+    /// of their `set_lut` (a `kilobot_controller_node` started for them too,
+    /// which would wait for a LUT the GA never loads, and hold the robots
+    /// from an external controller: the run would only time out).
+    pub fn leave_external(&mut self, ns: &Namespace, robots: &[usize]) {
+        self.external = robots
+            .iter()
+            .map(|&i| (i, format!("rq{}/{}Request", ns.resolve(&topics::robot_namespace(i)), topics::SET_LUT)))
+            .collect();
+    }
+
+    /// The external robots that a LUT controller serves now, by DDS discovery.
+    fn external_yet_served(&self) -> Vec<usize> {
+        if self.external.is_empty() {
+            return Vec::new();
+        }
+        let served: std::collections::HashSet<String> = self
+            .context
+            .domain_participant()
+            .discovered_readers()
+            .into_iter()
+            .map(|r| r.subscription_topic_data.topic_name)
+            .collect();
+        self.external.iter().filter(|(_, t)| served.contains(t)).map(|(i, _)| *i).collect()
     }
 
     /// Loads each `(robot, genes)` into that robot's controller: every
@@ -194,6 +228,13 @@ impl GraphClient {
             std::thread::sleep(Duration::from_micros(100));
         }
         self.luts_answered = true;
+        let served = self.external_yet_served();
+        if !served.is_empty() {
+            let robots = crate::args::robot_ranges(&served);
+            return Err(RosError::Protocol(format!(
+                "robots {robots} are external (--external-robots), yet a LUT controller serves their set_lut, waiting for LUTs the GA never loads, and no other controller may drive them beside it: start kilobot_controller_node without them (--except {robots}), or leave them out of --external-robots"
+            )));
+        }
         Ok(())
     }
 

@@ -99,6 +99,8 @@ pub struct DispatchOptions {
     pub fingerprint: String,
     /// The robots whose LUT the GA loads (all but the external ones).
     pub lut_robots: Vec<usize>,
+    /// The robots left to external controllers (`--external-robots`).
+    pub external: Vec<usize>,
     pub patience: Patience,
     /// No status lines (warnings still go to stderr).
     pub quiet: bool,
@@ -322,6 +324,7 @@ fn work(shared: &Arc<Shared>, ctx: &Context, ns: &Namespace, opts: &DispatchOpti
         Ok(c) => c,
         Err(e) => return leave(Some(e.to_string())),
     };
+    client.leave_external(ns, &opts.external);
     // A worker that falls silent gives its evaluation back soon: others can run it.
     client.patience = Patience { rejoin: opts.patience.silence * 2, ..opts.patience };
     loop {

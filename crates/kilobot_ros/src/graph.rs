@@ -194,6 +194,7 @@ pub fn run_setting_on_graph(
     let ctx = graph.ga_participant(cfg).map_err(transport)?;
     let mut client = GraphClient::new(&ctx, &lut_robots(cfg, &graph.external)).map_err(transport)?;
     client.patience = graph.patience;
+    client.leave_external(&Namespace::default(), &graph.external);
     let stats = StatsPublisher::new(&ctx).map_err(transport)?;
     let mut backend = RosBackend::new(client, cfg.fingerprint(setting));
     let mut out = Vec::new();
@@ -256,6 +257,7 @@ pub fn run_setting_on_workers(
     let opts = DispatchOptions {
         fingerprint: cfg.fingerprint(setting),
         lut_robots: lut_robots(cfg, &graph.external),
+        external: graph.external.clone(),
         patience: graph.patience,
         quiet: graph.quiet,
         min_workers: graph.min_workers,
