@@ -3,9 +3,10 @@
 //! domain of their own): a controller or the simulator killed in the middle
 //! of an evaluation, and restarted, gives the run the embedded run's bytes;
 //! a controller that stays dead ends the run with its robots named; a
-//! second writer of one robot's commands is an error naming the robot.
-//! Recovering takes up to a minute: DDS forgets a killed process only when
-//! its 50 s lease runs out (CONTROLLERS.md, "What a fault gives").
+//! second writer of one robot's commands is an error naming the robot; a
+//! stop signal ends a GA that waits on a dead peer at once. Recovering
+//! takes about 15 s: DDS forgets a killed process only when its lease (10 s,
+//! `kilobot_ros::net::LEASE`) runs out (CONTROLLERS.md, "What a fault gives").
 
 mod graph;
 
@@ -130,6 +131,30 @@ fn a_controller_that_stays_dead_ends_the_run_with_its_robots_named() {
     // What had run is kept: the first generation's row.
     let rows = std::fs::read_to_string(d.join("ga/checkpoints/N_trial00.log")).unwrap();
     assert!(!rows.is_empty());
+}
+
+#[test]
+fn a_stop_signal_while_the_ga_waits_on_a_dead_controller_ends_the_run_at_once_keeping_what_ran() {
+    let _serial = one_graph_at_a_time();
+    const DOMAIN: u16 = 84;
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let _sim = sim(DOMAIN, d, "sim.err");
+    let mut ctl = controllers(DOMAIN, d, "ctl.err");
+    let mut ga = ga(DOMAIN, d, &[]);
+    after_generations(d, 1, &mut ga);
+    ctl.0.kill().unwrap();
+    let killed = Instant::now();
+    while !stderr(d).contains("loading their LUTs again") {
+        assert!(killed.elapsed() < Duration::from_secs(10), "the GA did not notice the dead controller: {}", stderr(d));
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // It now waits up to --rejoin-timeout (90 s) for the controller; SIGTERM ends that wait.
+    run(Command::new("kill").args(["-TERM", &ga.0.id().to_string()]));
+    let status = exit_within(&mut ga, Duration::from_secs(10));
+    assert_eq!(status.code(), Some(143), "{}", stderr(d));
+    let rows = std::fs::read_to_string(d.join("ga/generations.csv")).unwrap();
+    assert!(rows.lines().count() >= 2, "the finished generation was not written: {rows}");
 }
 
 #[test]

@@ -12,6 +12,7 @@
 use crate::endpoint;
 use crate::qos;
 use crate::{Result, RosError, ctx};
+use kilobot_evolve::Cancel;
 use kilobot_msgs as wire;
 use kilobot_msgs::topics::{self, Delivery, Namespace, Topic};
 use kilobot_sim::{EvaluationMetrics, EvaluationOutcome, EvaluationSeed};
@@ -29,7 +30,7 @@ pub struct Patience {
     pub silence: Duration,
     /// A node that fell silent has this long to answer again before the run
     /// ends with its name (a restarted peer needs DDS to forget the dead
-    /// one first, up to its 50 s lease): 90 s.
+    /// one first, up to its lease: 10 s for our nodes, `net::LEASE`): 90 s.
     pub rejoin: Duration,
 }
 
@@ -64,6 +65,8 @@ pub struct GraphClient {
     /// For each robot left to an external controller, the DDS topic a LUT
     /// controller serving its `set_lut` reads ([`GraphClient::leave_external`]).
     external: Vec<(usize, String)>,
+    /// Raised by a stop signal: every wait then ends with [`RosError::Stopped`].
+    stop: Cancel,
 }
 
 fn call<Req: Message + Clone + 'static, Resp: Message + 'static>(
@@ -138,7 +141,15 @@ impl GraphClient {
             },
             context: context.clone(),
             external: Vec::new(),
+            stop: Cancel::new(),
         })
+    }
+
+    /// Ends every wait of this client with [`RosError::Stopped`] once
+    /// `cancel` is raised (the first stop signal), so that a run stops in
+    /// the middle of an evaluation instead of after its repeats and timeouts.
+    pub fn stop_on(&mut self, cancel: &Cancel) {
+        self.stop = cancel.clone();
     }
 
     /// Declares `robots` (in this client's namespace) driven by external
@@ -218,6 +229,9 @@ impl GraphClient {
             if pending.is_empty() {
                 break;
             }
+            if self.stop.is_cancelled() {
+                return Err(RosError::Stopped);
+            }
             if start.elapsed() > timeout {
                 let robots: Vec<usize> = pending.iter().map(|p| p.0).collect();
                 return Err(RosError::Protocol(format!(
@@ -275,6 +289,9 @@ impl GraphClient {
         let mut last_tick: Option<u64> = None;
         let mut warned = false;
         loop {
+            if self.stop.is_cancelled() {
+                return Err(RosError::Stopped);
+            }
             if last_send.is_none_or(|t| t.elapsed() >= resend) {
                 if let Ok(id) = self.evaluate.send_request(req.clone()) {
                     ids.push(id);

@@ -23,7 +23,10 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 fn transport(e: RosError) -> EvolveError {
-    EvolveError::Transport(Box::new(e))
+    match e {
+        RosError::Stopped => EvolveError::Cancelled,
+        e => EvolveError::Transport(Box::new(e)),
+    }
 }
 
 /// Evaluations on a running graph: every LUT loaded over `set_lut`, then
@@ -195,6 +198,7 @@ pub fn run_setting_on_graph(
     let mut client = GraphClient::new(&ctx, &lut_robots(cfg, &graph.external)).map_err(transport)?;
     client.patience = graph.patience;
     client.leave_external(&Namespace::default(), &graph.external);
+    client.stop_on(hooks.cancel);
     let stats = StatsPublisher::new(&ctx).map_err(transport)?;
     let mut backend = RosBackend::new(client, cfg.fingerprint(setting));
     let mut out = Vec::new();

@@ -63,6 +63,9 @@ pub enum RosError {
     /// A bag could not be read or written.
     #[error(transparent)]
     Bag(#[from] kilobot_bag::BagError),
+    /// The run was asked to stop (a signal) while this waited on a peer.
+    #[error("stopped while waiting on the graph")]
+    Stopped,
 }
 
 pub type Result<T> = std::result::Result<T, RosError>;

@@ -49,6 +49,14 @@ pub fn domain_id() -> Result<u16> {
 /// How many same-host participants each one probes: all RTPS allows on one host.
 pub const SAME_HOST_PEERS: u16 = 120;
 
+/// The participant lease every node announces: a peer forgets a process
+/// that died this long after its last announcement (it announces every
+/// 2 s), and until then the writers that count the dead process's readers
+/// hold back new samples once their send windows fill. Cyclone DDS's
+/// default (rustdds's is 50 s), so that a graph recovers from a killed
+/// node in seconds instead of about a minute.
+pub const LEASE: std::time::Duration = std::time::Duration::from_secs(10);
+
 /// A ROS 2 context on a fresh DDS participant, on the domain of `ROS_DOMAIN_ID`.
 pub fn context(reach: Reach) -> Result<Context> {
     context_on(reach, domain_id()?)
@@ -74,7 +82,10 @@ pub fn secure_context_on(reach: Reach, domain: u16, enclave: Option<&Enclave>) -
     // The participant's USER_DATA as Jazzy's RMWs write it: the enclave,
     // `/` when not secured.
     let user_data = enclave.map_or(b"enclave=/;".to_vec(), Enclave::user_data);
-    let mut b = DomainParticipantBuilder::new(domain).same_host_peer_count(SAME_HOST_PEERS).user_data(user_data);
+    let mut b = DomainParticipantBuilder::new(domain)
+        .same_host_peer_count(SAME_HOST_PEERS)
+        .user_data(user_data)
+        .lease_duration(LEASE);
     if let Some(e) = enclave {
         // The file names rmw uses in an enclave folder; keys are not encrypted (as SROS2 writes them).
         b = b.builtin_security(rustdds::DomainParticipantSecurityConfigFiles::with_ros_default_names(
