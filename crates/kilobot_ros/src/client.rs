@@ -170,13 +170,7 @@ impl GraphClient {
         if self.external.is_empty() {
             return Vec::new();
         }
-        let served: std::collections::HashSet<String> = self
-            .context
-            .domain_participant()
-            .discovered_readers()
-            .into_iter()
-            .map(|r| r.subscription_topic_data.topic_name)
-            .collect();
+        let served = crate::endpoint::read_topics(&self.context);
         self.external.iter().filter(|(_, t)| served.contains(t)).map(|(i, _)| *i).collect()
     }
 

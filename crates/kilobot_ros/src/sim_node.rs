@@ -527,13 +527,7 @@ impl SimNode {
             return;
         }
         self.listeners_at = Instant::now();
-        let read: std::collections::HashSet<String> = self
-            .context
-            .domain_participant()
-            .discovered_readers()
-            .into_iter()
-            .map(|r| r.subscription_topic_data.topic_name)
-            .collect();
+        let read = crate::endpoint::read_topics(&self.context);
         let ns = &self.opts.namespace;
         let wanted = |t: Topic| read.contains(&format!("rt{}", t.name_in(ns)));
         self.listeners = Listeners {
