@@ -83,7 +83,10 @@ impl Bag {
             .profile("ros2")
             .library("kilobots")
             .compression(Some(mcap::Compression::Zstd))
-            .chunk_size(Some(chunk_bytes(topics)));
+            .chunk_size(Some(chunk_bytes(topics)))
+            // No zstd worker threads: they held 10 MB more resident memory at
+            // 15 000 topics, for no gain in wall time (BENCHMARKS.md, "Allocation and memory").
+            .compression_threads(0);
         let mut writer = opts.create(file)?;
         let metadata = mcap::records::Metadata {
             name: "kilobots_config".into(),
@@ -159,18 +162,21 @@ impl Bag {
 
     /// Writes the MCAP summary and `metadata.yaml`.
     pub fn finish(mut self) -> Result<(), BagError> {
-        let yaml = self.metadata_yaml();
         // As rosbag2's MCAP storage does, so that the file alone says what `ros2 bag info` says.
         let record = mcap::records::Metadata {
             name: "rosbag2".into(),
             metadata: BTreeMap::from([
-                ("serialized_metadata".to_string(), yaml.clone()),
+                ("serialized_metadata".to_string(), self.metadata_yaml()),
                 ("ROS_DISTRO".to_string(), ROS_DISTRO.to_string()),
             ]),
         };
         self.writer.write_metadata(&record)?;
+        drop(record);
         self.writer.finish()?;
-        Ok(std::fs::write(self.dir.join("metadata.yaml"), yaml)?)
+        // metadata.yaml last, once the bag is whole; the text made again
+        // rather than kept: at 15 000 topics it is 11 MB, and holding a copy
+        // of it through the summary was the run's peak memory.
+        Ok(std::fs::write(self.dir.join("metadata.yaml"), self.metadata_yaml())?)
     }
 
     /// `metadata.yaml` (rosbag2 version 9) of what was written.
