@@ -5,7 +5,8 @@
 //! credentials, or with a certificate from another CA, neither loads a LUT
 //! nor changes a result (while on a plain graph the same stranger does load
 //! its LUT); a controller enclave for robots 0-9 cannot publish for robot
-//! 10; and bad security files are one clear line and exit 2.
+//! 10; a secured `kilobots replay --publish` reaches secured readers only;
+//! and bad security files are one clear line and exit 2.
 //!
 //! Not tested here: a secure peer of another vendor. Cyclone DDS's Python
 //! wheel (the peer of tests/ros_tools.rs) ships without its security
@@ -201,6 +202,58 @@ fn a_stranger_without_credentials_loads_no_lut_and_changes_nothing() {
         assert!(o.status.success(), "{}", stderr(&o));
         assert_eq!(loaded, 0, "a participant without credentials loaded a LUT into a secure graph");
         assert_eq!(csv(&d.join("emb")), csv(&d.join("sec")), "the stranger changed a secure run");
+    });
+}
+
+/// Counts the `/clock` messages a participant (secured with `enclave`, or
+/// plain) receives while `cmd` runs.
+fn clocks_heard_during(enclave: Option<Enclave>, mut cmd: Command) -> (Output, usize) {
+    let ctx = kilobot_ros::net::secure_context(kilobot_ros::net::Reach::Localhost, enclave.as_ref()).unwrap();
+    let mut node = kilobot_ros::endpoint::node(&ctx, "/", "clock_listener").unwrap();
+    let topic = kilobot_msgs::topics::Topic::Clock;
+    let t = kilobot_ros::endpoint::topic(&mut node, topic, &kilobot_ros::qos::of(topic.delivery())).unwrap();
+    let sub = node.create_subscription::<kilobot_msgs::Clock>(&t, None).unwrap();
+    let mut child = cmd.stderr(Stdio::piped()).spawn().unwrap();
+    let mut heard = 0;
+    while child.try_wait().unwrap().is_none() {
+        while let Ok(Some(_)) = sub.take() {
+            heard += 1;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    (child.wait_with_output().unwrap(), heard)
+}
+
+#[test]
+fn a_secured_replay_reaches_only_secured_readers() {
+    let _serial = one_graph_at_a_time();
+    in_own_network_namespace(|| {
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
+        let ks = keystore(d);
+        run(kilobots(&["security", "create-enclave", ks.to_str().unwrap(), "/kilobots/replay"]));
+        let out = d.join("run");
+        run(kilobots(&["evolve"]).args(SMALL).args(["-q", "--record", "final", "--out", out.to_str().unwrap()]));
+        let replay = || {
+            let mut c = kilobots(&["replay", out.join("bag").to_str().unwrap(), "--publish", "--rate", "0"]);
+            c.args(["--settle-ms", "3000", "--secure", ks.to_str().unwrap()]);
+            c
+        };
+        let recorder = Security::enforced(&ks).enclave("/kilobots/recorder").unwrap();
+        let (o, heard) = clocks_heard_during(recorder, replay());
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(heard > 0, "a reader of the keystore heard nothing of a secured replay: {}", stderr(&o));
+        let (o, heard) = clocks_heard_during(None, replay());
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert_eq!(heard, 0, "a reader without credentials heard a secured replay");
+        // An enclave that may not publish the bag's topics is refused before anything goes out.
+        let (o, _) = clocks_heard_during(None, {
+            let mut c = replay();
+            c.args(["--enclave", "/kilobots/ga"]);
+            c
+        });
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains("enclave /kilobots/ga may not publish"), "{}", stderr(&o));
     });
 }
 

@@ -34,9 +34,10 @@ pub struct ReplayArgs {
     /// Milliseconds to wait after creating the publishers, so that subscribers match.
     #[arg(long, default_value_t = 1500)]
     pub settle_ms: u64,
-    /// Let DDS use every network interface (default: loopback only).
-    #[arg(long)]
-    pub lan: bool,
+    /// Where DDS may talk, and whether secured (`--secure`: the enclave
+    /// /kilobots/replay by default, made with `kilobots security create-enclave`).
+    #[command(flatten)]
+    pub reach: kilobot_ros::args::ReachArgs,
     /// Draw every this many recorded ticks.
     #[arg(long, default_value_t = 50)]
     pub every: usize,
@@ -85,9 +86,10 @@ pub fn replay(args: ReplayArgs) -> Result<ExitCode, Failure> {
         eprintln!("wrote {} ({n} frames)", render.display());
     }
     if args.publish {
-        let reach = kilobot_ros::net::Reach::from_env(args.lan);
+        let security = args.reach.security().map_err(Failure::usage)?;
         let settle = Duration::from_millis(args.settle_ms);
-        let n = kilobot_ros::replay::publish_bag(&args.bag, args.rate, settle, reach).map_err(Failure::usage)?;
+        let n = kilobot_ros::replay::publish_bag(&args.bag, args.rate, settle, args.reach.reach(), &security)
+            .map_err(Failure::usage)?;
         eprintln!("published {n} messages");
     }
     Ok(ExitCode::SUCCESS)

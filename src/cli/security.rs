@@ -21,16 +21,16 @@ pub enum SecurityCommand {
     /// Make enclaves in a keystore: each a certificate `CN=<NAME>` from the
     /// keystore's CA, its key, and permissions signed by the keystore. The
     /// role follows from the last part of NAME (`sim`, `controllers`, `ga`,
-    /// `recorder`: the graph's default enclaves /kilobots/sim,
-    /// /kilobots/controllers, /kilobots/ga, /kilobots/recorder) unless
-    /// --role says it.
+    /// `recorder`, `replay`: the default enclaves /kilobots/sim,
+    /// /kilobots/controllers, /kilobots/ga, /kilobots/recorder and
+    /// /kilobots/replay of `kilobots replay --publish`) unless --role says it.
     CreateEnclave {
         /// The keystore folder.
         dir: PathBuf,
         /// Enclave names, e.g. /kilobots/sim /kilobots/controllers /kilobots/ga.
         #[arg(required = true)]
         names: Vec<String>,
-        /// What the enclave may do: sim, controllers, ga, recorder, or all
+        /// What the enclave may do: sim, controllers, ga, recorder, replay, or all
         /// (every topic and service, SROS2's default policy).
         #[arg(long)]
         role: Option<String>,
@@ -72,18 +72,19 @@ fn role_of(name: &str, role: Option<&str>, robots: &Robots) -> Result<Role, Fail
         None => Role::from_enclave(name).ok_or_else(|| {
             Failure::usage(BadArgument::new(
                 "--role",
-                format!("enclave {name}: say what it may do (sim, controllers, ga, recorder or all); its name does not end in one"),
+                format!("enclave {name}: say what it may do (sim, controllers, ga, recorder, replay or all); its name does not end in one"),
             ))
         })?,
         Some("sim") => Role::Sim,
         Some("controllers") => Role::Controllers(Robots::All),
         Some("ga") => Role::Ga,
         Some("recorder") => Role::Recorder,
+        Some("replay") => Role::Replay,
         Some("all") => Role::All,
         Some(other) => {
             return Err(Failure::usage(BadArgument::new(
                 "--role",
-                format!("'{other}': must be sim, controllers, ga, recorder or all"),
+                format!("'{other}': must be sim, controllers, ga, recorder, replay or all"),
             )));
         }
     };
@@ -101,6 +102,7 @@ fn describe(role: &Role) -> String {
         Role::Sim => "the simulator".into(),
         Role::Ga => "the GA".into(),
         Role::Recorder => "the recorder: reads every topic".into(),
+        Role::Replay => "replay: publishes every topic".into(),
         Role::All => "every topic and service".into(),
         Role::Controllers(Robots::All) => "controllers of every robot".into(),
         Role::Controllers(Robots::Only(r)) => {

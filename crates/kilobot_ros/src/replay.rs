@@ -2,8 +2,10 @@
 //! message on its topic with the QoS the graph uses, paced by its log time.
 
 use crate::endpoint::{self, named_topic};
-use crate::net::{Reach, context};
+use crate::net::{Reach, secure_context};
 use crate::qos;
+use crate::security::permissions::{Access, REPLAY_ENCLAVE};
+use crate::security::{Role, Security};
 use crate::wire_types::with_wire_type;
 use crate::{Result, RosError, ctx};
 use kilobot_bag::{BagError, BagReader};
@@ -41,10 +43,28 @@ fn cdr_publisher(node: &mut ros2_client::Node, topic: &str, ros_type: &str) -> R
 /// when the bag has no /clock of its own, as `ros2 bag play --clock` does.
 /// Publishers are created first and given `settle` to match, since DDS
 /// drops what is published before. Returns how many messages went out.
-pub fn publish_bag(bag: &std::path::Path, rate: f64, settle: Duration, reach: Reach) -> Result<u64> {
+///
+/// Secured (`security` on), it runs in the enclave /kilobots/replay (or
+/// the one named), after checking that its permissions let it publish
+/// every topic of the bag.
+pub fn publish_bag(
+    bag: &std::path::Path,
+    rate: f64,
+    settle: Duration,
+    reach: Reach,
+    security: &Security,
+) -> Result<u64> {
     let reader = BagReader::open(bag)?;
     let info = kilobot_bag::inspect(bag)?;
-    let ctx = context(reach)?;
+    let enclave = security.enclave(REPLAY_ENCLAVE)?;
+    if let Some(e) = &enclave {
+        let mut does = Role::Replay.accesses("", &crate::security::permissions::Robots::All);
+        does.retain(|a| !matches!(a, Access::Publish(t) if t == "rt/*"));
+        does.extend(info.topics.iter().map(|(t, _, _)| Access::Publish(format!("rt{t}"))));
+        does.push(Access::Publish(format!("rt{}", Topic::Clock.name())));
+        e.check_allows(&does)?;
+    }
+    let ctx = secure_context(reach, enclave.as_ref())?;
     let mut node = endpoint::node(&ctx, "/", "kilobots_replay")?;
     let mut pubs = BTreeMap::new();
     for (topic, ty, _) in &info.topics {

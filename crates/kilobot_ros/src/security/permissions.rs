@@ -48,6 +48,8 @@ pub enum Role {
     Ga,
     /// The live recorder of `kilobots evolve --transport ros2`: reads every topic.
     Recorder,
+    /// `kilobots replay --publish`: publishes every topic (a bag's).
+    Replay,
     /// Everything (SROS2's default policy, `/*` for topics and services):
     /// e.g. for a tool or a hand-made node.
     All,
@@ -58,16 +60,18 @@ pub const SIM_ENCLAVE: &str = "/kilobots/sim";
 pub const CONTROLLERS_ENCLAVE: &str = "/kilobots/controllers";
 pub const GA_ENCLAVE: &str = "/kilobots/ga";
 pub const RECORDER_ENCLAVE: &str = "/kilobots/recorder";
+pub const REPLAY_ENCLAVE: &str = "/kilobots/replay";
 
 impl Role {
     /// The role an enclave name implies: `.../sim`, `.../controllers`
-    /// (all robots), `.../ga`, `.../recorder`; `None` for other names.
+    /// (all robots), `.../ga`, `.../recorder`, `.../replay`; `None` for other names.
     pub fn from_enclave(name: &str) -> Option<Role> {
         match name.rsplit('/').next()? {
             "sim" => Some(Role::Sim),
             "controllers" => Some(Role::Controllers(Robots::All)),
             "ga" => Some(Role::Ga),
             "recorder" => Some(Role::Recorder),
+            "replay" => Some(Role::Replay),
             _ => None,
         }
     }
@@ -102,6 +106,7 @@ impl Role {
                 }
             }
             Role::Recorder => sub(&mut a, "/*".into()),
+            Role::Replay => pub_(&mut a, "/*".into()),
             Role::Sim => {
                 for i in robots_of(robots) {
                     pub_(&mut a, robot(&i, RobotTopic::Light));
