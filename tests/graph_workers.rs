@@ -7,8 +7,9 @@
 //! flags, refused by name), with one of them SIGKILLed mid-run and another
 //! joining after the run began, and over two
 //! "hosts": two network namespaces joined by a veth pair with link-local
-//! addresses, a worker in each. Every test runs in network namespaces of its
-//! own (root, as CI has), so no DDS traffic leaves them.
+//! addresses, a worker in each. A stop signal ends a ga_node that waits for
+//! a worker at once. Every test runs in network namespaces of its own
+//! (root, as CI has), so no DDS traffic leaves them.
 
 mod graph;
 
@@ -150,6 +151,35 @@ fn a_worker_killed_mid_run_gives_its_evaluation_to_another_and_one_joining_late_
     assert!(log.contains("worker /sim_1: evaluation"), "the killed worker's evaluation was not handed on:\n{log}");
     assert!(log.contains("it goes to another worker"), "{log}");
     assert!(done_by(&log, "/sim_3") > 0, "the worker that joined late got no work:\n{log}");
+}
+
+#[test]
+fn a_stop_signal_while_ga_node_waits_for_a_worker_ends_the_run_at_once() {
+    let _serial = one_graph_at_a_time();
+    require_namespaces();
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let flags = FLAGS.replace("--ticks 300", "--ticks 3000");
+    let journal = d.join("ga/checkpoints/N_trial00.log");
+    // The only worker's controllers die: its evaluations wait for a worker
+    // that never comes; SIGTERM must end that wait (exit 143) within 10 s.
+    let script = format!(
+        "{w0} CTL=$(echo $NODES | cut -d' ' -f2); {ga} > {d}/ga.log & GA=$!; \
+         t=0; while [ \"$(cat {journal} 2>/dev/null | wc -l)\" -lt 1 ]; do sleep 0.05; t=$((t+1)); [ $t -gt 2400 ] && exit 4; done; \
+         kill -9 $CTL; sleep 3; kill -TERM $GA; s=$(date +%s); wait $GA; status=$?; e=$(date +%s); \
+         kill $NODES 2>/dev/null; cat {d}/ga.log; echo \"stopped after $((e - s)) s, status $status\"; [ $((e - s)) -le 10 ] && exit $status; exit 5",
+        w0 = worker("sim_0", &flags, "", d),
+        ga = ga_node(&flags, 1, "", &d.join("ga")),
+        d = d.display(),
+        journal = journal.display(),
+    );
+    let o = in_own_namespace(&script);
+    let log = text(&o, d);
+    assert_ne!(o.status.code(), Some(4), "ga_node finished no generation in 120 s:\n{log}");
+    assert_ne!(o.status.code(), Some(5), "SIGTERM did not end ga_node within 10 s:\n{log}");
+    assert_eq!(o.status.code(), Some(143), "{log}");
+    let rows = std::fs::read_to_string(d.join("ga/generations.csv")).unwrap();
+    assert!(rows.lines().count() >= 2, "the finished generation was not written: {rows}");
 }
 
 /// Two network namespaces ("hosts") joined by a veth pair, deleted on drop.

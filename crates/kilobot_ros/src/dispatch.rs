@@ -143,10 +143,13 @@ impl Dispatcher {
     }
 
     /// Runs every (swarm, seed) on some worker, side by side as far as
-    /// there are workers; the outcomes come back in the order given.
+    /// there are workers; the outcomes come back in the order given. Once
+    /// `cancel` is raised (a stop signal) it stops waiting and gives
+    /// [`EvolveError::Cancelled`]: the generation is abandoned.
     pub fn evaluate_all(
         &self,
         work: Vec<(Vec<Genome>, EvaluationSeed)>,
+        cancel: &kilobot_evolve::Cancel,
     ) -> Result<Vec<EvaluationOutcome>, EvolveError> {
         let mut answers = Vec::with_capacity(work.len());
         {
@@ -164,14 +167,23 @@ impl Dispatcher {
             }
         }
         self.shared.wake.notify_all();
-        answers
-            .into_iter()
-            .map(|a| match a.recv() {
-                Ok(Ok(outcome)) => Ok(outcome),
-                Ok(Err(why)) => Err(EvolveError::Transport(why.into())),
-                Err(_) => Err(EvolveError::Transport("the dispatcher stopped".into())),
-            })
-            .collect()
+        let mut outcomes = Vec::with_capacity(answers.len());
+        for a in answers {
+            loop {
+                match a.recv_timeout(Duration::from_millis(100)) {
+                    Ok(Ok(outcome)) => break outcomes.push(outcome),
+                    Ok(Err(why)) => return Err(EvolveError::Transport(why.into())),
+                    Err(mpsc::RecvTimeoutError::Timeout) if cancel.is_cancelled() => {
+                        return Err(EvolveError::Cancelled);
+                    }
+                    Err(mpsc::RecvTimeoutError::Timeout) => {}
+                    Err(mpsc::RecvTimeoutError::Disconnected) => {
+                        return Err(EvolveError::Transport("the dispatcher stopped".into()));
+                    }
+                }
+            }
+        }
+        Ok(outcomes)
     }
 
     /// Ends the run: the evaluations waiting for a worker, and every later

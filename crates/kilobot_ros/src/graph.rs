@@ -284,7 +284,9 @@ pub fn run_setting_on_workers(
                         trial,
                         hooks,
                         |g| publish(stats.lock().map_or(Ok(()), |s| s.publish(generation_stats(g)))),
-                        |pop, seed, g| score_generation_over(cfg, pop, seed, g, |work| dispatcher.evaluate_all(work)),
+                        |pop, seed, g| {
+                            score_generation_over(cfg, pop, seed, g, |work| dispatcher.evaluate_all(work, hooks.cancel))
+                        },
                     );
                     // One failed trial fails the run: the others stop at their next evaluation.
                     if let Err(e) = &r {
