@@ -4,7 +4,7 @@
 use crate::endpoint::{self, named_topic};
 use crate::net::{Reach, secure_context};
 use crate::qos;
-use crate::security::permissions::{Access, REPLAY_ENCLAVE};
+use crate::security::permissions::{Access, REPLAY_ENCLAVE, Robots};
 use crate::security::{Role, Security};
 use crate::wire_types::with_wire_type;
 use crate::{Result, RosError, ctx};
@@ -58,7 +58,8 @@ pub fn publish_bag(
     let info = kilobot_bag::inspect(bag)?;
     let enclave = security.enclave(REPLAY_ENCLAVE)?;
     if let Some(e) = &enclave {
-        let mut does = Role::Replay.accesses("", &crate::security::permissions::Robots::All);
+        // What every node does, then the bag's own topics in place of the role's `rt/*`.
+        let mut does = Role::Replay.accesses("", &Robots::All);
         does.retain(|a| !matches!(a, Access::Publish(t) if t == "rt/*"));
         does.extend(info.topics.iter().map(|(t, _, _)| Access::Publish(format!("rt{t}"))));
         does.push(Access::Publish(format!("rt{}", Topic::Clock.name())));
