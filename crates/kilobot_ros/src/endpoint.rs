@@ -154,6 +154,10 @@ pub fn take_valid<T: serde::de::DeserializeOwned + 'static>(
     None
 }
 
+/// The drop counts at one moment ([`Drops::mark`]).
+#[derive(Debug, Default, Clone)]
+pub struct DropMark(BTreeMap<(Topic, &'static str), u64>);
+
 /// Samples a node dropped, per topic and reason ("malformed sample", "a
 /// second publisher", ...): counted, reported now and then, never the end
 /// of the node.
@@ -189,7 +193,23 @@ impl Drops {
 
     /// Every count so far: (topic name, reason, count).
     pub fn counts(&self) -> Vec<(String, String, u64)> {
-        self.counts.iter().map(|((t, r), n)| (t.name(), r.to_string(), *n)).collect()
+        self.counts_since(&DropMark::default())
+    }
+
+    /// Where the counts stand now, to ask later what came after
+    /// ([`Drops::counts_since`]): what one evaluation dropped.
+    pub fn mark(&self) -> DropMark {
+        DropMark(self.counts.clone())
+    }
+
+    /// The counts added since `mark`: (topic name, reason, count), none zero.
+    pub fn counts_since(&self, mark: &DropMark) -> Vec<(String, String, u64)> {
+        self.counts
+            .iter()
+            .map(|(k, n)| (k, n - mark.0.get(k).copied().unwrap_or(0)))
+            .filter(|(_, n)| *n > 0)
+            .map(|((t, r), n)| (t.name(), r.to_string(), n))
+            .collect()
     }
 
     /// Says (stderr and /rosout, through `tools`) what was dropped since
@@ -209,5 +229,33 @@ impl Drops {
         let list: Vec<String> = self.counts.iter().map(|((t, r), n)| format!("{n} on {} ({r})", t.name())).collect();
         tools.warn(&format!("dropped samples so far: {}", list.join(", ")));
         self.reported = self.total;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use kilobot_msgs::topics::RobotTopic;
+
+    #[test]
+    fn counts_since_a_mark_are_what_came_after_it() {
+        let mut drops = Drops::default();
+        let cmd = Topic::Robot(0, RobotTopic::MotorCmd);
+        drops.count(cmd, "malformed sample");
+        drops.count(Topic::SwarmCommands, "a robot twice");
+        let mark = drops.mark();
+        assert!(drops.counts_since(&mark).is_empty());
+        drops.count(cmd, "malformed sample");
+        drops.count(cmd, "malformed sample");
+        drops.count(Topic::Robot(3, RobotTopic::Light), "malformed sample");
+        assert_eq!(
+            drops.counts_since(&mark),
+            [
+                ("/kilobot_0/motor_cmd".to_string(), "malformed sample".to_string(), 2),
+                ("/kilobot_3/light".to_string(), "malformed sample".to_string(), 1),
+            ]
+        );
+        // The counts since start still hold everything.
+        assert_eq!(drops.counts().iter().map(|c| c.2).sum::<u64>(), 5);
     }
 }

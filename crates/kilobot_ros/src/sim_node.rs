@@ -1,7 +1,7 @@
 //! The simulator node: the pure `Simulation` behind topics and services,
 //! stepping in lockstep with the controllers.
 
-use crate::endpoint::{self, Drops};
+use crate::endpoint::{self, DropMark, Drops};
 use crate::introspect::{self, NodeTools, Param};
 use crate::qos;
 use crate::traffic;
@@ -222,6 +222,8 @@ pub struct SimNode {
     woken: Vec<bool>,
     readings: wire::SwarmReadings,
     drops: Drops,
+    /// The drop counts when the evaluation in hand began.
+    evaluation_drops: DropMark,
 }
 
 impl SimNode {
@@ -300,6 +302,7 @@ impl SimNode {
             woken: vec![true; n + 1],
             readings: wire::SwarmReadings::default(),
             drops: Drops::default(),
+            evaluation_drops: DropMark::default(),
         })
     }
 
@@ -432,6 +435,7 @@ impl SimNode {
     }
 
     fn run_evaluation(&mut self, req: &wire::EvaluateRequest) -> wire::EvaluateResponse {
+        self.evaluation_drops = self.drops.mark();
         let mine = &self.opts.fingerprint;
         if !req.fingerprint.is_empty() && !mine.is_empty() && req.fingerprint != *mine {
             let message = format!(
@@ -509,14 +513,15 @@ impl SimNode {
         if !success {
             self.tools.warn(&format!("evaluation failed: {message}"));
         }
-        let diagnostics = self.diagnostics();
-        let _ = self.diagnostics.publish(diagnostics.clone());
+        let _ = self.diagnostics.publish(self.diagnostics());
+        // The answer counts this evaluation's drops; /kilobots/diagnostics all since start.
+        let counts = self.drops.counts_since(&self.evaluation_drops);
         wire::EvaluateResponse {
             success,
             message,
-            dropped_topics: diagnostics.dropped_topics,
-            dropped_reasons: diagnostics.dropped_reasons,
-            dropped_counts: diagnostics.dropped_counts,
+            dropped_topics: counts.iter().map(|c| c.0.clone()).collect(),
+            dropped_reasons: counts.iter().map(|c| c.1.clone()).collect(),
+            dropped_counts: counts.iter().map(|c| c.2).collect(),
             ..Default::default()
         }
     }
