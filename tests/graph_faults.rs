@@ -128,6 +128,9 @@ fn a_controller_that_stays_dead_ends_the_run_with_its_robots_named() {
     assert!(!status.success(), "a run without controllers succeeded");
     let err = stderr(d);
     assert!(err.contains("controller for robots 0-7 did not answer set_lut within 5s"), "{err}");
+    // Whether the kill came during an evaluation or while the next LUTs were
+    // being loaded, the GA first waited for the controller to come back.
+    assert!(err.contains("loading their LUTs again"), "{err}");
     // What had run is kept: the first generation's row.
     let rows = std::fs::read_to_string(d.join("ga/checkpoints/N_trial00.log")).unwrap();
     assert!(!rows.is_empty());

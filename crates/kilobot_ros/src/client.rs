@@ -227,11 +227,7 @@ impl GraphClient {
                 return Err(RosError::Stopped);
             }
             if start.elapsed() > timeout {
-                let robots: Vec<usize> = pending.iter().map(|p| p.0).collect();
-                return Err(RosError::Protocol(format!(
-                    "the controller for robots {} did not answer set_lut within {timeout:?}; is kilobot_controller_node running?",
-                    crate::args::robot_ranges(&robots)
-                )));
+                return Err(RosError::Unanswered { robots: pending.iter().map(|p| p.0).collect(), timeout });
             }
             std::thread::sleep(Duration::from_micros(100));
         }
@@ -355,7 +351,21 @@ impl GraphClient {
         seed: EvaluationSeed,
         fingerprint: &str,
     ) -> Result<wire::EvaluateResponse> {
-        self.set_luts(luts, rejoining)?;
+        match self.set_luts(luts, rejoining) {
+            // Controllers that served earlier LUTs and fell silent before this
+            // evaluation: the same as falling silent during it (the caller
+            // waits for them to come back, up to the rejoin timeout).
+            Err(e @ RosError::Unanswered { .. }) if !rejoining && self.luts_answered => {
+                let RosError::Unanswered { robots, .. } = &e else { unreachable!("matched above") };
+                return Ok(wire::EvaluateResponse {
+                    success: false,
+                    silent_robots: robots.iter().map(|&i| i as u32).collect(),
+                    message: e.to_string(),
+                    ..Default::default()
+                });
+            }
+            r => r?,
+        }
         self.evaluate(seed.trial_seed, seed.index, fingerprint)
     }
 }

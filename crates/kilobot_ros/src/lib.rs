@@ -63,6 +63,12 @@ pub enum RosError {
     /// A bag could not be read or written.
     #[error(transparent)]
     Bag(#[from] kilobot_bag::BagError),
+    /// Controllers did not answer `set_lut` in time: dead, or restarting.
+    #[error(
+        "the controller for robots {} did not answer set_lut within {timeout:?}; is kilobot_controller_node running?",
+        crate::args::robot_ranges(robots)
+    )]
+    Unanswered { robots: Vec<usize>, timeout: std::time::Duration },
     /// The run was asked to stop (a signal) while this waited on a peer.
     #[error("stopped while waiting on the graph")]
     Stopped,
