@@ -369,6 +369,9 @@ fn bad_security_files_are_one_line_and_exit_2() {
         // enclave with a GA's permissions.
         std::fs::remove_file(ks.join("enclaves/kilobots/ga/cert.pem")).unwrap();
         create_enclave_issued_at(&ks, "/kilobots/ga", &Role::Ga, 0, eleven_years_ago + 11 * 365 * 86_400).unwrap();
+        // A keystore made for domain 0 used on another: the domain named, not every topic.
+        let e = secure(&["--secure", ks_s], &[("ROS_DOMAIN_ID", "6")]);
+        assert!(e.contains("may act on domain 0 only, and this participant is on domain 6 (ROS_DOMAIN_ID)"), "{e}");
         run(kilobots(&["security", "create-enclave", ks_s, "/kilobots/sim", "--role", "ga"]));
         let e = secure(&["--secure", ks_s], &[]);
         assert!(e.contains("enclaves/kilobots/sim/permissions.p7s: enclave /kilobots/sim may not"), "{e}");

@@ -285,6 +285,17 @@ impl Enclave {
     pub fn check_allows(&self, needs: &[Access]) -> Result<(), SecurityError> {
         let denied: Vec<&Access> = needs.iter().filter(|a| !self.permissions.allows(a)).collect();
         let Some(first) = denied.first() else { return Ok(()) };
+        let domain = crate::net::domain_id().unwrap_or(0);
+        if !self.permissions.names_domain(domain) && !self.permissions.domains().is_empty() {
+            return Err(SecurityError::new(
+                self.dir.join("permissions.p7s"),
+                format!(
+                    "enclave {} may act on domain {} only, and this participant is on domain {domain} (ROS_DOMAIN_ID): make the keystore and its enclaves with ROS_DOMAIN_ID={domain}, or run on the keystore's domain",
+                    self.name,
+                    self.permissions.domains(),
+                ),
+            ));
+        }
         let more = match denied.len() - 1 {
             0 => String::new(),
             n => format!(" (nor {n} more of what this node does)"),

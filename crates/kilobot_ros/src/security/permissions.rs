@@ -399,6 +399,22 @@ impl Permissions {
     }
 
     /// [`Permissions::allows_on`] on the domain of `ROS_DOMAIN_ID`.
+    /// Whether any rule names `domain` (a document made for another domain
+    /// grants nothing there, whatever its topics).
+    pub fn names_domain(&self, domain: u16) -> bool {
+        self.rules.iter().any(|r| r.domains.iter().any(|(lo, hi)| (*lo..=*hi).contains(&domain)))
+    }
+
+    /// The domains its rules name, e.g. `0` or `0, 5-9`.
+    pub fn domains(&self) -> String {
+        let mut d: Vec<(u16, u16)> = self.rules.iter().flat_map(|r| r.domains.iter().copied()).collect();
+        d.sort();
+        d.dedup();
+        let list: Vec<String> =
+            d.iter().map(|&(lo, hi)| if lo == hi { lo.to_string() } else { format!("{lo}-{hi}") }).collect();
+        list.join(", ")
+    }
+
     pub fn allows(&self, access: &Access) -> bool {
         self.allows_on(access, crate::net::domain_id().unwrap_or(0))
     }
@@ -414,6 +430,15 @@ pub fn glob_matches(pattern: &str, name: &str) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_document_names_the_domains_it_grants() {
+        let p =
+            Permissions::parse(&permissions_xml("/a", 0, &Role::Ga.grants(), 0, 4_102_444_799), "CN=/a", 1).unwrap();
+        assert!(p.names_domain(0));
+        assert!(!p.names_domain(6));
+        assert_eq!(p.domains(), "0");
+    }
 
     #[test]
     fn iso_times_round_trip() {
