@@ -32,8 +32,6 @@ for cfg in "swarm 50 1000 20000" "per-robot 25 300 3000" "per-robot 50 300 3000"
   set -- $cfg
   for mode in plain secure; do
     n=$runs
-    # Secured, the per-robot path at 50 robots does not finish its handshakes (BENCHMARKS.md): once.
-    [ "$1 $2 $mode" = "per-robot 50 secure" ] && n=1
     t1s=(); t2s=()
     for ((r = 0; r < n; r++)); do
       if t1=$(one "$1" "$2" "$3" "$mode") && t2=$(one "$1" "$2" "$4" "$mode"); then

@@ -5,7 +5,8 @@
 //! credentials, or with a certificate from another CA, neither loads a LUT
 //! nor changes a result (while on a plain graph the same stranger does load
 //! its LUT); a controller enclave for robots 0-9 cannot publish for robot
-//! 10; a secured `kilobots replay --publish` reaches secured readers only;
+//! 10; the per-robot path at 50 robots gives the embedded bytes secured too;
+//! a secured `kilobots replay --publish` reaches secured readers only;
 //! and bad security files are one clear line and exit 2.
 //!
 //! Not tested here: a secure peer of another vendor. Cyclone DDS's Python
@@ -106,6 +107,29 @@ fn a_secure_run_gives_the_embedded_bytes_over_the_cli_and_the_launch_script() {
             .env("ROS_SECURITY_STRATEGY", "Enforce")
             .env("ROS_SECURITY_KEYSTORE", &ks));
         assert_eq!(csv(&d.join("emb")), csv(&d.join("sh")), "evolve.sh secured differs: {}", stderr(&o));
+    });
+}
+
+/// The per-robot path at the paper's 50 robots, secured: 50 controller nodes
+/// in one participant, so a few hundred endpoint pairs exchange keys in one
+/// burst. Until rustdds patch 16 the key-exchange messages beyond 64 could be
+/// dropped unread and some robots never heard their readings (the run gave up
+/// after its set_lut timeout).
+#[test]
+fn a_secured_per_robot_graph_of_50_robots_gives_the_embedded_bytes() {
+    let _serial = one_graph_at_a_time();
+    in_own_network_namespace(|| {
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
+        let ks = keystore(d);
+        let fifty = |out: &Path| {
+            let mut c = kilobots(&["evolve", "exp1a", "--setting", "N", "--trials", "1", "--generations", "2"]);
+            c.args(["--ticks", "100", "--robots", "50", "--seed", "7", "-q", "--record", "none", "--out"]).arg(out);
+            c
+        };
+        run(fifty(&d.join("emb")));
+        let o = run(fifty(&d.join("sec")).args(["--transport", "ros2", "--lockstep", "per-robot", "--secure"]).arg(&ks));
+        assert_eq!(csv(&d.join("emb")), csv(&d.join("sec")), "the secured per-robot run differs: {}", stderr(&o));
     });
 }
 
