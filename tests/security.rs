@@ -96,6 +96,8 @@ fn a_secure_run_gives_the_embedded_bytes_over_the_cli_and_the_launch_script() {
         let d = dir.path();
         let o = run(evolve(&d.join("sec"), &["--transport", "ros2", "--secure", ks.to_str().unwrap()]));
         assert_eq!(csv(&d.join("emb")), csv(&d.join("sec")), "the secure run differs: {}", stderr(&o));
+        // Among our own nodes DDS Security refuses nothing.
+        assert!(!stderr(&o).contains("DDS Security so far"), "{}", stderr(&o));
         // evolve.sh: its nodes secured by the SROS2 variables alone, enforced.
         let script = concat!(env!("CARGO_MANIFEST_DIR"), "/launch_scripts/evolve.sh");
         let o = run(Command::new("bash")
@@ -128,7 +130,8 @@ fn a_secured_per_robot_graph_of_50_robots_gives_the_embedded_bytes() {
             c
         };
         run(fifty(&d.join("emb")));
-        let o = run(fifty(&d.join("sec")).args(["--transport", "ros2", "--lockstep", "per-robot", "--secure"]).arg(&ks));
+        let o =
+            run(fifty(&d.join("sec")).args(["--transport", "ros2", "--lockstep", "per-robot", "--secure"]).arg(&ks));
         assert_eq!(csv(&d.join("emb")), csv(&d.join("sec")), "the secured per-robot run differs: {}", stderr(&o));
     });
 }
@@ -226,6 +229,8 @@ fn a_stranger_without_credentials_loads_no_lut_and_changes_nothing() {
         assert!(o.status.success(), "{}", stderr(&o));
         assert_eq!(loaded, 0, "a participant without credentials loaded a LUT into a secure graph");
         assert_eq!(csv(&d.join("emb")), csv(&d.join("sec")), "the stranger changed a secure run");
+        // The simulator says what it refused (rustdds patch 17's counts).
+        assert!(stderr(&o).contains("participants refused"), "{}", stderr(&o));
     });
 }
 
@@ -302,6 +307,7 @@ fn a_certificate_from_another_ca_is_refused_by_the_graph() {
         assert!(o.status.success(), "{}", stderr(&o));
         assert_eq!(loaded, 0, "a participant with another CA's certificate loaded a LUT");
         assert_eq!(csv(&d.join("emb")), csv(&d.join("sec")), "the forged participant changed the run");
+        assert!(stderr(&o).contains("participants refused"), "{}", stderr(&o));
         // Our own nodes refuse a certificate that the keystore's identity CA
         // did not issue, before they start: a copy of the keystore whose GA
         // enclave holds the stranger's certificate and key.

@@ -224,6 +224,8 @@ pub struct SimNode {
     drops: Drops,
     /// The drop counts when the evaluation in hand began.
     evaluation_drops: DropMark,
+    /// What DDS Security had refused at the last report.
+    security_reported: rustdds::SecurityRejections,
 }
 
 impl SimNode {
@@ -303,6 +305,7 @@ impl SimNode {
             readings: wire::SwarmReadings::default(),
             drops: Drops::default(),
             evaluation_drops: DropMark::default(),
+            security_reported: rustdds::SecurityRejections::default(),
         })
     }
 
@@ -474,9 +477,10 @@ impl SimNode {
         }
     }
 
-    /// The drop counts so far.
+    /// The drop counts so far, with what DDS Security refused.
     fn diagnostics(&self) -> wire::Diagnostics {
-        let counts = self.drops.counts();
+        let mut counts = self.drops.counts();
+        counts.extend(security_rows(rustdds::security_rejections()));
         wire::Diagnostics {
             tick: self.tick,
             dropped_topics: counts.iter().map(|c| c.0.clone()).collect(),
@@ -495,6 +499,19 @@ impl SimNode {
         }
     }
 
+    /// Says (stderr and /rosout) what DDS Security refused since the last report, if anything.
+    fn warn_of_security_rejections(&mut self) {
+        let now = rustdds::security_rejections();
+        if now != self.security_reported {
+            self.security_reported = now;
+            let rows: Vec<String> = security_rows(now).iter().map(|(_, what, n)| format!("{n} {what}")).collect();
+            self.tools.warn(&format!(
+                "DDS Security so far: {} (unauthenticated, unprotected or forged traffic, in this process)",
+                rows.join(", ")
+            ));
+        }
+    }
+
     /// Tells GAs on /kilobots/workers where this worker is and what it runs.
     fn announce(&mut self, busy: bool) {
         self.announced_at = Instant::now();
@@ -510,6 +527,7 @@ impl SimNode {
     /// An answer carrying the drop counts, also sent on /kilobots/diagnostics.
     fn answer(&mut self, success: bool, message: String) -> wire::EvaluateResponse {
         self.drops.warn(&self.tools);
+        self.warn_of_security_rejections();
         if !success {
             self.tools.warn(&format!("evaluation failed: {message}"));
         }
@@ -732,4 +750,15 @@ fn publisher<T: wire::WireType + ros2_client::Message>(
 ) -> Result<Publisher<T>> {
     let dds = endpoint::topic_in(node, ns, topic, &qos::of(topic.delivery()))?;
     node.create_publisher(&dds, None).map_err(ctx(&format!("{} publisher", topic.name_in(ns))))
+}
+
+/// What DDS Security refused, as rows of the diagnostics: (`(DDS Security)`,
+/// what, count), none zero. The counts are rustdds's, over all participants
+/// of the process (`evolve --transport ros2` runs every node in one).
+fn security_rows(r: rustdds::SecurityRejections) -> Vec<(String, String, u64)> {
+    [(r.participants, "participants refused"), (r.submessages, "submessages rejected")]
+        .into_iter()
+        .filter(|(n, _)| *n > 0)
+        .map(|(n, what)| ("(DDS Security)".to_string(), what.to_string(), n))
+        .collect()
 }
