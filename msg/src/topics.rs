@@ -130,17 +130,20 @@ impl Delivery {
     }
 
     /// The profile as rosbag2 (metadata version 9, Jazzy) records an
-    /// offered QoS: a YAML list of one profile, every line indented by
-    /// `indent` spaces. Reliable always; deadline, lifespan and lease infinite.
-    pub fn rosbag2_qos_yaml(self, indent: usize) -> String {
-        const INFINITE: &str = "sec: 9223372036\n{i}    nsec: 854775807";
+    /// offered QoS: a YAML list of one profile, with rosbag2's keys and
+    /// values. Reliable always; deadline, lifespan and lease infinite.
+    ///
+    /// Written in YAML's flow style, on one line: the same data as
+    /// rosbag2's block style for every YAML reader, in 300 bytes instead
+    /// of 500 (a bag of 5000 robots has 15 000 topics, and its
+    /// `metadata.yaml` text is held three times over while it is written).
+    pub fn rosbag2_qos_yaml(self) -> String {
+        const INFINITE: &str = "{sec: 9223372036, nsec: 854775807}";
         let durability = if self.transient_local() { "transient_local" } else { "volatile" };
-        let text = format!(
-            "- history: keep_last\n{{i}}  depth: {}\n{{i}}  reliability: reliable\n{{i}}  durability: {durability}\n{{i}}  deadline:\n{{i}}    {INFINITE}\n{{i}}  lifespan:\n{{i}}    {INFINITE}\n{{i}}  liveliness: automatic\n{{i}}  liveliness_lease_duration:\n{{i}}    {INFINITE}\n{{i}}  avoid_ros_namespace_conventions: false\n",
+        format!(
+            "[{{history: keep_last, depth: {}, reliability: reliable, durability: {durability}, deadline: {INFINITE}, lifespan: {INFINITE}, liveliness: automatic, liveliness_lease_duration: {INFINITE}, avoid_ros_namespace_conventions: false}}]",
             self.depth()
-        );
-        let pad = " ".repeat(indent);
-        format!("{pad}{}", text.replace("{i}", &pad))
+        )
     }
 }
 
@@ -313,20 +316,14 @@ mod tests {
 
     #[test]
     fn qos_is_written_as_rosbag2_writes_it() {
-        let q = Delivery::Latched.rosbag2_qos_yaml(2);
+        let q = Delivery::Latched.rosbag2_qos_yaml();
         assert!(
-            q.starts_with(
-                "  - history: keep_last\n    depth: 1\n    reliability: reliable\n    durability: transient_local\n"
-            ),
+            q.starts_with("[{history: keep_last, depth: 1, reliability: reliable, durability: transient_local, "),
             "{q}"
         );
-        assert!(q.contains("    deadline:\n      sec: 9223372036\n      nsec: 854775807\n"), "{q}");
-        assert!(q.ends_with("    avoid_ros_namespace_conventions: false\n"), "{q}");
-        assert!(
-            Delivery::Lockstep
-                .rosbag2_qos_yaml(0)
-                .contains("depth: 16\n  reliability: reliable\n  durability: volatile")
-        );
+        assert!(q.contains(", deadline: {sec: 9223372036, nsec: 854775807}, "), "{q}");
+        assert!(q.ends_with(", avoid_ros_namespace_conventions: false}]"), "{q}");
+        assert!(Delivery::Lockstep.rosbag2_qos_yaml().contains("depth: 16, reliability: reliable, durability: volatile"));
     }
 
     #[test]

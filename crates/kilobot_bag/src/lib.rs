@@ -122,7 +122,7 @@ impl Bag {
         let hash = kilobot_msgs::type_hash::rihs01(ros_type).unwrap_or_default();
         let mut metadata = BTreeMap::from([("topic_type_hash".to_string(), hash)]);
         if let Some(t) = Topic::parse(topic) {
-            metadata.insert("offered_qos_profiles".to_string(), t.delivery().rosbag2_qos_yaml(0));
+            metadata.insert("offered_qos_profiles".to_string(), t.delivery().rosbag2_qos_yaml());
         }
         let id = self.writer.add_channel(schema, topic, "cdr", &metadata)?;
         self.channels.insert(topic.to_string(), Channel { id, ros_type: ros_type.to_string(), count: 0 });
@@ -162,6 +162,7 @@ impl Bag {
 
     /// Writes the MCAP summary and `metadata.yaml`.
     pub fn finish(mut self) -> Result<(), BagError> {
+        release_free_memory();
         // As rosbag2's MCAP storage does, so that the file alone says what `ros2 bag info` says.
         let record = mcap::records::Metadata {
             name: "rosbag2".into(),
@@ -189,12 +190,13 @@ impl Bag {
         y.push_str(&format!("  message_count: {}\n  topics_with_message_count:\n", self.message_count()));
         for (topic, c) in &self.channels {
             let qos = match Topic::parse(topic) {
-                Some(t) => format!("\n{}", t.delivery().rosbag2_qos_yaml(10)),
-                None => " []\n".to_string(),
+                Some(t) => t.delivery().rosbag2_qos_yaml(),
+                None => "[]".to_string(),
             };
             let hash = kilobot_msgs::type_hash::rihs01(&c.ros_type).unwrap_or_else(|| "\"\"".into());
+            // One line a topic, in flow style like the QoS (the same data for a YAML reader).
             y.push_str(&format!(
-                "    - topic_metadata:\n        name: {topic}\n        type: {}\n        serialization_format: cdr\n        offered_qos_profiles:{qos}        type_description_hash: {hash}\n      message_count: {}\n",
+                "    - {{topic_metadata: {{name: {topic}, type: {}, serialization_format: cdr, offered_qos_profiles: {qos}, type_description_hash: {hash}}}, message_count: {}}}\n",
                 c.ros_type, c.count
             ));
         }
@@ -205,7 +207,22 @@ impl Bag {
             self.message_count()
         ));
         y.push_str(&format!("  custom_data: {{}}\n  ros_distro: {ROS_DISTRO}\n"));
+        // Grown by doubling, it held up to twice its length (16 MB for 11 MB at 15 000 topics).
+        y.shrink_to_fit();
         y
+    }
+}
+
+/// Hands the memory the run freed back to the system before the bag's end
+/// makes its copies of `metadata.yaml` (three at once, inside the MCAP
+/// writer, 8 MB each at 15 000 topics). Without it glibc kept the run's
+/// freed blocks resident across its arenas: at 5000 robots the peak was
+/// 103 MB with a 67 MB heap (BENCHMARKS.md, "Allocation and memory").
+fn release_free_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: malloc_trim only returns free pages of the allocator's arenas to the kernel.
+    unsafe {
+        libc::malloc_trim(0);
     }
 }
 
