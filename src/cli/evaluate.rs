@@ -1,6 +1,9 @@
 //! `kilobots evaluate`: one LUT, or a population from a run, evaluated on
 //! fresh placements, its fitness and behaviour printed, and optionally the
-//! first evaluation rendered as a GIF.
+//! first evaluation rendered as a GIF. Besides the end metrics it prints
+//! the phototaxis share averaged over the evaluation (every
+//! [`SHARE_EVERY`]th tick and the end), which is what a moving light asks
+//! about (exp2b: near the light throughout, not only at the end).
 
 use kilobot_evolve::exit::{BadArgument, Failure};
 use kilobot_evolve::lutfile::{self, LutSource};
@@ -41,6 +44,9 @@ pub struct EvaluateArgs {
     #[arg(long, default_value_t = 50)]
     pub render_every: u64,
 }
+
+/// Ticks between two samples of the phototaxis share over time.
+pub const SHARE_EVERY: u64 = 100;
 
 /// The config, the swarm (one genome per robot) and the setting to evaluate.
 fn prepare(args: &EvaluateArgs) -> Result<(ExperimentConfig, Vec<Vec<f64>>, Setting), Failure> {
@@ -85,25 +91,33 @@ fn prepare(args: &EvaluateArgs) -> Result<(ExperimentConfig, Vec<Vec<f64>>, Sett
 pub fn evaluate(args: EvaluateArgs) -> Result<ExitCode, Failure> {
     let (cfg, swarm, setting) = prepare(&args)?;
     let mut evaluator = Evaluator::new(&cfg, &setting).map_err(Failure::usage)?;
-    println!("evaluation  group_performance  mean_fitness  phototaxis  largest_cluster  clusters  light_distance_m");
-    let mut photo = Vec::new();
+    println!(
+        "evaluation  group_performance  mean_fitness  phototaxis  largest_cluster  clusters  light_distance_m  phototaxis_over_time"
+    );
+    let (mut photo, mut over_time) = (Vec::new(), Vec::new());
     for k in 0..args.evaluations {
         let seed = EvaluationSeed { trial_seed: args.seed, index: k };
         let mut frames = Vec::new();
         let every = args.render_every;
         let link = cfg.metrics.cluster_link_m;
         let want = args.render.is_some() && k == 0;
+        let mut shares = Vec::new();
         let outcome = evaluator
             .evaluate_observed(&swarm, seed, |sim| {
-                if want && (sim.tick() % every == 0 || sim.tick() == sim.config().ticks) {
+                let end = sim.tick() == sim.config().ticks;
+                if want && (sim.tick() % every == 0 || end) {
                     frames.push(Frame::of(sim, link));
+                }
+                if sim.tick() % SHARE_EVERY == 0 || end {
+                    shares.push(sim.metrics().phototaxis_fraction);
                 }
             })
             .map_err(Failure::usage)?;
+        let share = shares.iter().sum::<f64>() / shares.len() as f64;
         let m = outcome.metrics;
         let g = outcome.group_performance();
         println!(
-            "{k:10}  {g:17.1}  {:12.2}  {:10.3}  {:15.3}  {:8}  {:16.3}",
+            "{k:10}  {g:17.1}  {:12.2}  {:10.3}  {:15.3}  {:8}  {:16.3}  {share:20.3}",
             g / swarm.len() as f64,
             m.phototaxis_fraction,
             m.largest_cluster_fraction,
@@ -111,6 +125,7 @@ pub fn evaluate(args: EvaluateArgs) -> Result<ExitCode, Failure> {
             m.mean_light_distance_m
         );
         photo.push(m.phototaxis_fraction);
+        over_time.push(share);
         if let Some(path) = args.render.as_ref().filter(|_| want) {
             kilobot_report::plot::render_gif(path, &frames, cfg.sim.arena.size_m, cfg.sim.robots.radius_m, 80)
                 .map_err(|e| Failure::runtime(format!("writing {}: {e}", path.display())))?;
@@ -118,10 +133,12 @@ pub fn evaluate(args: EvaluateArgs) -> Result<ExitCode, Failure> {
         }
     }
     if photo.len() > 1 {
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
         println!(
-            "mean phototaxis fraction over {} evaluations: {:.3}",
+            "mean phototaxis fraction over {} evaluations: {:.3} (over time: {:.3})",
             photo.len(),
-            photo.iter().sum::<f64>() / photo.len() as f64
+            mean(&photo),
+            mean(&over_time)
         );
     }
     Ok(ExitCode::SUCCESS)
