@@ -18,7 +18,22 @@ pub fn bin_dir() -> PathBuf {
         let profile =
             if dir.ends_with("debug") { "dev".to_string() } else { dir.file_name().unwrap().to_string_lossy().into() };
         let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-        let status = Command::new(cargo)
+        let mut build = Command::new(cargo);
+        // The variables cargo set for this test (CARGO_MANIFEST_DIR, CARGO_PKG_*,
+        // ...) are not the outer build's: ring's build script reruns when
+        // CARGO_MANIFEST_DIR changes, and with it everything above ring
+        // (rustdds, ...), two minutes each time the outer and inner builds take turns.
+        for (name, _) in std::env::vars_os() {
+            let name = name.to_string_lossy();
+            let set_for_this_test = ["CARGO_PKG_", "CARGO_MANIFEST_", "CARGO_CRATE_", "CARGO_BIN_", "CARGO_PRIMARY_"]
+                .iter()
+                .any(|p| name.starts_with(p))
+                || ["CARGO_TARGET_TMPDIR", "CARGO_RUSTC_CURRENT_DIR", "OUT_DIR"].contains(&&*name);
+            if set_for_this_test {
+                build.env_remove(&*name);
+            }
+        }
+        let status = build
             .args(["build", "--profile", &profile, "--workspace", "--lib", "--bins", "--tests", "--examples"])
             .current_dir(env!("CARGO_MANIFEST_DIR"))
             .status()
