@@ -323,7 +323,9 @@ mod tests {
         );
         assert!(q.contains(", deadline: {sec: 9223372036, nsec: 854775807}, "), "{q}");
         assert!(q.ends_with(", avoid_ros_namespace_conventions: false}]"), "{q}");
-        assert!(Delivery::Lockstep.rosbag2_qos_yaml().contains("depth: 16, reliability: reliable, durability: volatile"));
+        assert!(
+            Delivery::Lockstep.rosbag2_qos_yaml().contains("depth: 16, reliability: reliable, durability: volatile")
+        );
     }
 
     #[test]

@@ -355,12 +355,12 @@ impl GraphClient {
             // Controllers that served earlier LUTs and fell silent before this
             // evaluation: the same as falling silent during it (the caller
             // waits for them to come back, up to the rejoin timeout).
-            Err(e @ RosError::Unanswered { .. }) if !rejoining && self.luts_answered => {
-                let RosError::Unanswered { robots, .. } = &e else { unreachable!("matched above") };
+            Err(RosError::Unanswered { robots, timeout }) if !rejoining && self.luts_answered => {
+                let silent_robots = robots.iter().map(|&i| i as u32).collect();
                 return Ok(wire::EvaluateResponse {
                     success: false,
-                    silent_robots: robots.iter().map(|&i| i as u32).collect(),
-                    message: e.to_string(),
+                    silent_robots,
+                    message: RosError::Unanswered { robots, timeout }.to_string(),
                     ..Default::default()
                 });
             }
