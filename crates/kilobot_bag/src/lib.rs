@@ -77,6 +77,7 @@ impl Bag {
     /// file; `config_yaml` goes into the file as metadata `kilobots_config`.
     /// `topics` is about how many topics the bag will hold: it sizes the chunks.
     pub fn create(dir: &Path, config_yaml: &str, topics: usize) -> Result<Bag, BagError> {
+        release_free_memory();
         std::fs::create_dir_all(dir)?;
         let file = BufWriter::new(File::create(dir.join("bag_0.mcap"))?);
         let opts = mcap::WriteOptions::new()
@@ -213,11 +214,13 @@ impl Bag {
     }
 }
 
-/// Hands the memory the run freed back to the system before the bag's end
-/// makes its copies of `metadata.yaml` (three at once, inside the MCAP
-/// writer, 8 MB each at 15 000 topics). Without it glibc kept the run's
-/// freed blocks resident across its arenas: at 5000 robots the peak was
-/// 103 MB with a 67 MB heap (BENCHMARKS.md, "Allocation and memory").
+/// Hands the memory the run freed back to the system: when the bag is
+/// created (the evolution's worker threads freed theirs in arenas the
+/// recording does not reuse: rapier2d at 5000 robots peaked at 122 MB, 103
+/// MB with this) and before the bag's end makes its copies of
+/// `metadata.yaml` (three at once, inside the MCAP writer, 8 MB each at
+/// 15 000 topics: 103 MB with a 67 MB heap, kinematic). BENCHMARKS.md,
+/// "Allocation and memory".
 fn release_free_memory() {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     // SAFETY: malloc_trim only returns free pages of the allocator's arenas to the kernel.

@@ -167,23 +167,20 @@ pub fn markers(sim: &Simulation, header: &wire::Header) -> wire::MarkerArray {
     let cfg = sim.config();
     let labels = cluster_labels(sim.poses(), 0.1, cfg.arena.size_m);
     let d = 2.0 * cfg.robots.radius_m;
-    let mut markers: Vec<wire::Marker> = sim
-        .poses()
-        .iter()
-        .zip(&labels)
-        .enumerate()
-        .map(|(i, (p, &c))| wire::Marker {
-            header: header.clone(),
-            ns: "robots".into(),
-            id: i as i32,
-            r#type: wire::Marker::CYLINDER,
-            action: wire::Marker::ADD,
-            pose: pose(p.x, p.y, 0.01, p.theta),
-            scale: wire::Vector3 { x: d, y: d, z: 0.02 },
-            color: palette(c),
-            ..Default::default()
-        })
-        .collect();
+    // Sized for the lights too: growing it for them copied 5000 robots'
+    // markers into a buffer twice as big (2 MB of the peak with a bag).
+    let mut markers = Vec::with_capacity(sim.poses().len() + sim.lights().len());
+    markers.extend(sim.poses().iter().zip(&labels).enumerate().map(|(i, (p, &c))| wire::Marker {
+        header: header.clone(),
+        ns: "robots".into(),
+        id: i as i32,
+        r#type: wire::Marker::CYLINDER,
+        action: wire::Marker::ADD,
+        pose: pose(p.x, p.y, 0.01, p.theta),
+        scale: wire::Vector3 { x: d, y: d, z: 0.02 },
+        color: palette(c),
+        ..Default::default()
+    }));
     for (i, l) in sim.lights().iter().enumerate() {
         let color = if l.on {
             wire::ColorRGBA { r: 1.0, g: 0.8, b: 0.0, a: 1.0 }
