@@ -4,7 +4,8 @@
 # - exp1a-evolved: the preset, 5 trials x 160 generations (2e9 robot-ticks a
 #   trial), and its blind control BDM at the same budget;
 # - exp1b, exp2a, exp2b: CMA-ES with clonal evaluation, NDM, 3 trials x 100
-#   generations (as the optimiser study).
+#   generations (as the optimiser study); exp1b and exp2a with their blind
+#   control BDM.
 # Runs go to results/evolved/<name>; `kilobots compare` draws
 # docs/evolvability/evolved-<experiment>/.
 #
@@ -23,9 +24,9 @@ short=(--trials 3 --seed 1 --jobs 2 -q --record none --evaluation clonal --gener
 for exp in exp1b exp2a exp2b; do
   "$k" evolve $exp --setting NDM "${short[@]}" --out "$out/$exp"
 done
-"$k" evolve exp1b --setting BDM "${short[@]}" --out "$out/exp1b-blind"
-"$k" compare --out docs/evolvability/evolved-exp1b \
-  "CMA-ES clonal (NDM)=$out/exp1b" "CMA-ES clonal blind (BDM)=$out/exp1b-blind"
-for exp in exp2a exp2b; do
-  "$k" compare --out docs/evolvability/evolved-$exp "CMA-ES clonal (NDM)=$out/$exp"
+for exp in exp1b exp2a; do
+  "$k" evolve $exp --setting BDM "${short[@]}" --out "$out/$exp-blind"
+  "$k" compare --out docs/evolvability/evolved-$exp \
+    "CMA-ES clonal (NDM)=$out/$exp" "CMA-ES clonal blind (BDM)=$out/$exp-blind"
 done
+"$k" compare --out docs/evolvability/evolved-exp2b "CMA-ES clonal (NDM)=$out/exp2b"
