@@ -71,13 +71,6 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
-/// Whether the simulator said DDS Security refused a participant ("1
-/// participant refused", "3 participants refused": one per local participant).
-fn refused_a_participant(o: &Output) -> bool {
-    let e = stderr(o);
-    e.contains("participants refused") || e.contains(" 1 participant refused")
-}
-
 /// A keystore with the graph's four enclaves, made as a user makes it.
 fn keystore(dir: &Path) -> PathBuf {
     let ks = dir.join("keystore");
@@ -237,7 +230,7 @@ fn a_stranger_without_credentials_loads_no_lut_and_changes_nothing() {
         assert_eq!(loaded, 0, "a participant without credentials loaded a LUT into a secure graph");
         assert_eq!(csv(&d.join("emb")), csv(&d.join("sec")), "the stranger changed a secure run");
         // The simulator says what it refused (rustdds patch 17's counts).
-        assert!(refused_a_participant(&o), "{}", stderr(&o));
+        assert!(stderr(&o).contains("participants refused: "), "{}", stderr(&o));
     });
 }
 
@@ -314,7 +307,7 @@ fn a_certificate_from_another_ca_is_refused_by_the_graph() {
         assert!(o.status.success(), "{}", stderr(&o));
         assert_eq!(loaded, 0, "a participant with another CA's certificate loaded a LUT");
         assert_eq!(csv(&d.join("emb")), csv(&d.join("sec")), "the forged participant changed the run");
-        assert!(refused_a_participant(&o), "{}", stderr(&o));
+        assert!(stderr(&o).contains("participants refused: "), "{}", stderr(&o));
         // Our own nodes refuse a certificate that the keystore's identity CA
         // did not issue, before they start: a copy of the keystore whose GA
         // enclave holds the stranger's certificate and key.

@@ -504,14 +504,7 @@ impl SimNode {
         let now = rustdds::security_rejections();
         if now != self.security_reported {
             self.security_reported = now;
-            let rows: Vec<String> = security_rows(now)
-                .iter()
-                .map(
-                    |(_, what, n)| {
-                        if *n == 1 { format!("1 {}", what.replacen("s ", " ", 1)) } else { format!("{n} {what}") }
-                    },
-                )
-                .collect();
+            let rows: Vec<String> = security_rows(now).iter().map(|(_, what, n)| format!("{what}: {n}")).collect();
             self.tools.warn(&format!(
                 "DDS Security so far: {} (unauthenticated, unprotected or forged traffic, in this process)",
                 rows.join(", ")
