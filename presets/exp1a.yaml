@@ -10,6 +10,7 @@ generations: 150          # generations per run
 seed: 1                   # master seed; trial t uses the same seed in every setting
 distance_aggregate: auto  # auto (D letter decides: mean with D, sum without) | sum | mean
 alone: worst              # lone robot's distance term: worst (SPEC 5: 400 sum, 100 mean) | range (100 both)
+negative_light: inverse   # negP light term: inverse (paper: 1 / max(light_term, 0.01)) | linear (the reading: r with O, 100 r with N)
 evaluation: heterogeneous # heterogeneous (paper: robot i runs individual i) | clonal (SPEC 10)
 optimizer: ga             # ga (the paper's GA, SPEC 7) | cmaes (CMA-ES) | es ((mu/mu, lambda)-ES); cmaes and es ignore the ga section and M
 evaluations_per_generation: 1  # placements per generation, fitness averaged (SPEC 10)

@@ -62,6 +62,37 @@ impl std::str::FromStr for Alone {
     }
 }
 
+/// The light term of negP (beyond the paper: SPEC 5 has only the inverse).
+///
+/// Under SPEC 3's light model a robot never reads more than exp(-0.2) = 0.82
+/// (the light hangs 0.1 m above the floor), so the inverse term stays in
+/// [1.2, 5.5] with O and [0.012, 0.055] with N against a bin width of 20:
+/// only a noisy reading clamped at 1 reaches its cap of 100. The linear
+/// term spans the reachable readings instead, in the units of posP's term.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NegativeLight {
+    /// `1 / max(light_term, 0.01)` (paper eq. 3, SPEC 5's default).
+    #[default]
+    Inverse,
+    /// The reading itself as the penalty: `r` with O, `100 r` with N, in the
+    /// range of posP's deficit term (bright is bad as dark is bad in posP).
+    Linear,
+}
+
+impl std::str::FromStr for NegativeLight {
+    type Err = String;
+
+    /// `inverse` or `linear`, as a config file spells them.
+    fn from_str(s: &str) -> Result<NegativeLight, String> {
+        match s {
+            "inverse" => Ok(NegativeLight::Inverse),
+            "linear" => Ok(NegativeLight::Linear),
+            _ => Err(format!("'{s}' is neither 'inverse' nor 'linear'")),
+        }
+    }
+}
+
 /// Everything needed to turn [`Sensors`] into a LUT row index.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SituationIndex {
@@ -73,6 +104,9 @@ pub struct SituationIndex {
     /// What the distance term is when no neighbour is heard.
     #[serde(default)]
     pub alone: Alone,
+    /// How negP counts the light (posP ignores it).
+    #[serde(default)]
+    pub negative_light: NegativeLight,
 }
 
 /// The inverse light term of negP is capped: `1 / max(light_term, FLOOR)`.
@@ -85,6 +119,16 @@ impl SituationIndex {
         match self.light {
             LightTerm::Original => deficit,
             LightTerm::Normalised => 100.0 * deficit,
+            LightTerm::Blind => 0.0,
+        }
+    }
+
+    /// 1 (O), 100 (N) or 0 (B): the scale of the light term.
+    #[inline]
+    fn light_scale(&self) -> f64 {
+        match self.light {
+            LightTerm::Original => 1.0,
+            LightTerm::Normalised => 100.0,
             LightTerm::Blind => 0.0,
         }
     }
@@ -112,7 +156,10 @@ impl SituationIndex {
         let light = match (self.task, self.light) {
             (Task::Positive, _) => self.light_term(sensors.light),
             (Task::Negative, LightTerm::Blind) => 0.0,
-            (Task::Negative, _) => 1.0 / self.light_term(sensors.light).max(NEG_LIGHT_FLOOR),
+            (Task::Negative, _) => match self.negative_light {
+                NegativeLight::Inverse => 1.0 / self.light_term(sensors.light).max(NEG_LIGHT_FLOOR),
+                NegativeLight::Linear => self.light_scale() * sensors.light,
+            },
         };
         dist + light
     }
@@ -134,7 +181,10 @@ impl SituationIndex {
             (_, LightTerm::Blind) => 0.0,
             (Task::Positive, LightTerm::Original) => 1.0,
             (Task::Positive, LightTerm::Normalised) => 100.0,
-            (Task::Negative, _) => 1.0 / NEG_LIGHT_FLOOR,
+            (Task::Negative, _) => match self.negative_light {
+                NegativeLight::Inverse => 1.0 / NEG_LIGHT_FLOOR,
+                NegativeLight::Linear => self.light_scale(),
+            },
         };
         dist_max + light_max
     }
@@ -165,7 +215,14 @@ mod tests {
     use super::*;
 
     fn idx(task: Task, light: LightTerm, distance: DistanceAggregate) -> SituationIndex {
-        SituationIndex { task, light, distance, range_mm: 100.0, alone: Alone::Worst }
+        SituationIndex {
+            task,
+            light,
+            distance,
+            range_mm: 100.0,
+            alone: Alone::Worst,
+            negative_light: NegativeLight::Inverse,
+        }
     }
 
     #[test]
@@ -192,6 +249,38 @@ mod tests {
         assert_eq!(mean.row(&s), 10);
         // a lone robot is never better off than one with four neighbours at 80 mm (row 8 under the sum)
         assert!(sum.row(&s) > sum.row(&Sensors::new(0.5, &[80.0; 4])));
+    }
+
+    #[test]
+    fn negative_light_linear_counts_the_reading_itself() {
+        // two neighbours at 40 and 60 mm (mean 50), reading 0.3
+        let s = Sensors::new(0.3, &[40.0, 60.0]);
+        let inverse = idx(Task::Negative, LightTerm::Normalised, DistanceAggregate::Mean);
+        // inverse: p = 50 + 1 / (100 * 0.7) = 50.0143; p_max = 100 + 100; 10 * 50.0143 / 200 = 2.5 -> row 3
+        assert!((inverse.value(&s) - (50.0 + 1.0 / 70.0)).abs() < 1e-9);
+        assert_eq!(inverse.row(&s), 3);
+        // linear: p = 50 + 100 * 0.3 = 80; p_max = 100 + 100; 10 * 80 / 200 = 4 -> row 5
+        let linear = SituationIndex { negative_light: NegativeLight::Linear, ..inverse };
+        assert!((linear.value(&s) - 80.0).abs() < 1e-9);
+        assert_eq!(linear.max_value(), 200.0);
+        assert_eq!(linear.row(&s), 5);
+        // right under the light (0.82) the linear term costs two rows more than far from it (0.24)
+        let near = Sensors::new(0.82, &[40.0, 60.0]);
+        let far = Sensors::new(0.24, &[40.0, 60.0]);
+        assert_eq!((linear.row(&near), linear.row(&far)), (7, 4));
+        assert_eq!((inverse.row(&near), inverse.row(&far)), (3, 3), "the inverse term cannot tell them apart");
+        // O: p = 50 + 0.3; p_max = 100 + 1 -> floor(4.98) + 1 = 5
+        let original = SituationIndex { light: LightTerm::Original, ..linear };
+        assert_eq!(original.max_value(), 101.0);
+        assert_eq!(original.row(&s), 5);
+        // posP and the blind control do not depend on it
+        for (task, light) in [(Task::Positive, LightTerm::Normalised), (Task::Negative, LightTerm::Blind)] {
+            let a = idx(task, light, DistanceAggregate::Mean);
+            let b = SituationIndex { negative_light: NegativeLight::Linear, ..a };
+            assert_eq!((a.value(&s), a.max_value()), (b.value(&s), b.max_value()));
+        }
+        assert_eq!("linear".parse(), Ok(NegativeLight::Linear));
+        assert!("log".parse::<NegativeLight>().unwrap_err().contains("'log'"));
     }
 
     #[test]

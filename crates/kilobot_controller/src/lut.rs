@@ -101,6 +101,7 @@ mod tests {
             distance: DistanceAggregate::Sum,
             range_mm: 100.0,
             alone: crate::Alone::Worst,
+            negative_light: crate::NegativeLight::Inverse,
         };
         let mut c = LutController::new(Lut::from_genes(&genes).unwrap(), index);
         // row 2 (see index tests): genes 2 and 3

@@ -48,7 +48,8 @@ fn bench_tick(c: &mut Criterion) {
     let mut g = c.benchmark_group("tick");
     for (name, backend) in BACKENDS {
         for robots in [50, 500, 5000] {
-            let (mut sim, mut controllers) = setup(backend, robots, u64::MAX / 2);
+            // As many ticks as a config may ask: the tick benchmark never reaches the end.
+            let (mut sim, mut controllers) = setup(backend, robots, kilobot_sim::MAX_TICKS);
             sim.reset(EvaluationSeed { trial_seed: 1, index: 0 }).unwrap();
             let mut commands = vec![MotorCommand::STOP; robots];
             for _ in 0..200 {

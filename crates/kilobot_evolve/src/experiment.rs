@@ -3,7 +3,7 @@
 
 use crate::overrides::Overrides;
 use crate::setting::Setting;
-use kilobot_controller::{Alone, DistanceAggregate, GENOME_LEN, SituationIndex, Task};
+use kilobot_controller::{Alone, DistanceAggregate, GENOME_LEN, NegativeLight, SituationIndex, Task};
 use kilobot_ga::{GaParams, OptimizerKind};
 use kilobot_sim::{ConfigError, FitnessConfig, MetricsConfig, SimConfig};
 use serde::{Deserialize, Serialize};
@@ -94,6 +94,11 @@ pub struct ExperimentConfig {
     /// largest value) or `range` (the first SPEC edition's 100 mm).
     #[serde(default)]
     pub alone: Alone,
+    /// negP's light term: `inverse` (the paper's 1 / max(light_term, 0.01),
+    /// SPEC 5) or `linear` (the reading itself, beyond the paper; see
+    /// [`NegativeLight`]). posP ignores it.
+    #[serde(default)]
+    pub negative_light: NegativeLight,
     /// heterogeneous (paper) or clonal (SPEC 10).
     #[serde(default)]
     pub evaluation: EvaluationMode,
@@ -233,6 +238,9 @@ impl ExperimentConfig {
         if let Some(v) = o.alone {
             self.alone = v;
         }
+        if let Some(v) = o.negative_light {
+            self.negative_light = v;
+        }
         if let Some(v) = o.evaluation {
             self.evaluation = v;
         }
@@ -340,6 +348,7 @@ impl ExperimentConfig {
             distance,
             range_mm: self.sim.comm.range_mm,
             alone: self.alone,
+            negative_light: self.negative_light,
         }
     }
 

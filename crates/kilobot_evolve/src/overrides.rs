@@ -64,6 +64,10 @@ pub struct Overrides {
     /// value) or range (100 mm under both aggregates, the first SPEC edition).
     #[arg(long)]
     pub alone: Option<kilobot_controller::Alone>,
+    /// negP's light term: inverse (the paper's 1 / max(light_term, 0.01)) or
+    /// linear (the reading itself, beyond the paper).
+    #[arg(long)]
+    pub negative_light: Option<kilobot_controller::NegativeLight>,
     /// Exponent of the local performance P(k) = max_k k^-alpha.
     #[arg(long)]
     pub alpha: Option<f64>,

@@ -385,6 +385,7 @@ mod tests {
             distance: DistanceAggregate::Mean,
             range_mm: cfg.comm.range_mm,
             alone: kilobot_controller::Alone::Worst,
+            negative_light: kilobot_controller::NegativeLight::Inverse,
         };
         let fitness = FitnessConfig { max_k: 20.0, alpha: 3.0 };
         let metrics = MetricsConfig { near_light_m: 0.2, far_light_m: 0.4, cluster_link_m: 0.1 };
