@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# Two follow-ups of the best setup (CMA-ES with clonal evaluation):
+# - exp1b with negP's linear light term (`--negative-light linear`, beyond
+#   the paper): the preset exp1b-evolved (5 trials x 100 generations) and
+#   its blind control; the GA's operators on the same clonal evaluations,
+#   3 trials, and their blind control;
+# - exp2a at three times the budget (300 generations, 3.75e9 robot-ticks a
+#   trial) with its blind control, and exp2b at twice (200 generations).
+# Runs go to results/longer/<name>; `kilobots compare` draws
+# docs/evolvability/{negative-light-exp1b,longer-exp2a,longer-exp2b}/.
+#
+#   bash docs/evolvability/run_negative_light_and_budgets.sh   # about 65 min on 2 cores
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+cargo build --release --quiet
+k=target/release/kilobots
+out=results/longer
+mkdir -p "$out"
+c=(--seed 1 --jobs 2 -q --record none --evaluation clonal)
+"$k" evolve exp1b-evolved --jobs 2 -q --record none --out "$out/exp1b-linear-cmaes-5"
+"$k" evolve exp1b --setting BDM --trials 5 "${c[@]}" --generations 100 --optimizer cmaes --out "$out/exp1b-blind-cmaes-5"
+"$k" evolve exp1b --setting NDM --trials 3 "${c[@]}" --generations 100 --optimizer ga --negative-light linear \
+  --out "$out/exp1b-linear-ga"
+"$k" evolve exp1b --setting BDM --trials 3 "${c[@]}" --generations 100 --optimizer ga --out "$out/exp1b-blind-ga"
+"$k" compare --out docs/evolvability/negative-light-exp1b \
+  "CMA-ES clonal, linear term (NDM)=$out/exp1b-linear-cmaes-5" "CMA-ES clonal blind (BDM)=$out/exp1b-blind-cmaes-5" \
+  "GA clonal, linear term (NDM)=$out/exp1b-linear-ga" "GA clonal blind (BDM)=$out/exp1b-blind-ga"
+# The light moved off centre, to (0.3, 0.3): each trial's best individual
+# cloned, 5 placements, the linear term's LUTs against the blind control's.
+off=docs/evolvability/negative-light-exp1b/exp1b-offcentre.yaml
+for t in 00 01 02 03 04; do
+  echo "trial $t, linear: $("$k" evaluate "$off" --setting NDM --best --evaluations 5 \
+    --lut "$out/exp1b-linear-cmaes-5/populations/NDM_trial$t.json" | tail -1)"
+  echo "trial $t, blind:  $("$k" evaluate "$off" --setting BDM --best --evaluations 5 \
+    --lut "$out/exp1b-blind-cmaes-5/populations/BDM_trial$t.json" | tail -1)"
+done
+"$k" evolve exp2a --setting NDM --trials 3 "${c[@]}" --generations 300 --optimizer cmaes --out "$out/exp2a-300"
+"$k" evolve exp2a --setting BDM --trials 3 "${c[@]}" --generations 300 --optimizer cmaes --out "$out/exp2a-blind-300"
+"$k" compare --out docs/evolvability/longer-exp2a \
+  "CMA-ES clonal (NDM)=$out/exp2a-300" "CMA-ES clonal blind (BDM)=$out/exp2a-blind-300"
+"$k" evolve exp2b --setting NDM --trials 3 "${c[@]}" --generations 200 --optimizer cmaes --out "$out/exp2b-200"
+"$k" compare --out docs/evolvability/longer-exp2b "CMA-ES clonal (NDM)=$out/exp2b-200"
+for t in 00 01 02; do
+  echo "exp2b trial $t, swarm: $("$k" evaluate exp2b --setting NDM --evaluations 5 \
+    --lut "$out/exp2b-200/populations/NDM_trial$t.json" | tail -1)"
+done
