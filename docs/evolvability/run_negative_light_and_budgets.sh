@@ -1,15 +1,18 @@
 #!/usr/bin/env bash
-# Two follow-ups of the best setup (CMA-ES with clonal evaluation):
+# Follow-ups of the best setup (CMA-ES with clonal evaluation):
 # - exp1b with negP's linear light term (`--negative-light linear`, beyond
 #   the paper): the preset exp1b-evolved (5 trials x 100 generations) and
 #   its blind control; the GA's operators on the same clonal evaluations,
 #   3 trials, and their blind control;
 # - exp2a at three times the budget (300 generations, 3.75e9 robot-ticks a
-#   trial) with its blind control, and exp2b at twice (200 generations).
+#   trial) with its blind control, and exp2b at twice (200 generations);
+# - the GA's operators and the ES on exp2a and exp2b (clonal, 3 trials x
+#   100 generations), beside run_evolved.sh's CMA-ES rows.
 # Runs go to results/longer/<name>; `kilobots compare` draws
-# docs/evolvability/{negative-light-exp1b,longer-exp2a,longer-exp2b}/.
+# docs/evolvability/{negative-light-exp1b,longer-exp2a,longer-exp2b,optimisers-exp2a,
+# optimisers-exp2b}/ (the last two need run_evolved.sh's results/evolved/).
 #
-#   bash docs/evolvability/run_negative_light_and_budgets.sh   # about 65 min on 2 cores
+#   bash docs/evolvability/run_negative_light_and_budgets.sh   # about 100 min on 2 cores
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 cargo build --release --quiet
@@ -43,4 +46,19 @@ done
 for t in 00 01 02; do
   echo "exp2b trial $t, swarm: $("$k" evaluate exp2b --setting NDM --evaluations 5 \
     --lut "$out/exp2b-200/populations/NDM_trial$t.json" | tail -1)"
+done
+for exp in exp2a exp2b; do
+  for opt in ga es; do
+    "$k" evolve $exp --setting NDM --trials 3 "${c[@]}" --generations 100 --optimizer $opt --out "$out/$exp-$opt"
+  done
+done
+"$k" compare --out docs/evolvability/optimisers-exp2a "GA clonal (NDM)=$out/exp2a-ga" "ES clonal (NDM)=$out/exp2a-es" \
+  "CMA-ES clonal (NDM)=results/evolved/exp2a" "CMA-ES clonal blind (BDM)=results/evolved/exp2a-blind"
+"$k" compare --out docs/evolvability/optimisers-exp2b "GA clonal (NDM)=$out/exp2b-ga" "ES clonal (NDM)=$out/exp2b-es" \
+  "CMA-ES clonal, 200 generations (NDM)=$out/exp2b-200" "CMA-ES clonal blind (BDM)=results/evolved/exp2b-blind"
+for opt in ga es; do
+  for t in 00 01 02; do
+    echo "exp2b $opt trial $t, swarm: $("$k" evaluate exp2b --setting NDM --evaluations 5 \
+      --lut "$out/exp2b-$opt/populations/NDM_trial$t.json" | tail -1)"
+  done
 done
