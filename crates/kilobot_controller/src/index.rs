@@ -264,7 +264,7 @@ mod tests {
         assert!((linear.value(&s) - 80.0).abs() < 1e-9);
         assert_eq!(linear.max_value(), 200.0);
         assert_eq!(linear.row(&s), 5);
-        // right under the light (0.82) the linear term costs two rows more than far from it (0.24)
+        // right under the light (0.82) the linear term costs three rows more than far from it (0.24)
         let near = Sensors::new(0.82, &[40.0, 60.0]);
         let far = Sensors::new(0.24, &[40.0, 60.0]);
         assert_eq!((linear.row(&near), linear.row(&far)), (7, 4));
