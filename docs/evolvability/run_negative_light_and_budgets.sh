@@ -5,14 +5,15 @@
 #   its blind control; the GA's operators on the same clonal evaluations,
 #   3 trials, and their blind control;
 # - exp2a at three times the budget (300 generations, 3.75e9 robot-ticks a
-#   trial) with its blind control, and exp2b at twice (200 generations);
+#   trial) with its blind control and as K = 2 placements for 150
+#   generations, and exp2b at twice (200 generations);
 # - the GA's operators and the ES on exp2a and exp2b (clonal, 3 trials x
 #   100 generations), beside run_evolved.sh's CMA-ES rows.
 # Runs go to results/longer/<name>; `kilobots compare` draws
 # docs/evolvability/{negative-light-exp1b,longer-exp2a,longer-exp2b,optimisers-exp2a,
 # optimisers-exp2b}/ (the last two need run_evolved.sh's results/evolved/).
 #
-#   bash docs/evolvability/run_negative_light_and_budgets.sh   # about 100 min on 2 cores
+#   bash docs/evolvability/run_negative_light_and_budgets.sh   # about 115 min on 2 cores
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 cargo build --release --quiet
@@ -39,8 +40,11 @@ for t in 00 01 02 03 04; do
 done
 "$k" evolve exp2a --setting NDM --trials 3 "${c[@]}" --generations 300 --optimizer cmaes --out "$out/exp2a-300"
 "$k" evolve exp2a --setting BDM --trials 3 "${c[@]}" --generations 300 --optimizer cmaes --out "$out/exp2a-blind-300"
+"$k" evolve exp2a --setting NDM --trials 3 "${c[@]}" --evaluations-per-generation 2 --generations 150 \
+  --optimizer cmaes --out "$out/exp2a-k2-150"
 "$k" compare --out docs/evolvability/longer-exp2a \
-  "CMA-ES clonal (NDM)=$out/exp2a-300" "CMA-ES clonal blind (BDM)=$out/exp2a-blind-300"
+  "CMA-ES clonal (NDM)=$out/exp2a-300" "CMA-ES clonal blind (BDM)=$out/exp2a-blind-300" \
+  "CMA-ES clonal, K = 2 (NDM)=$out/exp2a-k2-150"
 "$k" evolve exp2b --setting NDM --trials 3 "${c[@]}" --generations 200 --optimizer cmaes --out "$out/exp2b-200"
 "$k" compare --out docs/evolvability/longer-exp2b "CMA-ES clonal (NDM)=$out/exp2b-200"
 for t in 00 01 02; do
