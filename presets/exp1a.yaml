@@ -57,6 +57,7 @@ metrics:
 fitness:
   max_k: 20.0             # P(k) = max_k * k^-alpha, the local performance of row k
   alpha: 3.0
+  scored_share: 1.0       # share of the last ticks whose rows are scored: 1 (SPEC 6, every tick) or less (beyond the paper)
 
 ga:
   elites: 1               # best individuals copied unchanged

@@ -4,14 +4,14 @@
 # 50 candidates a generation) breeds in place of the paper's GA, and negP
 # counts the light reading itself (100 r under N) instead of the paper's
 # inverse term, which SPEC 3's light model confines to a fortieth of a row.
-# 50 evaluations per generation: 100 generations are 1.25e9 robot-ticks a
-# trial. Otherwise the SPEC defaults, setting NDM.
+# 50 evaluations per generation: 160 generations are 2e9 robot-ticks a
+# trial, as exp1a-evolved. Otherwise the SPEC defaults, setting NDM.
 name: exp1b-evolved
 description: negative phototaxis, centre light, CMA-ES with clonal evaluation and the linear light term (beyond the paper)
 task: negative            # positive (posP, eq. 2) or negative (negP, eq. 3)
 settings: [NDM]           # run by default; O/N/B + optional D + optional M
 trials: 5                 # independent evolutionary runs per setting
-generations: 100          # generations per run
+generations: 160          # generations per run
 seed: 1                   # master seed; trial t uses the same seed in every setting
 distance_aggregate: auto  # auto (D letter decides: mean with D, sum without) | sum | mean
 alone: worst              # lone robot's distance term: worst (SPEC 5: 400 sum, 100 mean) | range (100 both)
@@ -62,6 +62,7 @@ metrics:
 fitness:
   max_k: 20.0             # P(k) = max_k * k^-alpha, the local performance of row k
   alpha: 3.0
+  scored_share: 1.0       # share of the last ticks whose rows are scored: 1 (SPEC 6, every tick) or less (beyond the paper)
 
 ga:
   elites: 1               # best individuals copied unchanged

@@ -266,6 +266,9 @@ impl ExperimentConfig {
         if let Some(v) = o.max_k {
             self.fitness.max_k = v;
         }
+        if let Some(v) = o.scored_share {
+            self.fitness.scored_share = v;
+        }
         self.validate()?;
         Ok(self)
     }

@@ -74,6 +74,10 @@ pub struct Overrides {
     /// P(1), the local performance of the best row.
     #[arg(long)]
     pub max_k: Option<f64>,
+    /// The share of an evaluation's last ticks whose rows are scored (1:
+    /// every tick, the paper; beyond the paper below 1).
+    #[arg(long)]
+    pub scored_share: Option<f64>,
 }
 
 /// The overrides and the run options every command that runs an

@@ -183,6 +183,17 @@ pub struct FitnessConfig {
     pub max_k: f64,
     /// Power-law exponent (3).
     pub alpha: f64,
+    /// The share of an evaluation's ticks, counted back from its last, whose
+    /// rows are scored: 1 (SPEC 6, every tick) down to just above 0. Beyond
+    /// the paper: below 1 the fitness rewards where the robots are late in
+    /// the evaluation (after exp2a's light went off, near exp2b's light's
+    /// end), not on the way there. See [`FitnessConfig::first_scored_tick`].
+    #[serde(default = "every_tick")]
+    pub scored_share: f64,
+}
+
+fn every_tick() -> f64 {
+    1.0
 }
 
 /// Everything one evaluation needs besides the controllers and the seed.
@@ -293,9 +304,23 @@ impl SimConfig {
 }
 
 impl FitnessConfig {
+    /// The paper's fitness (SPEC 6): P(k) = 20 k^-3, every tick scored.
+    pub const PAPER: FitnessConfig = FitnessConfig { max_k: 20.0, alpha: 3.0, scored_share: 1.0 };
+
     pub fn validate(&self) -> Result<(), ConfigError> {
         positive(self.max_k, "max_k")?;
-        non_negative(self.alpha, "alpha")
+        non_negative(self.alpha, "alpha")?;
+        check(self.scored_share > 0.0 && self.scored_share <= 1.0, "scored_share", || {
+            format!("must be above 0 and at most 1 (1: every tick), got {}", self.scored_share)
+        })
+    }
+
+    /// The first tick of an evaluation of `ticks` ticks whose row is scored:
+    /// the last `ceil(scored_share * ticks)` ticks are (at least one), so 0
+    /// for the paper's `scored_share: 1`.
+    pub fn first_scored_tick(&self, ticks: u64) -> u64 {
+        let scored = ((self.scored_share * ticks as f64).ceil() as u64).clamp(1, ticks.max(1));
+        ticks.saturating_sub(scored)
     }
 }
 

@@ -56,6 +56,8 @@ pub struct Simulation {
     index: SituationIndex,
     /// P(k) for k = 1..=10, at `performance[k]`.
     performance: [f64; LUT_ROWS + 1],
+    /// Rows of earlier ticks are not scored ([`FitnessConfig::first_scored_tick`]).
+    first_scored_tick: u64,
     physics: Box<dyn Physics>,
     /// Who may hear whom: every pair within the radio range, ascending.
     radio: NeighbourList,
@@ -106,6 +108,7 @@ impl Simulation {
             light_rng: Pcg64Mcg::seed_from_u64(0),
             distance_rng: Pcg64Mcg::seed_from_u64(0),
             comm_rng: Pcg64Mcg::seed_from_u64(0),
+            first_scored_tick: fitness.first_scored_tick(cfg.ticks),
             cfg,
             metrics_cfg,
             index,
@@ -244,6 +247,7 @@ impl Simulation {
     fn compute_sensors(&mut self) {
         let Simulation { cfg, radio, poses, sensors, rows, fitness, transmitters, lights, index, performance, .. } =
             self;
+        let scored = self.tick >= self.first_scored_tick;
         let range_m = cfg.comm.range_mm / 1000.0;
         let range2 = range_m * range_m;
         radio.update(poses);
@@ -307,7 +311,9 @@ impl Simulation {
         for ((s, row), f) in sensors.iter().zip(rows.iter_mut()).zip(fitness.iter_mut()) {
             let r = index.row(s);
             *row = r as u8;
-            *f += performance[r];
+            if scored {
+                *f += performance[r];
+            }
         }
     }
 }
@@ -387,7 +393,7 @@ mod tests {
             alone: kilobot_controller::Alone::Worst,
             negative_light: kilobot_controller::NegativeLight::Inverse,
         };
-        let fitness = FitnessConfig { max_k: 20.0, alpha: 3.0 };
+        let fitness = FitnessConfig::PAPER;
         let metrics = MetricsConfig { near_light_m: 0.2, far_light_m: 0.4, cluster_link_m: 0.1 };
         let build = || Simulation::new(cfg.clone(), metrics.clone(), index, fitness.clone()).unwrap();
         let (mut fast, mut all_pairs) = (build(), build());
@@ -422,13 +428,72 @@ mod tests {
         assert!(builds > 3 && builds < cfg.ticks / 2, "the list must be rebuilt, but not every tick ({builds})");
     }
 
+    /// `scored_share` only decides which ticks count: the robots move the
+    /// same, and the fitness is the sum of P(row) over the last ticks alone.
+    #[test]
+    fn a_scored_share_scores_the_last_ticks_and_changes_nothing_else() {
+        let mut cfg = SimConfig::paper_for_tests(30);
+        cfg.ticks = 600;
+        let index = SituationIndex {
+            task: Task::Positive,
+            light: LightTerm::Normalised,
+            distance: DistanceAggregate::Mean,
+            range_mm: cfg.comm.range_mm,
+            alone: kilobot_controller::Alone::Worst,
+            negative_light: kilobot_controller::NegativeLight::Inverse,
+        };
+        let metrics = MetricsConfig { near_light_m: 0.2, far_light_m: 0.4, cluster_link_m: 0.1 };
+        let late = FitnessConfig { scored_share: 0.25, ..FitnessConfig::PAPER };
+        assert_eq!(late.first_scored_tick(cfg.ticks), 450);
+        let mut all = Simulation::new(cfg.clone(), metrics.clone(), index, FitnessConfig::PAPER).unwrap();
+        let mut last = Simulation::new(cfg.clone(), metrics, index, late).unwrap();
+        let seed = EvaluationSeed { trial_seed: 9, index: 0 };
+        all.reset(seed).unwrap();
+        last.reset(seed).unwrap();
+        let mut rng = Pcg64Mcg::seed_from_u64(2);
+        let genes: Vec<f64> = (0..GENOME_LEN).map(|_| rng.random()).collect();
+        let controller = LutController::new(Lut::from_genes(&genes).unwrap(), index);
+        let mut controllers = vec![controller; cfg.robots.count];
+        let mut commands = vec![MotorCommand::STOP; cfg.robots.count];
+        let mut expected = vec![0.0; cfg.robots.count];
+        while all.tick() < cfg.ticks {
+            let tick = all.tick();
+            assert_eq!(all.sense(), last.sense(), "tick {tick}");
+            if tick >= 450 {
+                for (e, &r) in expected.iter_mut().zip(all.rows()) {
+                    *e += all.performance[r as usize];
+                }
+            }
+            for ((c, s), cmd) in controllers.iter_mut().zip(all.sense()).zip(commands.iter_mut()) {
+                *cmd = c.step(s);
+            }
+            all.step(&commands);
+            last.step(&commands);
+        }
+        assert_eq!(all.poses(), last.poses());
+        assert_eq!(last.fitness(), &expected[..]);
+        assert!(all.fitness().iter().zip(&expected).all(|(a, e)| a > e), "the whole evaluation scores more");
+    }
+
+    #[test]
+    fn the_first_scored_tick_keeps_at_least_the_last_tick() {
+        let share = |scored_share| FitnessConfig { scored_share, ..FitnessConfig::PAPER };
+        assert_eq!(share(1.0).first_scored_tick(5000), 0);
+        assert_eq!(share(0.6).first_scored_tick(5000), 2000);
+        assert_eq!(share(0.6).first_scored_tick(5001), 2000);
+        assert_eq!(share(1e-9).first_scored_tick(5000), 4999);
+        assert!(share(0.0).validate().unwrap_err().to_string().contains("scored_share"));
+        assert!(share(1.5).validate().is_err());
+        assert!(share(f64::NAN).validate().is_err());
+    }
+
     #[test]
     fn local_performance_is_the_power_law() {
-        let cfg = FitnessConfig { max_k: 20.0, alpha: 3.0 };
+        let cfg = FitnessConfig::PAPER;
         assert_eq!(local_performance(1, &cfg), 20.0);
         assert_eq!(local_performance(2, &cfg), 2.5);
         assert!((local_performance(10, &cfg) - 0.02).abs() < 1e-12);
-        let flat = FitnessConfig { max_k: 20.0, alpha: 0.0 };
+        let flat = FitnessConfig { alpha: 0.0, ..FitnessConfig::PAPER };
         assert_eq!(local_performance(7, &flat), 20.0);
     }
 }
