@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Follow-ups of the best setup (CMA-ES with clonal evaluation):
 # - exp1b with negP's linear light term (`--negative-light linear`, beyond
-#   the paper): the preset exp1b-evolved (5 trials x 100 generations) and
+#   the paper): 5 trials x 100 generations (the first 100 generations of the
+#   preset exp1b-evolved, which runs 160: run_full_budget_and_scoring.sh) and
 #   its blind control; the GA's operators on the same clonal evaluations,
 #   3 trials, and their blind control;
 # - exp2a at three times the budget (300 generations, 3.75e9 robot-ticks a
@@ -21,7 +22,8 @@ k=target/release/kilobots
 out=results/longer
 mkdir -p "$out"
 c=(--seed 1 --jobs 2 -q --record none --evaluation clonal)
-"$k" evolve exp1b-evolved --jobs 2 -q --record none --out "$out/exp1b-linear-cmaes-5"
+"$k" evolve exp1b --setting NDM --trials 5 "${c[@]}" --generations 100 --optimizer cmaes --negative-light linear \
+  --out "$out/exp1b-linear-cmaes-5"
 "$k" evolve exp1b --setting BDM --trials 5 "${c[@]}" --generations 100 --optimizer cmaes --out "$out/exp1b-blind-cmaes-5"
 "$k" evolve exp1b --setting NDM --trials 3 "${c[@]}" --generations 100 --optimizer ga --negative-light linear \
   --out "$out/exp1b-linear-ga"
