@@ -376,6 +376,22 @@ mod tests {
     use super::*;
     use kilobot_controller::{DistanceAggregate, GENOME_LEN, LightTerm, Lut, LutController, Task};
 
+    /// The situation index of setting NDM under posP (SPEC 5's defaults).
+    fn ndm_index(cfg: &SimConfig) -> SituationIndex {
+        SituationIndex {
+            task: Task::Positive,
+            light: LightTerm::Normalised,
+            distance: DistanceAggregate::Mean,
+            range_mm: cfg.comm.range_mm,
+            alone: kilobot_controller::Alone::Worst,
+            negative_light: kilobot_controller::NegativeLight::Inverse,
+        }
+    }
+
+    fn paper_metrics() -> MetricsConfig {
+        MetricsConfig { near_light_m: 0.2, far_light_m: 0.4, cluster_link_m: 0.1 }
+    }
+
     /// The radio's neighbour list changes speed, never results: readings,
     /// rows and fitness equal those of an all-pairs radio bit for bit, with
     /// the conflict model and message loss drawing from the radio stream.
@@ -385,16 +401,9 @@ mod tests {
         cfg.ticks = 1500;
         cfg.comm.conflicts = true;
         cfg.comm.drop_probability = 0.1;
-        let index = SituationIndex {
-            task: Task::Positive,
-            light: LightTerm::Normalised,
-            distance: DistanceAggregate::Mean,
-            range_mm: cfg.comm.range_mm,
-            alone: kilobot_controller::Alone::Worst,
-            negative_light: kilobot_controller::NegativeLight::Inverse,
-        };
+        let index = ndm_index(&cfg);
         let fitness = FitnessConfig::PAPER;
-        let metrics = MetricsConfig { near_light_m: 0.2, far_light_m: 0.4, cluster_link_m: 0.1 };
+        let metrics = paper_metrics();
         let build = || Simulation::new(cfg.clone(), metrics.clone(), index, fitness.clone()).unwrap();
         let (mut fast, mut all_pairs) = (build(), build());
         // A skin wider than the arena: every pair listed, never rebuilt.
@@ -434,15 +443,8 @@ mod tests {
     fn a_scored_share_scores_the_last_ticks_and_changes_nothing_else() {
         let mut cfg = SimConfig::paper_for_tests(30);
         cfg.ticks = 600;
-        let index = SituationIndex {
-            task: Task::Positive,
-            light: LightTerm::Normalised,
-            distance: DistanceAggregate::Mean,
-            range_mm: cfg.comm.range_mm,
-            alone: kilobot_controller::Alone::Worst,
-            negative_light: kilobot_controller::NegativeLight::Inverse,
-        };
-        let metrics = MetricsConfig { near_light_m: 0.2, far_light_m: 0.4, cluster_link_m: 0.1 };
+        let index = ndm_index(&cfg);
+        let metrics = paper_metrics();
         let late = FitnessConfig { scored_share: 0.25, ..FitnessConfig::PAPER };
         assert_eq!(late.first_scored_tick(cfg.ticks), 450);
         let mut all = Simulation::new(cfg.clone(), metrics.clone(), index, FitnessConfig::PAPER).unwrap();
