@@ -13,7 +13,7 @@
 #   the preset (share 0.2, 3 x 300 = 7.5e9 robot-ticks a trial), and its
 #   blind control at the same budget.
 # Runs go to results/full/<name>; `kilobots compare` draws
-# docs/evolvability/{evolved-exp1b-linear,scored-exp2a,scored-exp2b,evolved-exp2b}/.
+# docs/evolvability/{evolved-exp1b-linear,es-blind-exp1b,scored-exp2a,scored-exp2b,exp2b-evolved}/.
 #
 #   bash docs/evolvability/run_full_budget_and_scoring.sh   # about 110 min on 2 cores
 set -euo pipefail
@@ -29,6 +29,7 @@ c=(--seed 1 --jobs 2 -q --record none --evaluation clonal --optimizer cmaes)
   "CMA-ES clonal, linear term (NDM)=$out/exp1b-evolved-160" "CMA-ES clonal blind (BDM)=$out/exp1b-blind-160"
 "$k" evolve exp1b --setting BDM --trials 3 --seed 1 --jobs 2 -q --record none --evaluation clonal \
   --generations 100 --optimizer es --out "$out/exp1b-es-blind"
+"$k" compare --out docs/evolvability/es-blind-exp1b "ES clonal blind (BDM)=$out/exp1b-es-blind"
 "$k" evolve exp2a --setting NDM --trials 3 "${c[@]}" --generations 100 --scored-share 0.6 --out "$out/exp2a-late"
 "$k" evolve exp2a --setting BDM --trials 3 "${c[@]}" --generations 100 --scored-share 0.6 --out "$out/exp2a-late-blind"
 "$k" compare --out docs/evolvability/scored-exp2a \
@@ -45,8 +46,9 @@ done
   "CMA-ES clonal, every tick scored (NDM)=results/longer/exp2b-200" \
   "last 50% scored (NDM)=$out/exp2b-late50" "last 20% scored (NDM)=$out/exp2b-late20" \
   "last 10% scored (NDM)=$out/exp2b-late10" "last 20% scored, blind (BDM)=$out/exp2b-late20-blind"
-"$k" compare --out docs/evolvability/evolved-exp2b \
+"$k" compare --out docs/evolvability/exp2b-evolved \
   "exp2b-evolved (NDM)=$out/exp2b-evolved" "exp2b-evolved blind (BDM)=$out/exp2b-evolved-blind"
+cp "$out/exp2b-evolved/figures/snapshots_NDM.png" docs/evolvability/exp2b-evolved/
 # End and over the evaluation, 5 placements a trial: the final populations as swarms.
 for run in exp2b-late20 exp2b-evolved exp2b-evolved-blind; do
   for t in 00 01 02; do
