@@ -12,8 +12,10 @@
 #   clonal, 3 x 100) and the 20% one's blind control; then exp2b-evolved,
 #   the preset (share 0.2, 3 x 300 = 7.5e9 robot-ticks a trial), and its
 #   blind control at the same budget.
+# - the blind controls of run_study.sh's K = 3, K = 5 and clonal setups.
 # Runs go to results/full/<name>; `kilobots compare` draws
-# docs/evolvability/{evolved-exp1b-linear,es-blind-exp1b,scored-exp2a,scored-exp2b,exp2b-evolved}/.
+# docs/evolvability/{evolved-exp1b-linear,es-blind-exp1b,scored-exp2a,scored-exp2b,exp2b-evolved,
+# blind-controls-exp1a,blind-controls-exp1b}/.
 #
 #   bash docs/evolvability/run_full_budget_and_scoring.sh   # about 110 min on 2 cores
 set -euo pipefail
@@ -57,3 +59,15 @@ for run in exp2b-late20 exp2b-evolved exp2b-evolved-blind; do
       --lut "$out/$run/populations/${set_name}_trial$t.json" | tail -1)"
   done
 done
+# The blind controls of run_study.sh's setups that it did not run, each at
+# its setup's budget (5 trials, as run_study.sh).
+common=(--trials 5 --seed 1 --jobs 2 -q --record none)
+for exp in exp1a exp1b; do
+  "$k" evolve $exp --setting BDM "${common[@]}" --evaluations-per-generation 3 --out "$out/$exp-k3-blind"
+  "$k" evolve $exp --setting BDM "${common[@]}" --evaluation clonal --generations 60 --out "$out/$exp-clonal-blind"
+done
+"$k" evolve exp1a --setting BDM "${common[@]}" --evaluations-per-generation 5 --out "$out/exp1a-k5-blind"
+"$k" compare --out docs/evolvability/blind-controls-exp1a "K=3 blind (BDM)=$out/exp1a-k3-blind" \
+  "K=5 blind (BDM)=$out/exp1a-k5-blind" "clonal blind, 60 generations (BDM)=$out/exp1a-clonal-blind"
+"$k" compare --out docs/evolvability/blind-controls-exp1b "K=3 blind (BDM)=$out/exp1b-k3-blind" \
+  "clonal blind, 60 generations (BDM)=$out/exp1b-clonal-blind"
