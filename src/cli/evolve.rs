@@ -19,7 +19,8 @@ use std::time::Instant;
 
 #[derive(clap::Args, Debug)]
 pub struct EvolveArgs {
-    /// A preset name (exp1a, exp1b, exp2a, exp2b, exp1a-clonal, exp1b-k5, exp1a-evolved, exp1b-evolved, exp2b-evolved) or a YAML config file.
+    /// A preset name (the paper's exp1a, exp1b, exp2a, exp2b, or one beyond the paper such as
+    /// exp1a-evolved; an unknown name lists them all) or a YAML config file.
     #[arg(required_unless_present = "resume")]
     pub experiment: Option<String>,
     /// Setting(s) to run, e.g. N or O,NDM (default: the preset's list).
