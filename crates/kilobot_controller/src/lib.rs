@@ -99,10 +99,24 @@ impl MotorCommand {
 /// A robot's brain: sensor readings in, motor command out, once per tick.
 pub trait Controller {
     fn step(&mut self, sensors: &Sensors) -> MotorCommand;
+
+    /// `Some` only for the paper's LUT controller, whose command is a pure
+    /// function of its situation row: a simulator that has computed the row
+    /// of the same readings under the same index (for the fitness, SPEC 6)
+    /// may then look the command up instead of calling [`Controller::step`],
+    /// which would compute the row again and give the same command. Every
+    /// other controller keeps the default, `None`, and is always stepped.
+    fn as_lut(&self) -> Option<&LutController> {
+        None
+    }
 }
 
 impl<C: Controller + ?Sized> Controller for Box<C> {
     fn step(&mut self, sensors: &Sensors) -> MotorCommand {
         (**self).step(sensors)
+    }
+
+    fn as_lut(&self) -> Option<&LutController> {
+        (**self).as_lut()
     }
 }

@@ -67,6 +67,11 @@ impl Controller for LutController {
     fn step(&mut self, sensors: &Sensors) -> MotorCommand {
         self.lut.row(self.index.row(sensors))
     }
+
+    #[inline]
+    fn as_lut(&self) -> Option<&LutController> {
+        Some(self)
+    }
 }
 
 #[cfg(test)]

@@ -17,6 +17,7 @@ pub struct Light {
 /// The noiseless normalised reading r = L / 1024 in `[0, 1]` at a robot's pose, with
 /// L = 1024 * sum over lights that are on of exp(-2 d / I), d the 3-D
 /// distance from the sensor (at the robot's centre) to the light.
+#[inline]
 pub fn light_reading(pose: &Pose, lights: &[Light], cfg: &LightConfig) -> f64 {
     let mut sum = 0.0;
     for l in lights.iter().filter(|l| l.on) {

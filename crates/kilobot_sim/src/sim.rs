@@ -7,6 +7,7 @@ use crate::neighbours::NeighbourList;
 use crate::physics::{self, Physics, Pose};
 use crate::rng::{EvaluationSeed, Stream};
 use kilobot_controller::{Controller, LUT_ROWS, MAX_MESSAGES, MotorCommand, Sensors, SituationIndex};
+use rand::distr::Bernoulli;
 use rand::{Rng, SeedableRng};
 use rand_distr::StandardNormal;
 use rand_pcg::Pcg64Mcg;
@@ -63,6 +64,8 @@ pub struct Simulation {
     radio: NeighbourList,
     poses: Vec<Pose>,
     sensors: Vec<Sensors>,
+    /// Each robot's nearest squared distances heard this tick, ascending.
+    heard: Vec<[f64; MAX_MESSAGES]>,
     rows: Vec<u8>,
     fitness: Vec<f64>,
     commands: Vec<MotorCommand>,
@@ -71,6 +74,9 @@ pub struct Simulation {
     tick: u64,
     sensed: bool,
     light_rng: Pcg64Mcg,
+    /// Whether a light reading is noisy: `random_bool(light_probability)`'s
+    /// distribution, built once instead of on every draw.
+    light_noise: Bernoulli,
     distance_rng: Pcg64Mcg,
     comm_rng: Pcg64Mcg,
 }
@@ -98,6 +104,7 @@ impl Simulation {
             radio: NeighbourList::new(cfg.arena.size_m, range_m, RADIO_SKIN * range_m, cfg.robots.radius_m, n),
             poses: vec![Pose::default(); n],
             sensors: vec![Sensors::alone(0.0); n],
+            heard: vec![[f64::INFINITY; MAX_MESSAGES]; n],
             rows: vec![LUT_ROWS as u8; n],
             fitness: vec![0.0; n],
             commands: vec![MotorCommand::STOP; n],
@@ -106,6 +113,8 @@ impl Simulation {
             tick: 0,
             sensed: false,
             light_rng: Pcg64Mcg::seed_from_u64(0),
+            light_noise: Bernoulli::new(cfg.noise.light_probability)
+                .map_err(|_| ConfigError::new("noise.light_probability", "must be in [0, 1]"))?,
             distance_rng: Pcg64Mcg::seed_from_u64(0),
             comm_rng: Pcg64Mcg::seed_from_u64(0),
             first_scored_tick: fitness.first_scored_tick(cfg.ticks),
@@ -199,10 +208,25 @@ impl Simulation {
     ) -> Option<EvaluationOutcome> {
         assert_eq!(controllers.len(), self.poses.len(), "one controller per robot");
         let mut commands = vec![MotorCommand::STOP; controllers.len()];
+        // A LUT controller under the fitness's own index would compute the
+        // row the fitness pass has just computed from the same readings:
+        // look its command up instead (the same command, bit for bit).
+        let index = self.index;
+        let by_row = |c: &C| c.as_lut().filter(|l| l.index == index).map(|l| l.lut.clone());
+        let luts: Option<Vec<_>> = controllers.iter().map(by_row).collect();
         while self.tick < self.cfg.ticks {
             self.sense();
-            for ((c, s), cmd) in controllers.iter_mut().zip(&self.sensors).zip(commands.iter_mut()) {
-                *cmd = c.step(s);
+            match &luts {
+                Some(luts) => {
+                    for ((lut, &row), cmd) in luts.iter().zip(&self.rows).zip(commands.iter_mut()) {
+                        *cmd = lut.row(row as usize);
+                    }
+                }
+                None => {
+                    for ((c, s), cmd) in controllers.iter_mut().zip(&self.sensors).zip(commands.iter_mut()) {
+                        *cmd = c.step(s);
+                    }
+                }
             }
             if observe(self, &self.sensors, &commands).is_break() {
                 return None;
@@ -245,8 +269,9 @@ impl Simulation {
     }
 
     fn compute_sensors(&mut self) {
-        let Simulation { cfg, radio, poses, sensors, rows, fitness, transmitters, lights, index, performance, .. } =
-            self;
+        let Simulation {
+            cfg, radio, poses, sensors, heard, rows, fitness, transmitters, lights, index, performance, light_noise, ..
+        } = self;
         let scored = self.tick >= self.first_scored_tick;
         let range_m = cfg.comm.range_mm / 1000.0;
         let range2 = range_m * range_m;
@@ -266,39 +291,58 @@ impl Simulation {
         }
         let a = noise.light_amplitude;
         for s in sensors.iter_mut() {
-            if self.light_rng.random_bool(noise.light_probability) {
+            if self.light_rng.sample(*light_noise) {
                 s.light = (s.light + self.light_rng.random_range(-a..=a)).clamp(0.0, 1.0);
             }
         }
         let (drop_p, conflicts, cap) = (cfg.comm.drop_probability, cfg.comm.conflicts, cfg.comm.max_messages);
-        let comm_rng = &mut self.comm_rng;
-        for (i, (p, s)) in poses.iter().zip(sensors.iter_mut()).enumerate() {
-            // The nearest `cap` messages that get through, kept sorted by
-            // distance; senders are considered in ascending index order.
-            let mut heard = [f64::INFINITY; MAX_MESSAGES];
-            for &j in radio.of(i) {
-                let j = j as usize;
-                let d2 = dist2(p, &poses[j]);
-                if d2 > range2 || d2 >= heard[cap - 1] {
-                    // Out of range, or farther than all `cap` already heard: it
-                    // would not be among the nearest whether or not it got through.
-                    continue;
+        if drop_p == 0.0 && !conflicts {
+            // Every message gets through: each robot hears the nearest `cap`
+            // in range, whoever is asked first. Each pair is measured once
+            // and offered to both robots; the nearest `cap` of a robot do
+            // not depend on the order they are offered in, so this equals
+            // the robot-by-robot loop below bit for bit.
+            heard.iter_mut().for_each(|h| *h = [f64::INFINITY; MAX_MESSAGES]);
+            for (i, p) in poses.iter().enumerate() {
+                for &j in radio.above(i) {
+                    let j = j as usize;
+                    let d2 = dist2(p, &poses[j]);
+                    if d2 > range2 {
+                        continue;
+                    }
+                    offer(&mut heard[i], cap, d2);
+                    offer(&mut heard[j], cap, d2);
                 }
-                if drop_p > 0.0 && comm_rng.random_bool(drop_p) {
-                    continue;
-                }
-                if conflicts && !comm_rng.random_bool(1.0 / (transmitters[j] as f64 + 1.0)) {
-                    continue;
-                }
-                let mut slot = cap - 1;
-                while slot > 0 && heard[slot - 1] > d2 {
-                    heard[slot] = heard[slot - 1];
-                    slot -= 1;
-                }
-                heard[slot] = d2;
             }
+        } else {
+            let comm_rng = &mut self.comm_rng;
+            for (i, p) in poses.iter().enumerate() {
+                // The nearest `cap` messages that get through; senders are
+                // considered in ascending index order, each drawing its
+                // chances from the stream in that order.
+                let h = &mut heard[i];
+                *h = [f64::INFINITY; MAX_MESSAGES];
+                for &j in radio.of(i) {
+                    let j = j as usize;
+                    let d2 = dist2(p, &poses[j]);
+                    if d2 > range2 || d2 >= h[cap - 1] {
+                        // Out of range, or farther than all `cap` already heard: it
+                        // would not be among the nearest whether or not it got through.
+                        continue;
+                    }
+                    if drop_p > 0.0 && comm_rng.random_bool(drop_p) {
+                        continue;
+                    }
+                    if conflicts && !comm_rng.random_bool(1.0 / (transmitters[j] as f64 + 1.0)) {
+                        continue;
+                    }
+                    offer(h, cap, d2);
+                }
+            }
+        }
+        for (s, h) in sensors.iter_mut().zip(heard.iter()) {
             // Squared distances for now; the next pass turns them into readings.
-            for &d2 in heard[..cap].iter().take_while(|d| d.is_finite()) {
+            for &d2 in h[..cap].iter().take_while(|d| d.is_finite()) {
                 s.push_distance(d2);
             }
         }
@@ -323,6 +367,21 @@ impl Simulation {
 /// ticks at full speed, at the paper's 100 mm). Measured at 50 robots: 0.4
 /// beat 0.2 by 1% and 0.8 by 1% (interleaved runs).
 const RADIO_SKIN: f64 = 0.4;
+
+/// Keeps `heard[..cap]` the nearest `cap` squared distances offered so far,
+/// ascending (unfilled slots infinite).
+#[inline(always)]
+fn offer(heard: &mut [f64; MAX_MESSAGES], cap: usize, d2: f64) {
+    if d2 >= heard[cap - 1] {
+        return;
+    }
+    let mut slot = cap - 1;
+    while slot > 0 && heard[slot - 1] > d2 {
+        heard[slot] = heard[slot - 1];
+        slot -= 1;
+    }
+    heard[slot] = d2;
+}
 
 fn dist2(a: &Pose, b: &Pose) -> f64 {
     let (dx, dy) = (a.x - b.x, a.y - b.y);
