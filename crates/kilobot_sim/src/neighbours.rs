@@ -30,6 +30,8 @@ pub(crate) struct NeighbourList {
     above: Vec<u32>,
     /// Positions at the last build.
     built_at: Vec<(f64, f64)>,
+    /// One robot's candidates during a build.
+    scratch: Vec<u32>,
     valid: bool,
     /// How many times the list was built (for tests and tuning).
     pub(crate) builds: u64,
@@ -61,6 +63,7 @@ impl NeighbourList {
             items: Vec::new(),
             above: Vec::new(),
             built_at: Vec::new(),
+            scratch: Vec::new(),
             valid: false,
             builds: 0,
         }
@@ -111,16 +114,21 @@ impl NeighbourList {
         self.above.clear();
         self.items.clear();
         self.items.reserve(n * self.per_robot.min(n.saturating_sub(1)));
-        let NeighbourList { grid, start, items, above, listed2, .. } = self;
+        self.scratch.resize(n, 0);
+        let NeighbourList { grid, start, items, above, listed2, scratch, .. } = self;
         for (i, p) in poses.iter().enumerate() {
             let first = items.len();
             start.push(first as u32);
+            // Every candidate is written and kept only if listed: no branch
+            // on a distance test whose outcome is a coin toss (the grid's
+            // cells hold each robot once, so at most n are written).
+            let mut kept = 0;
             grid.for_each_near(p.x, p.y, |j| {
                 let (dx, dy) = (poses[j].x - p.x, poses[j].y - p.y);
-                if j != i && dx * dx + dy * dy <= *listed2 {
-                    items.push(j as u32);
-                }
+                scratch[kept] = j as u32;
+                kept += usize::from(j != i && dx * dx + dy * dy <= *listed2);
             });
+            items.extend_from_slice(&scratch[..kept]);
             // A handful of entries in grid order: insertion sort, no allocation.
             let own = &mut items[first..];
             own.sort_unstable();

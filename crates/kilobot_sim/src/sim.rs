@@ -340,16 +340,11 @@ impl Simulation {
                 }
             }
         }
+        let (sigma, range_mm) = (noise.distance_sigma_mm, cfg.comm.range_mm);
         for (s, h) in sensors.iter_mut().zip(heard.iter()) {
-            // Squared distances for now; the next pass turns them into readings.
             for &d2 in h[..cap].iter().take_while(|d| d.is_finite()) {
-                s.push_distance(d2);
-            }
-        }
-        for s in sensors.iter_mut() {
-            for d in s.distances_mut() {
                 let noise_mm: f64 = self.distance_rng.sample(StandardNormal);
-                *d = (d.sqrt() * 1000.0 + noise.distance_sigma_mm * noise_mm).clamp(0.0, cfg.comm.range_mm);
+                s.push_distance((d2.sqrt() * 1000.0 + sigma * noise_mm).clamp(0.0, range_mm));
             }
         }
         for ((s, row), f) in sensors.iter().zip(rows.iter_mut()).zip(fitness.iter_mut()) {
