@@ -270,7 +270,19 @@ impl Simulation {
 
     fn compute_sensors(&mut self) {
         let Simulation {
-            cfg, radio, poses, sensors, heard, rows, fitness, transmitters, lights, index, performance, light_noise, ..
+            cfg,
+            radio,
+            poses,
+            sensors,
+            heard,
+            rows,
+            fitness,
+            transmitters,
+            lights,
+            index,
+            performance,
+            light_noise,
+            ..
         } = self;
         let scored = self.tick >= self.first_scored_tick;
         let range_m = cfg.comm.range_mm / 1000.0;
@@ -489,6 +501,91 @@ mod tests {
         assert!(heard > 10 * cfg.ticks as usize, "the robots must hear each other ({heard} messages)");
         let builds = fast.radio.builds;
         assert!(builds > 3 && builds < cfg.ticks / 2, "the list must be rebuilt, but not every tick ({builds})");
+    }
+
+    /// With every message getting through, the radio measures each pair once
+    /// and offers it to both robots; that must equal the robot-by-robot loop
+    /// of the lossy radio bit for bit. A loss probability too small to ever
+    /// draw a loss sends the same world through the robot-by-robot loop.
+    #[test]
+    fn the_pair_radio_equals_the_robot_by_robot_radio() {
+        let mut cfg = SimConfig::paper_for_tests(80);
+        cfg.ticks = 1500;
+        let index = ndm_index(&cfg);
+        let build = |drop_probability| {
+            let mut cfg = cfg.clone();
+            cfg.comm.drop_probability = drop_probability;
+            Simulation::new(cfg, paper_metrics(), index, FitnessConfig::PAPER).unwrap()
+        };
+        let (mut pairs, mut one_by_one) = (build(0.0), build(1e-300));
+        let seed = EvaluationSeed { trial_seed: 3, index: 1 };
+        pairs.reset(seed).unwrap();
+        one_by_one.reset(seed).unwrap();
+        let mut rng = Pcg64Mcg::seed_from_u64(8);
+        // One LUT for all: a crowd forms, so robots hear more than 4 in range.
+        let genes: Vec<f64> = (0..GENOME_LEN).map(|_| rng.random()).collect();
+        let mut controllers = vec![LutController::new(Lut::from_genes(&genes).unwrap(), index); cfg.robots.count];
+        let mut commands = vec![MotorCommand::STOP; cfg.robots.count];
+        let mut full = 0;
+        while pairs.tick() < cfg.ticks {
+            let tick = pairs.tick();
+            assert_eq!(pairs.sense(), one_by_one.sense(), "tick {tick}");
+            full += pairs.sense().iter().filter(|s| s.distances().len() == MAX_MESSAGES).count();
+            for ((c, s), cmd) in controllers.iter_mut().zip(pairs.sense()).zip(commands.iter_mut()) {
+                *cmd = c.step(s);
+            }
+            pairs.step(&commands);
+            one_by_one.step(&commands);
+        }
+        assert_eq!(pairs.fitness(), one_by_one.fitness());
+        assert!(full > 1000, "robots must hear the full 4 messages often ({full} times)");
+    }
+
+    /// A LUT controller gets its command looked up from the fitness's row;
+    /// the same LUT behind a controller that does not say it is one is
+    /// stepped. Both must give the same evaluation bit for bit.
+    #[test]
+    fn looking_the_lut_command_up_equals_stepping_the_controller() {
+        struct Opaque(LutController);
+        impl Controller for Opaque {
+            fn step(&mut self, sensors: &Sensors) -> MotorCommand {
+                self.0.step(sensors)
+            }
+        }
+        let mut cfg = SimConfig::paper_for_tests(40);
+        cfg.ticks = 800;
+        let index = ndm_index(&cfg);
+        let mut rng = Pcg64Mcg::seed_from_u64(4);
+        let luts: Vec<LutController> = (0..cfg.robots.count)
+            .map(|_| {
+                let genes: Vec<f64> = (0..GENOME_LEN).map(|_| rng.random()).collect();
+                LutController::new(Lut::from_genes(&genes).unwrap(), index)
+            })
+            .collect();
+        let seed = EvaluationSeed { trial_seed: 2, index: 5 };
+        let run = |controllers: &mut [Box<dyn Controller>]| {
+            let mut sim = Simulation::new(cfg.clone(), paper_metrics(), index, FitnessConfig::PAPER).unwrap();
+            sim.reset(seed).unwrap();
+            let outcome = sim.run(controllers);
+            (outcome, sim.poses().to_vec())
+        };
+        let mut looked_up: Vec<Box<dyn Controller>> =
+            luts.iter().map(|c| Box::new(c.clone()) as Box<dyn Controller>).collect();
+        let mut stepped: Vec<Box<dyn Controller>> =
+            luts.iter().map(|c| Box::new(Opaque(c.clone())) as Box<dyn Controller>).collect();
+        assert!(looked_up[0].as_lut().is_some() && stepped[0].as_lut().is_none());
+        assert_eq!(run(&mut looked_up), run(&mut stepped));
+        // A LUT controller under another index must be stepped, not looked up.
+        let other = SituationIndex { light: LightTerm::Original, ..index };
+        let mut mixed: Vec<Box<dyn Controller>> =
+            luts.iter().map(|c| Box::new(LutController::new(c.lut.clone(), other)) as Box<dyn Controller>).collect();
+        let mut mixed_opaque: Vec<Box<dyn Controller>> = luts
+            .iter()
+            .map(|c| Box::new(Opaque(LutController::new(c.lut.clone(), other))) as Box<dyn Controller>)
+            .collect();
+        let (a, b) = (run(&mut mixed), run(&mut mixed_opaque));
+        assert_eq!(a, b);
+        assert_ne!(a, run(&mut looked_up), "the other index must drive differently");
     }
 
     /// `scored_share` only decides which ticks count: the robots move the
