@@ -195,6 +195,15 @@ impl SituationIndex {
     pub fn row(&self, sensors: &Sensors) -> usize {
         row_of_value(self.value(sensors), self.max_value())
     }
+
+    /// [`SituationIndex::row`] with the setting's largest value worked out
+    /// once, for a caller that indexes many readings (the simulator's
+    /// fitness pass): the same row for every reading.
+    #[inline]
+    pub fn row_fn(&self) -> impl Fn(&Sensors) -> usize + '_ {
+        let p_max = self.max_value();
+        move |sensors| row_of_value(self.value(sensors), p_max)
+    }
 }
 
 /// getIndex on a value: `clamp(floor(10 p / p_max) + 1, 1, 10)`, NaN to 10.
@@ -204,9 +213,10 @@ fn row_of_value(p: f64, p_max: f64) -> usize {
     if bin.is_nan() {
         return LUT_ROWS;
     }
-    // p >= 0, so truncation is floor (and saturates below 0 to 0, and an
-    // infinite p to usize::MAX, which must not wrap to row 0).
-    (bin as usize).saturating_add(1).min(LUT_ROWS)
+    // p >= 0, so truncation is floor (and saturates below 0 to 0). Bins 9
+    // and above are row 10, an infinite p included: capped before the cast,
+    // which then needs no saturating add.
+    (bin.min((LUT_ROWS - 1) as f64) as usize) + 1
 }
 
 #[cfg(test)]

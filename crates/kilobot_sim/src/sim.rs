@@ -313,7 +313,9 @@ impl Simulation {
             // in range, whoever is asked first. Each pair is measured once
             // and offered to both robots; the nearest `cap` of a robot do
             // not depend on the order they are offered in, so this equals
-            // the robot-by-robot loop below bit for bit.
+            // the robot-by-robot loop below bit for bit. Every robot keeps its
+            // nearest MAX_MESSAGES (a constant the insertion unrolls for), of
+            // which the first `cap` are its nearest `cap`.
             heard.iter_mut().for_each(|h| *h = [f64::INFINITY; MAX_MESSAGES]);
             for (i, p) in poses.iter().enumerate() {
                 for &j in radio.above(i) {
@@ -322,8 +324,8 @@ impl Simulation {
                     if d2 > range2 {
                         continue;
                     }
-                    offer(&mut heard[i], cap, d2);
-                    offer(&mut heard[j], cap, d2);
+                    offer(&mut heard[i], MAX_MESSAGES, d2);
+                    offer(&mut heard[j], MAX_MESSAGES, d2);
                 }
             }
         } else {
@@ -359,8 +361,9 @@ impl Simulation {
                 s.push_distance((d2.sqrt() * 1000.0 + sigma * noise_mm).clamp(0.0, range_mm));
             }
         }
+        let row_of = index.row_fn();
         for ((s, row), f) in sensors.iter().zip(rows.iter_mut()).zip(fitness.iter_mut()) {
-            let r = index.row(s);
+            let r = row_of(s);
             *row = r as u8;
             if scored {
                 *f += performance[r];
@@ -509,36 +512,41 @@ mod tests {
     /// draw a loss sends the same world through the robot-by-robot loop.
     #[test]
     fn the_pair_radio_equals_the_robot_by_robot_radio() {
-        let mut cfg = SimConfig::paper_for_tests(80);
-        cfg.ticks = 1500;
-        let index = ndm_index(&cfg);
-        let build = |drop_probability| {
-            let mut cfg = cfg.clone();
-            cfg.comm.drop_probability = drop_probability;
-            Simulation::new(cfg, paper_metrics(), index, FitnessConfig::PAPER).unwrap()
-        };
-        let (mut pairs, mut one_by_one) = (build(0.0), build(1e-300));
-        let seed = EvaluationSeed { trial_seed: 3, index: 1 };
-        pairs.reset(seed).unwrap();
-        one_by_one.reset(seed).unwrap();
-        let mut rng = Pcg64Mcg::seed_from_u64(8);
-        // One LUT for all: a crowd forms, so robots hear more than 4 in range.
-        let genes: Vec<f64> = (0..GENOME_LEN).map(|_| rng.random()).collect();
-        let mut controllers = vec![LutController::new(Lut::from_genes(&genes).unwrap(), index); cfg.robots.count];
-        let mut commands = vec![MotorCommand::STOP; cfg.robots.count];
-        let mut full = 0;
-        while pairs.tick() < cfg.ticks {
-            let tick = pairs.tick();
-            assert_eq!(pairs.sense(), one_by_one.sense(), "tick {tick}");
-            full += pairs.sense().iter().filter(|s| s.distances().len() == MAX_MESSAGES).count();
-            for ((c, s), cmd) in controllers.iter_mut().zip(pairs.sense()).zip(commands.iter_mut()) {
-                *cmd = c.step(s);
+        // Both the Kilobot's 4 messages and a smaller receive buffer.
+        for cap in [MAX_MESSAGES, 2] {
+            let mut cfg = SimConfig::paper_for_tests(80);
+            cfg.ticks = 1500;
+            cfg.comm.max_messages = cap;
+            let index = ndm_index(&cfg);
+            let build = |drop_probability| {
+                let mut cfg = cfg.clone();
+                cfg.comm.drop_probability = drop_probability;
+                Simulation::new(cfg, paper_metrics(), index, FitnessConfig::PAPER).unwrap()
+            };
+            let (mut pairs, mut one_by_one) = (build(0.0), build(1e-300));
+            let seed = EvaluationSeed { trial_seed: 3, index: 1 };
+            pairs.reset(seed).unwrap();
+            one_by_one.reset(seed).unwrap();
+            let mut rng = Pcg64Mcg::seed_from_u64(8);
+            // One LUT for all: a crowd forms, so robots hear more than `cap` in range.
+            let genes: Vec<f64> = (0..GENOME_LEN).map(|_| rng.random()).collect();
+            let lut = LutController::new(Lut::from_genes(&genes).unwrap(), index);
+            let mut controllers = vec![lut; cfg.robots.count];
+            let mut commands = vec![MotorCommand::STOP; cfg.robots.count];
+            let mut full = 0;
+            while pairs.tick() < cfg.ticks {
+                let tick = pairs.tick();
+                assert_eq!(pairs.sense(), one_by_one.sense(), "cap {cap}, tick {tick}");
+                full += pairs.sense().iter().filter(|s| s.distances().len() == cap).count();
+                for ((c, s), cmd) in controllers.iter_mut().zip(pairs.sense()).zip(commands.iter_mut()) {
+                    *cmd = c.step(s);
+                }
+                pairs.step(&commands);
+                one_by_one.step(&commands);
             }
-            pairs.step(&commands);
-            one_by_one.step(&commands);
+            assert_eq!(pairs.fitness(), one_by_one.fitness(), "cap {cap}");
+            assert!(full > 1000, "robots must often hear the full {cap} messages ({full} times)");
         }
-        assert_eq!(pairs.fitness(), one_by_one.fitness());
-        assert!(full > 1000, "robots must hear the full 4 messages often ({full} times)");
     }
 
     /// A LUT controller gets its command looked up from the fitness's row;

@@ -1,4 +1,4 @@
-# Resolved config of this run (config hash 4bc36e9d4f9249ca); re-run with
+# Resolved config of this run (config hash cc5f7e5fe02f4e85); re-run with
 #   kilobots evolve /tmp/repro/exp1a/config.yaml
 name: exp1a
 description: positive phototaxis, one static light at the centre
@@ -15,6 +15,7 @@ generations: 150
 seed: 1
 distance_aggregate: auto
 alone: worst
+negative_light: inverse
 evaluation: heterogeneous
 optimizer: ga
 evaluations_per_generation: 1
@@ -62,6 +63,7 @@ metrics:
 fitness:
   max_k: 20.0
   alpha: 3.0
+  scored_share: 1.0
 ga:
   elites: 1
   tournament_size: 2

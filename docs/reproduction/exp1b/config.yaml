@@ -1,4 +1,4 @@
-# Resolved config of this run (config hash 876256179bdf01cd); re-run with
+# Resolved config of this run (config hash d2decd287faef396); re-run with
 #   kilobots evolve /tmp/repro/exp1b/config.yaml
 name: exp1b
 description: negative phototaxis, one static light at the centre
@@ -15,6 +15,7 @@ generations: 150
 seed: 1
 distance_aggregate: auto
 alone: worst
+negative_light: inverse
 evaluation: heterogeneous
 optimizer: ga
 evaluations_per_generation: 1
@@ -62,6 +63,7 @@ metrics:
 fitness:
   max_k: 20.0
   alpha: 3.0
+  scored_share: 1.0
 ga:
   elites: 1
   tournament_size: 2

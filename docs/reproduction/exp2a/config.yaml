@@ -1,4 +1,4 @@
-# Resolved config of this run (config hash babac82fa3ceff19); re-run with
+# Resolved config of this run (config hash b0e64ce3a8426562); re-run with
 #   kilobots evolve /tmp/repro/exp2a/config.yaml
 name: exp2a
 description: positive phototaxis, two corner lights, the top-left one off at tick 2000
@@ -15,6 +15,7 @@ generations: 150
 seed: 1
 distance_aggregate: auto
 alone: worst
+negative_light: inverse
 evaluation: heterogeneous
 optimizer: ga
 evaluations_per_generation: 1
@@ -67,6 +68,7 @@ metrics:
 fitness:
   max_k: 20.0
   alpha: 3.0
+  scored_share: 1.0
 ga:
   elites: 1
   tournament_size: 2

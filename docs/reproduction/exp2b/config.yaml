@@ -1,4 +1,4 @@
-# Resolved config of this run (config hash 82b43c5d1c3cdc20); re-run with
+# Resolved config of this run (config hash bdc52015e8a6ae5f); re-run with
 #   kilobots evolve /tmp/repro/exp2b/config.yaml
 name: exp2b
 description: positive phototaxis, one light moving from bottom right to top left
@@ -15,6 +15,7 @@ generations: 200
 seed: 1
 distance_aggregate: auto
 alone: worst
+negative_light: inverse
 evaluation: heterogeneous
 optimizer: ga
 evaluations_per_generation: 1
@@ -68,6 +69,7 @@ metrics:
 fitness:
   max_k: 20.0
   alpha: 3.0
+  scored_share: 1.0
 ga:
   elites: 1
   tournament_size: 2
