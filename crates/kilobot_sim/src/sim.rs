@@ -457,6 +457,13 @@ mod tests {
         }
     }
 
+    /// `count` copies of one LUT controller with uniform random genes drawn from `seed`.
+    fn one_random_lut_for_all(index: SituationIndex, count: usize, seed: u64) -> Vec<LutController> {
+        let mut rng = Pcg64Mcg::seed_from_u64(seed);
+        let genes: Vec<f64> = (0..GENOME_LEN).map(|_| rng.random()).collect();
+        vec![LutController::new(Lut::from_genes(&genes).unwrap(), index); count]
+    }
+
     fn paper_metrics() -> MetricsConfig {
         MetricsConfig { near_light_m: 0.2, far_light_m: 0.4, cluster_link_m: 0.1 }
     }
@@ -527,11 +534,8 @@ mod tests {
             let seed = EvaluationSeed { trial_seed: 3, index: 1 };
             pairs.reset(seed).unwrap();
             one_by_one.reset(seed).unwrap();
-            let mut rng = Pcg64Mcg::seed_from_u64(8);
             // One LUT for all: a crowd forms, so robots hear more than `cap` in range.
-            let genes: Vec<f64> = (0..GENOME_LEN).map(|_| rng.random()).collect();
-            let lut = LutController::new(Lut::from_genes(&genes).unwrap(), index);
-            let mut controllers = vec![lut; cfg.robots.count];
+            let mut controllers = one_random_lut_for_all(index, cfg.robots.count, 8);
             let mut commands = vec![MotorCommand::STOP; cfg.robots.count];
             let mut full = 0;
             while pairs.tick() < cfg.ticks {
@@ -611,10 +615,7 @@ mod tests {
         let seed = EvaluationSeed { trial_seed: 9, index: 0 };
         all.reset(seed).unwrap();
         last.reset(seed).unwrap();
-        let mut rng = Pcg64Mcg::seed_from_u64(2);
-        let genes: Vec<f64> = (0..GENOME_LEN).map(|_| rng.random()).collect();
-        let controller = LutController::new(Lut::from_genes(&genes).unwrap(), index);
-        let mut controllers = vec![controller; cfg.robots.count];
+        let mut controllers = one_random_lut_for_all(index, cfg.robots.count, 2);
         let mut commands = vec![MotorCommand::STOP; cfg.robots.count];
         let mut expected = vec![0.0; cfg.robots.count];
         while all.tick() < cfg.ticks {
