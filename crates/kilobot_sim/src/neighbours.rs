@@ -85,15 +85,16 @@ impl NeighbourList {
     }
 
     fn any_moved_too_far(&self, poses: &[Pose]) -> bool {
-        // No early exit: a branch-free maximum is faster than stopping at
-        // the first robot for the few dozen robots of a typical swarm.
-        let mut worst: f64 = 0.0;
+        // No early exit: a branch-free "or" over all robots (which the
+        // compiler vectorises) is faster than stopping at the first robot
+        // for the few dozen robots of a typical swarm. A NaN position
+        // (never produced by the physics) compares false: rebuild then too.
+        let mut far = false;
         for (p, &(x, y)) in poses.iter().zip(&self.built_at) {
             let (dx, dy) = (p.x - x, p.y - y);
-            worst = worst.max(dx * dx + dy * dy);
+            far |= !(dx * dx + dy * dy <= self.slack2);
         }
-        // NaN positions (never produced by the physics) would compare false: rebuild then too.
-        !(worst <= self.slack2)
+        far
     }
 
     /// Whether robot i, now at `pose`, has moved so far since the last build
