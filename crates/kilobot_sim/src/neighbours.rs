@@ -97,14 +97,6 @@ impl NeighbourList {
         far
     }
 
-    /// Whether robot i, now at `pose`, has moved so far since the last build
-    /// that the list may miss a pair with it.
-    pub(crate) fn moved_too_far(&self, i: usize, pose: &Pose) -> bool {
-        let (x, y) = self.built_at[i];
-        let (dx, dy) = (pose.x - x, pose.y - y);
-        !(dx * dx + dy * dy <= self.slack2)
-    }
-
     /// Builds the list afresh from `poses`.
     pub(crate) fn rebuild(&mut self, poses: &[Pose]) {
         let n = poses.len();
@@ -141,6 +133,17 @@ impl NeighbourList {
         self.builds += 1;
     }
 
+    /// The list as slices, for a loop that reads it often between rebuilds.
+    pub(crate) fn view(&self) -> ListView<'_> {
+        ListView {
+            start: &self.start,
+            above: &self.above,
+            items: &self.items,
+            built_at: &self.built_at,
+            slack2: self.slack2,
+        }
+    }
+
     /// Every robot within the cutoff of robot i (and maybe some farther), ascending.
     pub(crate) fn of(&self, i: usize) -> &[u32] {
         &self.items[self.start[i] as usize..self.start[i + 1] as usize]
@@ -150,20 +153,45 @@ impl NeighbourList {
     pub(crate) fn above(&self, i: usize) -> &[u32] {
         &self.items[self.above[i] as usize..self.start[i + 1] as usize]
     }
+}
 
-    /// Where [`NeighbourList::above`] of robot i starts, as a position for [`NeighbourList::item`].
+/// A [`NeighbourList`] borrowed as slices ([`NeighbourList::view`]), for
+/// a loop that walks the list by position and checks robots' moves.
+pub(crate) struct ListView<'a> {
+    start: &'a [u32],
+    above: &'a [u32],
+    items: &'a [u32],
+    built_at: &'a [(f64, f64)],
+    slack2: f64,
+}
+
+impl ListView<'_> {
+    /// As [`NeighbourList::above`]: robot i's neighbours with a higher index, ascending.
+    pub(crate) fn above(&self, i: usize) -> &[u32] {
+        &self.items[self.above[i] as usize..self.start[i + 1] as usize]
+    }
+
+    /// Where [`ListView::above`] of robot i starts, as a position for [`ListView::item`].
     pub(crate) fn above_start(&self, i: usize) -> usize {
         self.above[i] as usize
     }
 
-    /// Where robot i's neighbours end, as a position for [`NeighbourList::item`].
+    /// Where robot i's neighbours end, as a position for [`ListView::item`].
     pub(crate) fn end(&self, i: usize) -> usize {
         self.start[i + 1] as usize
     }
 
-    /// The robot at position `k` of the list (positions as [`NeighbourList::above_start`] gives them).
+    /// The robot at position `k` of the list.
     pub(crate) fn item(&self, k: usize) -> usize {
         self.items[k] as usize
+    }
+
+    /// Whether robot i, now at `pose`, has moved so far since the last build
+    /// that the list may miss a pair with it.
+    pub(crate) fn moved_too_far(&self, i: usize, pose: &Pose) -> bool {
+        let (x, y) = self.built_at[i];
+        let (dx, dy) = (pose.x - x, pose.y - y);
+        !(dx * dx + dy * dy <= self.slack2)
     }
 }
 

@@ -222,10 +222,13 @@ fn push_apart(poses: &mut [Pose], min: f64, list: &mut NeighbourList) -> bool {
     let min2 = min * min;
     let mut any = false;
     list.update(poses);
+    // The list's arrays as slices held through the pass (not reloaded after
+    // every push), taken afresh after a rebuild.
+    let mut view = list.view();
     for i in 0..poses.len() {
-        let mut k = list.above_start(i);
-        while k < list.end(i) {
-            let j = list.item(k);
+        let mut k = view.above_start(i);
+        while k < view.end(i) {
+            let j = view.item(k);
             k += 1;
             let (dx, dy) = (poses[j].x - poses[i].x, poses[j].y - poses[i].y);
             let d2 = dx * dx + dy * dy;
@@ -241,9 +244,10 @@ fn push_apart(poses: &mut [Pose], min: f64, list: &mut NeighbourList) -> bool {
             poses[i].y -= push * uy;
             poses[j].x += push * ux;
             poses[j].y += push * uy;
-            if list.moved_too_far(i, &poses[i]) || list.moved_too_far(j, &poses[j]) {
+            if view.moved_too_far(i, &poses[i]) || view.moved_too_far(j, &poses[j]) {
                 list.rebuild(poses);
-                k = list.above_start(i) + list.above(i).partition_point(|&m| m as usize <= j);
+                view = list.view();
+                k = view.above_start(i) + view.above(i).partition_point(|&m| m as usize <= j);
             }
         }
     }
@@ -267,7 +271,9 @@ impl Physics for KinematicPhysics {
         // The series serves every robot unless some command turns one more
         // than 0.1 rad in half a step (never at the Kilobot's speeds): then
         // the robot-by-robot loop with its libm fallback runs instead.
-        let small = commands.iter().all(|cmd| (0.5 * self.drive.velocities(cmd).1 * self.dt).abs() <= 0.1);
+        // (A branch-free "and" over all robots, which vectorises.)
+        let small =
+            commands.iter().fold(true, |all, cmd| all & ((0.5 * self.drive.velocities(cmd).1 * self.dt).abs() <= 0.1));
         for _ in 0..self.substeps {
             if small {
                 // Branch-free over all robots, so that the compiler vectorises it.
@@ -337,13 +343,11 @@ fn cos_sin_series(a: f64) -> (f64, f64) {
 #[inline(always)]
 fn wrap_angle(theta: f64) -> f64 {
     use std::f64::consts::PI;
-    if theta > PI {
-        theta - 2.0 * PI
-    } else if theta <= -PI {
-        theta + 2.0 * PI
-    } else {
-        theta
-    }
+    // Two selects instead of an if-else chain, so that a loop over robots
+    // needs no branch: the same angle, because `theta - 2 pi` is exact for
+    // a theta just above pi (Sterbenz) and so never reaches -pi.
+    let theta = if theta > PI { theta - 2.0 * PI } else { theta };
+    if theta <= -PI { theta + 2.0 * PI } else { theta }
 }
 
 /// The rare large turn. Out of line on purpose: LLVM treats `cos` and `sin`

@@ -1,7 +1,7 @@
 //! The stepper: one evaluation of a swarm, tick by tick.
 
 use crate::config::{ConfigError, FitnessConfig, SimConfig};
-use crate::light::{Light, light_reading};
+use crate::light::{Light, light_readings};
 use crate::metrics::{EvaluationMetrics, MetricsConfig};
 use crate::neighbours::NeighbourList;
 use crate::physics::{self, Physics, Pose};
@@ -64,6 +64,10 @@ pub struct Simulation {
     radio: NeighbourList,
     poses: Vec<Pose>,
     sensors: Vec<Sensors>,
+    /// Each robot's noiseless light reading of this tick, and scratch room
+    /// of the same length for [`light_readings`].
+    light: Vec<f64>,
+    light_args: Vec<f64>,
     /// Each robot's nearest squared distances heard this tick, ascending.
     heard: Vec<[f64; MAX_MESSAGES]>,
     rows: Vec<u8>,
@@ -104,6 +108,8 @@ impl Simulation {
             radio: NeighbourList::new(cfg.arena.size_m, range_m, RADIO_SKIN * range_m, cfg.robots.radius_m, n),
             poses: vec![Pose::default(); n],
             sensors: vec![Sensors::alone(0.0); n],
+            light: vec![0.0; n],
+            light_args: vec![0.0; n],
             heard: vec![[f64::INFINITY; MAX_MESSAGES]; n],
             rows: vec![LUT_ROWS as u8; n],
             fitness: vec![0.0; n],
@@ -274,6 +280,8 @@ impl Simulation {
             radio,
             poses,
             sensors,
+            light,
+            light_args,
             heard,
             rows,
             fitness,
@@ -284,6 +292,10 @@ impl Simulation {
             light_noise,
             ..
         } = self;
+        // Slices, not the vectors: their pointers and lengths then stay in
+        // registers through the loops below instead of being reloaded after
+        // every store.
+        let (poses, heard, sensors) = (poses.as_slice(), heard.as_mut_slice(), sensors.as_mut_slice());
         let scored = self.tick >= self.first_scored_tick;
         let range_m = cfg.comm.range_mm / 1000.0;
         let range2 = range_m * range_m;
@@ -298,14 +310,15 @@ impl Simulation {
         // branches and dependencies in it. Every noise stream is still drawn
         // robot by robot in ascending order, so the passes change nothing
         // but the speed.
-        for (s, p) in sensors.iter_mut().zip(poses.iter()) {
-            *s = Sensors::alone(light_reading(p, lights, &cfg.light));
-        }
+        light_readings(poses, lights, &cfg.light, light, light_args);
         let a = noise.light_amplitude;
-        for s in sensors.iter_mut() {
-            if self.light_rng.sample(*light_noise) {
-                s.light = (s.light + self.light_rng.random_range(-a..=a)).clamp(0.0, 1.0);
-            }
+        for (s, &r) in sensors.iter_mut().zip(light.iter()) {
+            let r = if self.light_rng.sample(*light_noise) {
+                (r + self.light_rng.random_range(-a..=a)).clamp(0.0, 1.0)
+            } else {
+                r
+            };
+            *s = Sensors::alone(r);
         }
         let (drop_p, conflicts, cap) = (cfg.comm.drop_probability, cfg.comm.conflicts, cfg.comm.max_messages);
         if drop_p == 0.0 && !conflicts {
