@@ -213,10 +213,11 @@ fn row_of_value(p: f64, p_max: f64) -> usize {
     if bin.is_nan() {
         return LUT_ROWS;
     }
-    // p >= 0, so truncation is floor (and saturates below 0 to 0). Bins 9
-    // and above are row 10, an infinite p included: capped before the cast,
-    // which then needs no saturating add.
-    (bin.min((LUT_ROWS - 1) as f64) as usize) + 1
+    // Bins below 0 (never from the simulator's readings) are row 1, bins 9
+    // and above row 10, an infinite p included; in between truncation is
+    // floor. Clamped before the cast, so a cast to i32 (a few instructions,
+    // where one to usize takes a dozen) gives the same row.
+    (bin.clamp(0.0, (LUT_ROWS - 1) as f64) as i32 as usize) + 1
 }
 
 #[cfg(test)]
@@ -340,6 +341,17 @@ mod tests {
         assert_eq!(i.row(&Sensors::new(0.5, &[f64::INFINITY])), 10);
         assert_eq!(i.row(&Sensors::new(f64::NEG_INFINITY, &[10.0])), 10);
         assert_eq!(i.row(&Sensors::new(0.5, &[f64::NEG_INFINITY])), 1);
+    }
+
+    #[test]
+    fn get_index_bins_every_value_from_below_zero_to_above_the_top() {
+        // p_max 500: bins of 50, row k for p in [50 (k - 1), 50 k), row 10 from 450 on.
+        for (p, row) in [(-1e300, 1), (-50.0, 1), (-0.0, 1), (0.0, 1), (49.999, 1), (50.0, 2), (449.999, 9)] {
+            assert_eq!(row_of_value(p, 500.0), row, "p = {p}");
+        }
+        for p in [450.0, 500.0, 1e300, f64::INFINITY, f64::NAN] {
+            assert_eq!(row_of_value(p, 500.0), LUT_ROWS, "p = {p}");
+        }
     }
 
     #[test]

@@ -26,8 +26,9 @@ pub(crate) struct NeighbourList {
     /// Robot i's neighbours are `items[start[i]..start[i + 1]]`, ascending.
     start: Vec<u32>,
     items: Vec<u32>,
-    /// `items[above[i]..start[i + 1]]` are the neighbours with a higher index than i.
-    above: Vec<u32>,
+    /// Every listed pair (i, j), i < j, ascending by i, then j: robot i's
+    /// neighbours above it, flat, for a pass over pairs without a loop per robot.
+    pairs: Vec<(u32, u32)>,
     /// Positions at the last build.
     built_at: Vec<(f64, f64)>,
     /// One robot's candidates during a build.
@@ -61,7 +62,7 @@ impl NeighbourList {
             grid: Grid::with_dim(arena_m, by_count.min(by_size)),
             start: Vec::new(),
             items: Vec::new(),
-            above: Vec::new(),
+            pairs: Vec::new(),
             built_at: Vec::new(),
             scratch: Vec::new(),
             valid: false,
@@ -104,11 +105,13 @@ impl NeighbourList {
         self.built_at.clear();
         self.built_at.extend(poses.iter().map(|p| (p.x, p.y)));
         self.start.clear();
-        self.above.clear();
+        self.pairs.clear();
         self.items.clear();
         self.items.reserve(n * self.per_robot.min(n.saturating_sub(1)));
+        // Each pair is listed twice in `items`, once here.
+        self.pairs.reserve(n * self.per_robot.min(n.saturating_sub(1)) / 2);
         self.scratch.resize(n, 0);
-        let NeighbourList { grid, start, items, above, listed2, scratch, .. } = self;
+        let NeighbourList { grid, start, items, pairs, listed2, scratch, .. } = self;
         for (i, p) in poses.iter().enumerate() {
             let first = items.len();
             start.push(first as u32);
@@ -125,7 +128,8 @@ impl NeighbourList {
             // A handful of entries in grid order: insertion sort, no allocation.
             let own = &mut items[first..];
             own.sort_unstable();
-            above.push((first + own.partition_point(|&j| (j as usize) < i)) as u32);
+            let above = &own[own.partition_point(|&j| (j as usize) < i)..];
+            pairs.extend(above.iter().map(|&j| (i as u32, j)));
         }
         start.push(items.len() as u32);
         debug_assert_eq!(start.len(), n + 1);
@@ -135,57 +139,31 @@ impl NeighbourList {
 
     /// The list as slices, for a loop that reads it often between rebuilds.
     pub(crate) fn view(&self) -> ListView<'_> {
-        ListView {
-            start: &self.start,
-            above: &self.above,
-            items: &self.items,
-            built_at: &self.built_at,
-            slack2: self.slack2,
-        }
+        ListView { pairs: &self.pairs, built_at: &self.built_at, slack2: self.slack2 }
+    }
+
+    /// Every listed pair (i, j) with i < j (a superset of the pairs within
+    /// the cutoff), ascending by i, then j.
+    pub(crate) fn pairs(&self) -> &[(u32, u32)] {
+        &self.pairs
     }
 
     /// Every robot within the cutoff of robot i (and maybe some farther), ascending.
     pub(crate) fn of(&self, i: usize) -> &[u32] {
         &self.items[self.start[i] as usize..self.start[i + 1] as usize]
     }
-
-    /// The robots of [`NeighbourList::of`] with an index above i, ascending.
-    pub(crate) fn above(&self, i: usize) -> &[u32] {
-        &self.items[self.above[i] as usize..self.start[i + 1] as usize]
-    }
 }
 
 /// A [`NeighbourList`] borrowed as slices ([`NeighbourList::view`]), for
-/// a loop that walks the list by position and checks robots' moves.
+/// a pass over its pairs that checks robots' moves as it goes.
 pub(crate) struct ListView<'a> {
-    start: &'a [u32],
-    above: &'a [u32],
-    items: &'a [u32],
+    /// As [`NeighbourList::pairs`].
+    pub(crate) pairs: &'a [(u32, u32)],
     built_at: &'a [(f64, f64)],
     slack2: f64,
 }
 
 impl ListView<'_> {
-    /// As [`NeighbourList::above`]: robot i's neighbours with a higher index, ascending.
-    pub(crate) fn above(&self, i: usize) -> &[u32] {
-        &self.items[self.above[i] as usize..self.start[i + 1] as usize]
-    }
-
-    /// Where [`ListView::above`] of robot i starts, as a position for [`ListView::item`].
-    pub(crate) fn above_start(&self, i: usize) -> usize {
-        self.above[i] as usize
-    }
-
-    /// Where robot i's neighbours end, as a position for [`ListView::item`].
-    pub(crate) fn end(&self, i: usize) -> usize {
-        self.start[i + 1] as usize
-    }
-
-    /// The robot at position `k` of the list.
-    pub(crate) fn item(&self, k: usize) -> usize {
-        self.items[k] as usize
-    }
-
     /// Whether robot i, now at `pose`, has moved so far since the last build
     /// that the list may miss a pair with it.
     pub(crate) fn moved_too_far(&self, i: usize, pose: &Pose) -> bool {
@@ -231,9 +209,12 @@ mod tests {
                     .filter(|&j| (poses[j as usize].x - poses[i].x).hypot(poses[j as usize].y - poses[i].y) <= cutoff)
                     .collect();
                 assert_eq!(within, brute(&poses, i, cutoff), "robot {i}");
-                assert!(list.above(i).iter().all(|&j| j as usize > i));
-                assert_eq!(list.above(i).len(), of.iter().filter(|&&j| j as usize > i).count());
             }
+            // The pairs are every (i, j) of the lists with i < j, ascending.
+            let pairs: Vec<(u32, u32)> = (0..poses.len())
+                .flat_map(|i| list.of(i).iter().filter(move |&&j| j as usize > i).map(move |&j| (i as u32, j)))
+                .collect();
+            assert_eq!(list.pairs(), &pairs[..]);
         }
         // Each robot drifts ~1.6 mm a step; the list must have been reused most of the time.
         assert!(rebuilds > 1 && rebuilds < 100, "{rebuilds} rebuilds in 200 steps");

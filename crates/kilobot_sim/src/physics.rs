@@ -222,33 +222,33 @@ fn push_apart(poses: &mut [Pose], min: f64, list: &mut NeighbourList) -> bool {
     let min2 = min * min;
     let mut any = false;
     list.update(poses);
-    // The list's arrays as slices held through the pass (not reloaded after
-    // every push), taken afresh after a rebuild.
+    // The list's pairs as a slice held through the pass (not reloaded
+    // after every push), taken afresh after a rebuild.
     let mut view = list.view();
-    for i in 0..poses.len() {
-        let mut k = view.above_start(i);
-        while k < view.end(i) {
-            let j = view.item(k);
-            k += 1;
-            let (dx, dy) = (poses[j].x - poses[i].x, poses[j].y - poses[i].y);
-            let d2 = dx * dx + dy * dy;
-            if d2 >= min2 {
-                continue;
-            }
-            any = true;
-            let d = d2.sqrt();
-            // Coincident centres: push apart along x, lower index to the left.
-            let (ux, uy) = if d > 1e-12 { (dx / d, dy / d) } else { (1.0, 0.0) };
-            let push = 0.5 * (min - d);
-            poses[i].x -= push * ux;
-            poses[i].y -= push * uy;
-            poses[j].x += push * ux;
-            poses[j].y += push * uy;
-            if view.moved_too_far(i, &poses[i]) || view.moved_too_far(j, &poses[j]) {
-                list.rebuild(poses);
-                view = list.view();
-                k = view.above_start(i) + view.above(i).partition_point(|&m| m as usize <= j);
-            }
+    let mut k = 0;
+    while k < view.pairs.len() {
+        let (i, j) = view.pairs[k];
+        let (i, j) = (i as usize, j as usize);
+        k += 1;
+        let (dx, dy) = (poses[j].x - poses[i].x, poses[j].y - poses[i].y);
+        let d2 = dx * dx + dy * dy;
+        if d2 >= min2 {
+            continue;
+        }
+        any = true;
+        let d = d2.sqrt();
+        // Coincident centres: push apart along x, lower index to the left.
+        let (ux, uy) = if d > 1e-12 { (dx / d, dy / d) } else { (1.0, 0.0) };
+        let push = 0.5 * (min - d);
+        poses[i].x -= push * ux;
+        poses[i].y -= push * uy;
+        poses[j].x += push * ux;
+        poses[j].y += push * uy;
+        if view.moved_too_far(i, &poses[i]) || view.moved_too_far(j, &poses[j]) {
+            list.rebuild(poses);
+            view = list.view();
+            // Go on after (i, j) in the new list's order.
+            k = view.pairs.partition_point(|&p| p <= (i as u32, j as u32));
         }
     }
     any

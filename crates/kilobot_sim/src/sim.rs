@@ -330,16 +330,14 @@ impl Simulation {
             // nearest MAX_MESSAGES (a constant the insertion unrolls for), of
             // which the first `cap` are its nearest `cap`.
             heard.iter_mut().for_each(|h| *h = [f64::INFINITY; MAX_MESSAGES]);
-            for (i, p) in poses.iter().enumerate() {
-                for &j in radio.above(i) {
-                    let j = j as usize;
-                    let d2 = dist2(p, &poses[j]);
-                    if d2 > range2 {
-                        continue;
-                    }
-                    offer(&mut heard[i], MAX_MESSAGES, d2);
-                    offer(&mut heard[j], MAX_MESSAGES, d2);
+            for &(i, j) in radio.pairs() {
+                let (i, j) = (i as usize, j as usize);
+                let d2 = dist2(&poses[i], &poses[j]);
+                if d2 > range2 {
+                    continue;
                 }
+                offer(&mut heard[i], MAX_MESSAGES, d2);
+                offer(&mut heard[j], MAX_MESSAGES, d2);
             }
         } else {
             let comm_rng = &mut self.comm_rng;
