@@ -312,14 +312,15 @@ impl Simulation {
         // but the speed.
         light_readings(poses, lights, &cfg.light, light, light_args);
         let a = noise.light_amplitude;
+        // Each stream's state in a local for its pass (kept in registers,
+        // not stored back after every draw), put back after it.
+        let mut rng = self.light_rng.clone();
+        let light_noise = *light_noise;
         for (s, &r) in sensors.iter_mut().zip(light.iter()) {
-            let r = if self.light_rng.sample(*light_noise) {
-                (r + self.light_rng.random_range(-a..=a)).clamp(0.0, 1.0)
-            } else {
-                r
-            };
+            let r = if rng.sample(light_noise) { (r + rng.random_range(-a..=a)).clamp(0.0, 1.0) } else { r };
             *s = Sensors::alone(r);
         }
+        self.light_rng = rng;
         let (drop_p, conflicts, cap) = (cfg.comm.drop_probability, cfg.comm.conflicts, cfg.comm.max_messages);
         if drop_p == 0.0 && !conflicts {
             // Every message gets through: each robot hears the nearest `cap`
@@ -366,12 +367,14 @@ impl Simulation {
             }
         }
         let (sigma, range_mm) = (noise.distance_sigma_mm, cfg.comm.range_mm);
+        let mut rng = self.distance_rng.clone();
         for (s, h) in sensors.iter_mut().zip(heard.iter()) {
             for &d2 in h[..cap].iter().take_while(|d| d.is_finite()) {
-                let noise_mm: f64 = self.distance_rng.sample(StandardNormal);
+                let noise_mm: f64 = rng.sample(StandardNormal);
                 s.push_distance((d2.sqrt() * 1000.0 + sigma * noise_mm).clamp(0.0, range_mm));
             }
         }
+        self.distance_rng = rng;
         let row_of = index.row_fn();
         for ((s, row), f) in sensors.iter().zip(rows.iter_mut()).zip(fitness.iter_mut()) {
             let r = row_of(s);
