@@ -369,7 +369,9 @@ impl Simulation {
         let (sigma, range_mm) = (noise.distance_sigma_mm, cfg.comm.range_mm);
         let mut rng = self.distance_rng.clone();
         for (s, h) in sensors.iter_mut().zip(heard.iter()) {
-            for &d2 in h[..cap].iter().take_while(|d| d.is_finite()) {
+            // The heard ones: the finite squared distances, before the unfilled
+            // (infinite) slots (`<` is one comparison, `is_finite` several).
+            for &d2 in h[..cap].iter().take_while(|&&d| d < f64::INFINITY) {
                 let noise_mm: f64 = rng.sample(StandardNormal);
                 s.push_distance((d2.sqrt() * 1000.0 + sigma * noise_mm).clamp(0.0, range_mm));
             }
