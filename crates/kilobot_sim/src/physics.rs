@@ -162,8 +162,6 @@ pub struct KinematicPhysics {
     /// so that the drive loop vectorises.
     cos: Vec<f64>,
     sin: Vec<f64>,
-    /// This substep's (dx, dy, dtheta) of each robot.
-    moves: Vec<(f64, f64, f64)>,
     contacts: NeighbourList,
     half: f64,
     radius: f64,
@@ -188,7 +186,6 @@ impl KinematicPhysics {
             poses: Vec::new(),
             cos: Vec::new(),
             sin: Vec::new(),
-            moves: Vec::new(),
             contacts: contact_list(cfg),
             half: cfg.arena.size_m / 2.0,
             radius: r,
@@ -262,8 +259,6 @@ impl Physics for KinematicPhysics {
         self.cos.extend(poses.iter().map(|p| p.theta.cos()));
         self.sin.clear();
         self.sin.extend(poses.iter().map(|p| p.theta.sin()));
-        self.moves.clear();
-        self.moves.resize(poses.len(), (0.0, 0.0, 0.0));
         self.contacts.invalidate();
     }
 
@@ -276,21 +271,19 @@ impl Physics for KinematicPhysics {
             commands.iter().fold(true, |all, cmd| all & ((0.5 * self.drive.velocities(cmd).1 * self.dt).abs() <= 0.1));
         for _ in 0..self.substeps {
             if small {
-                // Branch-free over all robots, so that the compiler vectorises it.
-                let KinematicPhysics { cos, sin, moves, drive, dt, .. } = self;
-                for (((c0, s0), m), cmd) in cos.iter_mut().zip(sin.iter_mut()).zip(moves.iter_mut()).zip(commands) {
+                // Branch-free over all robots (the turn's wrap included), so that
+                // the compiler vectorises it.
+                let KinematicPhysics { poses, cos, sin, drive, dt, .. } = self;
+                for (((c0, s0), p), cmd) in cos.iter_mut().zip(sin.iter_mut()).zip(poses.iter_mut()).zip(commands) {
                     let (v, w) = drive.velocities(cmd);
                     let (c, s) = cos_sin_series(0.5 * w * *dt);
                     let mid = (*c0 * c - *s0 * s, *c0 * s + *s0 * c);
                     let turned = (mid.0 * c - mid.1 * s, mid.0 * s + mid.1 * c);
                     let k = 1.5 - 0.5 * (turned.0 * turned.0 + turned.1 * turned.1);
                     (*c0, *s0) = (turned.0 * k, turned.1 * k);
-                    *m = (v * mid.0 * *dt, v * mid.1 * *dt, w * *dt);
-                }
-                for (p, &(dx, dy, dtheta)) in self.poses.iter_mut().zip(&self.moves) {
-                    p.x += dx;
-                    p.y += dy;
-                    p.theta = wrap_angle(p.theta + dtheta);
+                    p.x += v * mid.0 * *dt;
+                    p.y += v * mid.1 * *dt;
+                    p.theta = wrap_angle(p.theta + w * *dt);
                 }
             } else {
                 for (((p, c0), s0), cmd) in
