@@ -337,8 +337,9 @@ fn cos_sin_series(a: f64) -> (f64, f64) {
 fn wrap_angle(theta: f64) -> f64 {
     use std::f64::consts::PI;
     // Two selects instead of an if-else chain, so that a loop over robots
-    // needs no branch: the same angle, because `theta - 2 pi` is exact for
-    // a theta just above pi (Sterbenz) and so never reaches -pi.
+    // needs no branch. The same angle: for a theta above pi, `theta - 2 pi`
+    // is exact up to 4 pi (Sterbenz) and larger beyond, so it stays above
+    // -pi and the second select never undoes the first.
     let theta = if theta > PI { theta - 2.0 * PI } else { theta };
     if theta <= -PI { theta + 2.0 * PI } else { theta }
 }
