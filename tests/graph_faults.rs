@@ -148,8 +148,12 @@ fn a_stop_signal_while_the_ga_waits_on_a_dead_controller_ends_the_run_at_once_ke
     after_generations(d, 1, &mut ga);
     ctl.0.kill().unwrap();
     let killed = Instant::now();
+    // The GA hears of it within the graph's timeouts: 2 s without a tick's
+    // command, 5 s without a set_lut answer, or, when the kill lands between
+    // the LUTs' loading and the evaluation's first tick, the simulator's 30 s
+    // handshake (a window of milliseconds, which a run of this test once hit).
     while !stderr(d).contains("loading their LUTs again") {
-        assert!(killed.elapsed() < Duration::from_secs(10), "the GA did not notice the dead controller: {}", stderr(d));
+        assert!(killed.elapsed() < Duration::from_secs(45), "the GA did not notice the dead controller: {}", stderr(d));
         std::thread::sleep(Duration::from_millis(20));
     }
     // It now waits up to --rejoin-timeout (90 s) for the controller; SIGTERM ends that wait.
