@@ -103,8 +103,10 @@ fn a_controller_killed_mid_evaluation_is_named_and_when_restarted_the_run_ends_w
     std::thread::sleep(Duration::from_millis(300)); // into the next evaluation
     ctl.0.kill().unwrap();
     let killed = Instant::now();
+    // Named within the graph's timeouts (see the stop-signal test below for
+    // the 30 s handshake, should the kill land before the first tick).
     while !stderr(d).contains("controller for robots 0-7 silent since tick") {
-        assert!(killed.elapsed() < Duration::from_secs(10), "the silent controller was not named: {}", stderr(d));
+        assert!(killed.elapsed() < Duration::from_secs(45), "the silent controller was not named: {}", stderr(d));
         std::thread::sleep(Duration::from_millis(20));
     }
     let _again = controllers(DOMAIN, d, "ctl2.err");
