@@ -22,8 +22,7 @@ pub fn light_reading(pose: &Pose, lights: &[Light], cfg: &LightConfig) -> f64 {
     let mut sum = 0.0;
     for l in lights.iter().filter(|l| l.on) {
         let (dx, dy) = (l.x - pose.x, l.y - pose.y);
-        let d = (dx * dx + dy * dy + cfg.height_m * cfg.height_m).sqrt();
-        let mut contribution = (-2.0 * d / cfg.intensity).exp();
+        let mut contribution = exponent(dx, dy, cfg).exp();
         if cfg.orientation_factor {
             let sensor = pose.theta + cfg.sensor_angle_deg.to_radians();
             let dtheta = (dy.atan2(dx) - sensor + PI).rem_euclid(2.0 * PI) - PI;
@@ -34,12 +33,24 @@ pub fn light_reading(pose: &Pose, lights: &[Light], cfg: &LightConfig) -> f64 {
     sum.clamp(0.0, 1.0)
 }
 
+/// `-2 d / I` of a light (dx, dy) away on the floor, d the 3-D distance to it.
+#[inline(always)]
+fn exponent(dx: f64, dy: f64, cfg: &LightConfig) -> f64 {
+    -2.0 * (dx * dx + dy * dy + cfg.height_m * cfg.height_m).sqrt() / cfg.intensity
+}
+
 /// [`light_reading`] at every pose, into `readings` (one per pose), the
 /// same readings bit for bit: each robot's sum still adds its lights in
 /// order, starting from 0. Light by light over all robots, the exponent's
 /// argument in a loop of its own (which vectorises) and then the `exp`
 /// calls in a tight loop. `args` is scratch room of the same length.
-pub fn light_readings(poses: &[Pose], lights: &[Light], cfg: &LightConfig, readings: &mut [f64], args: &mut [f64]) {
+pub(crate) fn light_readings(
+    poses: &[Pose],
+    lights: &[Light],
+    cfg: &LightConfig,
+    readings: &mut [f64],
+    args: &mut [f64],
+) {
     assert!(readings.len() == poses.len() && args.len() == poses.len(), "one reading per pose");
     if cfg.orientation_factor {
         for (r, p) in readings.iter_mut().zip(poses) {
@@ -48,11 +59,9 @@ pub fn light_readings(poses: &[Pose], lights: &[Light], cfg: &LightConfig, readi
         return;
     }
     readings.fill(0.0);
-    let h2 = cfg.height_m * cfg.height_m;
     for l in lights.iter().filter(|l| l.on) {
         for (a, p) in args.iter_mut().zip(poses) {
-            let (dx, dy) = (l.x - p.x, l.y - p.y);
-            *a = -2.0 * (dx * dx + dy * dy + h2).sqrt() / cfg.intensity;
+            *a = exponent(l.x - p.x, l.y - p.y, cfg);
         }
         for (r, a) in readings.iter_mut().zip(args.iter()) {
             *r += a.exp();
