@@ -14,6 +14,10 @@
 use crate::grid::Grid;
 use crate::physics::Pose;
 
+/// Up to this many robots a build measures every pair instead of
+/// bucketing them in a grid first.
+const ALL_PAIRS_UP_TO: usize = 64;
+
 #[derive(Clone, Debug)]
 pub(crate) struct NeighbourList {
     /// (cutoff + skin)^2: who is listed at a build.
@@ -100,10 +104,63 @@ impl NeighbourList {
 
     /// Builds the list afresh from `poses`.
     pub(crate) fn rebuild(&mut self, poses: &[Pose]) {
-        let n = poses.len();
-        self.grid.rebuild(poses.iter().map(|p| (p.x, p.y)));
         self.built_at.clear();
         self.built_at.extend(poses.iter().map(|p| (p.x, p.y)));
+        if poses.len() <= ALL_PAIRS_UP_TO {
+            self.rebuild_from_all_pairs();
+        } else {
+            self.rebuild_from_grid(poses);
+        }
+        self.valid = true;
+        self.builds += 1;
+    }
+
+    /// The build of a small swarm: every pair's distance, no grid. The same
+    /// list as the grid's (both keep exactly the pairs within cutoff + skin).
+    fn rebuild_from_all_pairs(&mut self) {
+        let n = self.built_at.len();
+        let NeighbourList { start, items, pairs, listed2, built_at, scratch: next, .. } = self;
+        // Every pair is written and kept only if listed (no branch on the
+        // distance test), so the buffer has room for all of them plus one.
+        pairs.clear();
+        pairs.resize(n * n.saturating_sub(1) / 2 + 1, (0, 0));
+        let mut kept = 0;
+        for (i, &(xi, yi)) in built_at.iter().enumerate() {
+            for (j, &(xj, yj)) in built_at.iter().enumerate().skip(i + 1) {
+                let (dx, dy) = (xj - xi, yj - yi);
+                pairs[kept] = (i as u32, j as u32);
+                kept += usize::from(dx * dx + dy * dy <= *listed2);
+            }
+        }
+        pairs.truncate(kept);
+        // Each robot's neighbours from the pairs: robot j hears of i < j in
+        // ascending i, then of its own pairs in ascending partner, so every
+        // robot's entries come out ascending.
+        start.clear();
+        start.resize(n + 1, 0);
+        for &(i, j) in pairs.iter() {
+            start[i as usize + 1] += 1;
+            start[j as usize + 1] += 1;
+        }
+        for k in 1..=n {
+            start[k] += start[k - 1];
+        }
+        items.clear();
+        items.resize(2 * kept, 0);
+        // Where each robot's next entry goes.
+        next.clear();
+        next.extend_from_slice(&start[..n]);
+        for &(i, j) in pairs.iter() {
+            items[next[i as usize] as usize] = j;
+            next[i as usize] += 1;
+            items[next[j as usize] as usize] = i;
+            next[j as usize] += 1;
+        }
+    }
+
+    fn rebuild_from_grid(&mut self, poses: &[Pose]) {
+        let n = poses.len();
+        self.grid.rebuild(poses.iter().map(|p| (p.x, p.y)));
         self.start.clear();
         self.pairs.clear();
         self.items.clear();
@@ -133,8 +190,6 @@ impl NeighbourList {
         }
         start.push(items.len() as u32);
         debug_assert_eq!(start.len(), n + 1);
-        self.valid = true;
-        self.builds += 1;
     }
 
     /// The list as slices, for a loop that reads it often between rebuilds.
@@ -185,12 +240,41 @@ mod tests {
             .collect()
     }
 
+    fn scattered(count: usize, rng: &mut impl Rng) -> Vec<Pose> {
+        (0..count).map(|_| Pose { x: rng.random_range(-0.49..0.49), y: rng.random_range(-0.49..0.49), theta: 0.0 }).collect()
+    }
+
+    #[test]
+    fn a_small_swarm_s_all_pairs_build_equals_the_grid_s() {
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(5);
+        for count in [0, 1, 2, 3, 40, ALL_PAIRS_UP_TO, 150] {
+            // Dense enough that most robots have several neighbours.
+            let poses = scattered(count, &mut rng);
+            let mut by_pairs = NeighbourList::new(1.0, 0.1, 0.04, 0.01, count);
+            by_pairs.built_at = poses.iter().map(|p| (p.x, p.y)).collect();
+            by_pairs.rebuild_from_all_pairs();
+            let mut by_grid = by_pairs.clone();
+            by_grid.rebuild_from_grid(&poses);
+            assert_eq!(by_pairs.pairs, by_grid.pairs, "{count} robots: pairs");
+            assert_eq!(by_pairs.start, by_grid.start, "{count} robots: starts");
+            assert_eq!(by_pairs.items, by_grid.items, "{count} robots: lists");
+            if count >= 40 {
+                assert!(by_pairs.pairs.len() > count, "{count} robots: too few pairs to test anything");
+            }
+        }
+    }
+
     #[test]
     fn always_a_sorted_superset_of_the_robots_within_the_cutoff() {
+        // A swarm built by the grid and one built from all pairs.
+        for count in [300, ALL_PAIRS_UP_TO] {
+            superset_over_200_steps(count);
+        }
+    }
+
+    fn superset_over_200_steps(count: usize) {
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(3);
-        let mut poses: Vec<Pose> = (0..300)
-            .map(|_| Pose { x: rng.random_range(-0.49..0.49), y: rng.random_range(-0.49..0.49), theta: 0.0 })
-            .collect();
+        let mut poses = scattered(count, &mut rng);
         let (cutoff, skin) = (0.05, 0.02);
         let mut list = NeighbourList::new(1.0, cutoff, skin, 0.01, poses.len());
         let mut rebuilds = 0;
