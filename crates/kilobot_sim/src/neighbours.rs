@@ -37,6 +37,8 @@ pub(crate) struct NeighbourList {
     built_at: Vec<(f64, f64)>,
     /// One robot's candidates during a build.
     scratch: Vec<u32>,
+    /// Room for every pair of a small swarm during its all-pairs build.
+    all_pairs: Vec<(u32, u32)>,
     valid: bool,
     /// How many times the list was built (for tests and tuning).
     pub(crate) builds: u64,
@@ -69,6 +71,7 @@ impl NeighbourList {
             pairs: Vec::new(),
             built_at: Vec::new(),
             scratch: Vec::new(),
+            all_pairs: Vec::new(),
             valid: false,
             builds: 0,
         }
@@ -119,20 +122,24 @@ impl NeighbourList {
     /// list as the grid's (both keep exactly the pairs within cutoff + skin).
     fn rebuild_from_all_pairs(&mut self) {
         let n = self.built_at.len();
-        let NeighbourList { start, items, pairs, listed2, built_at, scratch: next, .. } = self;
+        let NeighbourList { start, items, pairs, listed2, built_at, scratch: next, all_pairs, .. } = self;
         // Every pair is written and kept only if listed (no branch on the
-        // distance test), so the buffer has room for all of them plus one.
-        pairs.clear();
-        pairs.resize(n * n.saturating_sub(1) / 2 + 1, (0, 0));
+        // distance test), so the buffer has room for all of them plus one
+        // (made once: filling it anew was a quarter of a build).
+        let room = n * n.saturating_sub(1) / 2 + 1;
+        if all_pairs.len() < room {
+            all_pairs.resize(room, (0, 0));
+        }
         let mut kept = 0;
         for (i, &(xi, yi)) in built_at.iter().enumerate() {
             for (j, &(xj, yj)) in built_at.iter().enumerate().skip(i + 1) {
                 let (dx, dy) = (xj - xi, yj - yi);
-                pairs[kept] = (i as u32, j as u32);
+                all_pairs[kept] = (i as u32, j as u32);
                 kept += usize::from(dx * dx + dy * dy <= *listed2);
             }
         }
-        pairs.truncate(kept);
+        pairs.clear();
+        pairs.extend_from_slice(&all_pairs[..kept]);
         // Each robot's neighbours from the pairs: robot j hears of i < j in
         // ascending i, then of its own pairs in ascending partner, so every
         // robot's entries come out ascending.
