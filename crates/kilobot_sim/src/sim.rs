@@ -328,17 +328,18 @@ impl Simulation {
             // and offered to both robots; the nearest `cap` of a robot do
             // not depend on the order they are offered in, so this equals
             // the robot-by-robot loop below bit for bit. Every robot keeps its
-            // nearest MAX_MESSAGES (a constant the insertion unrolls for), of
-            // which the first `cap` are its nearest `cap`.
+            // nearest MAX_MESSAGES (a constant: the insertion is a branch-free
+            // merge), of which the first `cap` are its nearest `cap`.
             heard.iter_mut().for_each(|h| *h = [f64::INFINITY; MAX_MESSAGES]);
             for &(i, j) in radio.pairs() {
                 let (i, j) = (i as usize, j as usize);
+                // Out of range is offered as infinitely far, which changes
+                // nothing: no branch on a distance test whose outcome is a
+                // coin toss (the list reaches 1.4 ranges).
                 let d2 = dist2(&poses[i], &poses[j]);
-                if d2 > range2 {
-                    continue;
-                }
-                offer(&mut heard[i], MAX_MESSAGES, d2);
-                offer(&mut heard[j], MAX_MESSAGES, d2);
+                let d2 = if d2 > range2 { f64::INFINITY } else { d2 };
+                offer_nearest(&mut heard[i], d2);
+                offer_nearest(&mut heard[j], d2);
             }
         } else {
             let comm_rng = &mut self.comm_rng;
@@ -407,6 +408,23 @@ fn offer(heard: &mut [f64; MAX_MESSAGES], cap: usize, d2: f64) {
         slot -= 1;
     }
     heard[slot] = d2;
+}
+
+/// As [`offer`] with `cap` = [`MAX_MESSAGES`], without a branch: each slot
+/// becomes the smaller of itself and the larger of the slot before and
+/// `d2` (the sorted merge of one new value into a sorted array), so the
+/// same values in the same slots as [`offer`]. `d2` is never NaN
+/// (positions are finite); `less` and `more` are one `minsd`/`maxsd` each,
+/// where `f64::min` and `f64::max` also handle NaN.
+#[inline(always)]
+fn offer_nearest(heard: &mut [f64; MAX_MESSAGES], d2: f64) {
+    let less = |a: f64, b: f64| if a < b { a } else { b };
+    let more = |a: f64, b: f64| if a > b { a } else { b };
+    let h = *heard;
+    heard[0] = less(h[0], d2);
+    for k in 1..MAX_MESSAGES {
+        heard[k] = less(h[k], more(h[k - 1], d2));
+    }
 }
 
 fn dist2(a: &Pose, b: &Pose) -> f64 {
@@ -566,6 +584,27 @@ mod tests {
             }
             assert_eq!(pairs.fitness(), one_by_one.fitness(), "cap {cap}");
             assert!(full > 1000, "robots must often hear the full {cap} messages ({full} times)");
+        }
+    }
+
+    /// The branch-free merge keeps the same nearest four, in the same
+    /// slots, as the insertion, for offers with ties, repeats and
+    /// infinitely far ones (the radio's out-of-range pairs).
+    #[test]
+    fn the_branch_free_merge_equals_the_insertion() {
+        let mut rng = Pcg64Mcg::seed_from_u64(4);
+        for _ in 0..2000 {
+            let (mut merged, mut inserted) = ([f64::INFINITY; MAX_MESSAGES], [f64::INFINITY; MAX_MESSAGES]);
+            for _ in 0..rng.random_range(0..12) {
+                // Few distinct values, so that ties are common.
+                let d2 = match rng.random_range(0..7_u8) {
+                    6 => f64::INFINITY,
+                    k => f64::from(k) * 0.001,
+                };
+                offer_nearest(&mut merged, d2);
+                offer(&mut inserted, MAX_MESSAGES, d2);
+                assert_eq!(merged.map(f64::to_bits), inserted.map(f64::to_bits));
+            }
         }
     }
 
