@@ -265,43 +265,18 @@ impl Physics for KinematicPhysics {
     fn step(&mut self, commands: &[MotorCommand], poses: &mut [Pose]) {
         // The series serves every robot unless some command turns one more
         // than 0.1 rad in half a step (never at the Kilobot's speeds): then
-        // the robot-by-robot loop with its libm fallback runs instead.
+        // the drive with its libm fallback for large turns runs instead.
         // (A branch-free "and" over all robots, which vectorises.)
         let small =
             commands.iter().fold(true, |all, cmd| all & ((0.5 * self.drive.velocities(cmd).1 * self.dt).abs() <= 0.1));
         for _ in 0..self.substeps {
+            let KinematicPhysics { poses, cos, sin, drive, dt, .. } = self;
             if small {
-                // Branch-free over all robots (the turn's wrap included), so that
-                // the compiler vectorises it.
-                let KinematicPhysics { poses, cos, sin, drive, dt, .. } = self;
-                for (((c0, s0), p), cmd) in cos.iter_mut().zip(sin.iter_mut()).zip(poses.iter_mut()).zip(commands) {
-                    let (v, w) = drive.velocities(cmd);
-                    let (c, s) = cos_sin_series(0.5 * w * *dt);
-                    let mid = (*c0 * c - *s0 * s, *c0 * s + *s0 * c);
-                    let turned = (mid.0 * c - mid.1 * s, mid.0 * s + mid.1 * c);
-                    let k = 1.5 - 0.5 * (turned.0 * turned.0 + turned.1 * turned.1);
-                    (*c0, *s0) = (turned.0 * k, turned.1 * k);
-                    p.x += v * mid.0 * *dt;
-                    p.y += v * mid.1 * *dt;
-                    p.theta = wrap_angle(p.theta + w * *dt);
-                }
+                // Branch-free over all robots (the turn's wrap included), so
+                // that the compiler vectorises it.
+                drive_all(poses, cos, sin, commands, drive, *dt, cos_sin_series);
             } else {
-                for (((p, c0), s0), cmd) in
-                    self.poses.iter_mut().zip(self.cos.iter_mut()).zip(self.sin.iter_mut()).zip(commands)
-                {
-                    let (v, w) = self.drive.velocities(cmd);
-                    // Midpoint rule: translate along the heading turned by half
-                    // this step's rotation, then turn the rest of the way.
-                    let (c, s) = small_angle_cos_sin(0.5 * w * self.dt);
-                    let mid = (*c0 * c - *s0 * s, *c0 * s + *s0 * c);
-                    p.x += v * mid.0 * self.dt;
-                    p.y += v * mid.1 * self.dt;
-                    let turned = (mid.0 * c - mid.1 * s, mid.0 * s + mid.1 * c);
-                    // Renormalise (one Newton step towards length 1) so rounding cannot drift.
-                    let k = 1.5 - 0.5 * (turned.0 * turned.0 + turned.1 * turned.1);
-                    (*c0, *s0) = (turned.0 * k, turned.1 * k);
-                    p.theta = wrap_angle(p.theta + w * self.dt);
-                }
+                drive_all(poses, cos, sin, commands, drive, *dt, small_angle_cos_sin);
             }
             for _ in 0..self.passes {
                 // A pass that found no overlap leaves nothing for the next one.
@@ -311,6 +286,33 @@ impl Physics for KinematicPhysics {
             }
         }
         poses.copy_from_slice(&self.poses);
+    }
+}
+
+/// One drive step of `dt` for every robot, with `cos_sin` for the cos and
+/// sin of half its turn. Midpoint rule: translate along the heading turned
+/// by half this step's rotation, then turn the rest of the way.
+#[inline(always)]
+fn drive_all(
+    poses: &mut [Pose],
+    cos: &mut [f64],
+    sin: &mut [f64],
+    commands: &[MotorCommand],
+    drive: &Drive,
+    dt: f64,
+    cos_sin: impl Fn(f64) -> (f64, f64),
+) {
+    for (((c0, s0), p), cmd) in cos.iter_mut().zip(sin.iter_mut()).zip(poses.iter_mut()).zip(commands) {
+        let (v, w) = drive.velocities(cmd);
+        let (c, s) = cos_sin(0.5 * w * dt);
+        let mid = (*c0 * c - *s0 * s, *c0 * s + *s0 * c);
+        let turned = (mid.0 * c - mid.1 * s, mid.0 * s + mid.1 * c);
+        // Renormalise (one Newton step towards length 1) so rounding cannot drift.
+        let k = 1.5 - 0.5 * (turned.0 * turned.0 + turned.1 * turned.1);
+        (*c0, *s0) = (turned.0 * k, turned.1 * k);
+        p.x += v * mid.0 * dt;
+        p.y += v * mid.1 * dt;
+        p.theta = wrap_angle(p.theta + w * dt);
     }
 }
 

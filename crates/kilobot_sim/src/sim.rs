@@ -363,7 +363,7 @@ impl Simulation {
                     if conflicts && !comm_rng.random_bool(1.0 / (transmitters[j] as f64 + 1.0)) {
                         continue;
                     }
-                    offer(h, cap, d2);
+                    offer_nearest(h, d2);
                 }
             }
         }
@@ -395,27 +395,14 @@ impl Simulation {
 /// beat 0.2 by 1% and 0.8 by 1% (interleaved runs).
 const RADIO_SKIN: f64 = 0.4;
 
-/// Keeps `heard[..cap]` the nearest `cap` squared distances offered so far,
-/// ascending (unfilled slots infinite).
-#[inline(always)]
-fn offer(heard: &mut [f64; MAX_MESSAGES], cap: usize, d2: f64) {
-    if d2 >= heard[cap - 1] {
-        return;
-    }
-    let mut slot = cap - 1;
-    while slot > 0 && heard[slot - 1] > d2 {
-        heard[slot] = heard[slot - 1];
-        slot -= 1;
-    }
-    heard[slot] = d2;
-}
-
-/// As [`offer`] with `cap` = [`MAX_MESSAGES`], without a branch: each slot
-/// becomes the smaller of itself and the larger of the slot before and
-/// `d2` (the sorted merge of one new value into a sorted array), so the
-/// same values in the same slots as [`offer`]. `d2` is never NaN
-/// (positions are finite); `less` and `more` are one `minsd`/`maxsd` each,
-/// where `f64::min` and `f64::max` also handle NaN.
+/// Keeps `heard` the nearest [`MAX_MESSAGES`] squared distances offered so
+/// far, ascending (unfilled slots infinite), so that `heard[..cap]` are the
+/// nearest `cap` for every `cap`. Without a branch: each slot becomes the
+/// smaller of itself and the larger of the slot before and `d2` (the sorted
+/// merge of one new value into a sorted array; a unit test compares it with
+/// an insertion). `d2` is never NaN (positions are finite); `less` and
+/// `more` are one `minsd`/`maxsd` each, where `f64::min` and `f64::max`
+/// also handle NaN.
 #[inline(always)]
 fn offer_nearest(heard: &mut [f64; MAX_MESSAGES], d2: f64) {
     let less = |a: f64, b: f64| if a < b { a } else { b };
@@ -587,23 +574,44 @@ mod tests {
         }
     }
 
+    /// A sorted insertion keeping `heard[..cap]` the nearest `cap` offered
+    /// so far: what `offer_nearest` must equal.
+    fn offer(heard: &mut [f64; MAX_MESSAGES], cap: usize, d2: f64) {
+        if d2 >= heard[cap - 1] {
+            return;
+        }
+        let mut slot = cap - 1;
+        while slot > 0 && heard[slot - 1] > d2 {
+            heard[slot] = heard[slot - 1];
+            slot -= 1;
+        }
+        heard[slot] = d2;
+    }
+
     /// The branch-free merge keeps the same nearest four, in the same
     /// slots, as the insertion, for offers with ties, repeats and
-    /// infinitely far ones (the radio's out-of-range pairs).
+    /// infinitely far ones (the radio's out-of-range pairs); and its first
+    /// `cap` slots are the insertion's for a smaller receive buffer.
     #[test]
     fn the_branch_free_merge_equals_the_insertion() {
         let mut rng = Pcg64Mcg::seed_from_u64(4);
-        for _ in 0..2000 {
-            let (mut merged, mut inserted) = ([f64::INFINITY; MAX_MESSAGES], [f64::INFINITY; MAX_MESSAGES]);
-            for _ in 0..rng.random_range(0..12) {
-                // Few distinct values, so that ties are common.
-                let d2 = match rng.random_range(0..7_u8) {
-                    6 => f64::INFINITY,
-                    k => f64::from(k) * 0.001,
-                };
-                offer_nearest(&mut merged, d2);
-                offer(&mut inserted, MAX_MESSAGES, d2);
-                assert_eq!(merged.map(f64::to_bits), inserted.map(f64::to_bits));
+        for cap in (1..=MAX_MESSAGES).rev() {
+            for _ in 0..2000 {
+                let (mut merged, mut inserted) = ([f64::INFINITY; MAX_MESSAGES], [f64::INFINITY; MAX_MESSAGES]);
+                for _ in 0..rng.random_range(0..12) {
+                    // Few distinct values, so that ties are common.
+                    let d2 = match rng.random_range(0..7_u8) {
+                        6 => f64::INFINITY,
+                        k => f64::from(k) * 0.001,
+                    };
+                    offer_nearest(&mut merged, d2);
+                    offer(&mut inserted, cap, d2);
+                    if cap == MAX_MESSAGES {
+                        assert_eq!(merged.map(f64::to_bits), inserted.map(f64::to_bits));
+                    }
+                    let first = |h: &[f64; MAX_MESSAGES]| h[..cap].iter().map(|d| d.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(first(&merged), first(&inserted), "cap {cap}");
+                }
             }
         }
     }
