@@ -7,6 +7,7 @@
 # the medians and the ratio new / old.
 #
 #   benches/core.sh OLD_BIN_DIR NEW_BIN_DIR [RUNS]   (BENCHMARKS.md, "Session 18")
+#   MEASURES="50 clonal" benches/core.sh ...          (only those measures)
 #
 # Measures (all at the paper's density, 50 robots per m^2, exp1a NDM):
 #   50      50 robots, 20 and 200 generations of 5000 ticks (random LUTs evolving)
@@ -21,6 +22,10 @@ set -euo pipefail
 old=$1
 new=$2
 runs=${3:-5}
+measures=${MEASURES:-50 clonal 500 5000}
+for m in $measures; do
+  case $m in 50 | clonal | 500 | 5000) ;; *) echo "MEASURES: unknown measure '$m' (50, clonal, 500, 5000)" >&2; exit 2 ;; esac
+done
 here=$(cd "$(dirname "$0")/.." && pwd)
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
@@ -60,16 +65,20 @@ measure() {
     'BEGIN { printf "%s %s %.2f %.2f %.2f\n", n, b, t1, t2, (r2 - r1) / (t2 - t1) / 1e6 }'
 }
 
+# Whether MEASURES asks for measure NAME.
+wanted() { [[ " $measures " == *" $1 "* ]]; }
+
 one_round() {
   local bin=$1
-  measure 50 "$bin" $((20 * 5000 * 50)) $((200 * 5000 * 50)) -- exp1a --setting NDM --generations 20 \
+  wanted 50 && measure 50 "$bin" $((20 * 5000 * 50)) $((200 * 5000 * 50)) -- exp1a --setting NDM --generations 20 \
     -- exp1a --setting NDM --generations 200
-  measure clonal "$bin" $((50 * 50 * 500)) $((50 * 50 * 8500)) -- exp1a --setting NDM --evaluation clonal \
+  wanted clonal && measure clonal "$bin" $((50 * 50 * 500)) $((50 * 50 * 8500)) -- exp1a --setting NDM --evaluation clonal \
     --generations 1 --ticks 500 -- exp1a --setting NDM --evaluation clonal --generations 1 --ticks 8500
-  measure 500 "$bin" $((500 * 1000)) $((500 * 41000)) -- "$n500" --setting NDM --generations 1 --ticks 1000 \
+  wanted 500 && measure 500 "$bin" $((500 * 1000)) $((500 * 41000)) -- "$n500" --setting NDM --generations 1 --ticks 1000 \
     -- "$n500" --setting NDM --generations 1 --ticks 41000
-  measure 5000 "$bin" $((5000 * 200)) $((5000 * 4200)) -- "$n5000" --setting NDM --generations 1 --ticks 200 \
+  wanted 5000 && measure 5000 "$bin" $((5000 * 200)) $((5000 * 4200)) -- "$n5000" --setting NDM --generations 1 --ticks 200 \
     -- "$n5000" --setting NDM --generations 1 --ticks 4200
+  true
 }
 
 echo "measure binary short_cpu_s long_cpu_s marginal_M_robot_ticks_per_s"
@@ -80,7 +89,7 @@ done
 
 median() { sort -g | awk '{ a[NR] = $1 } END { print (NR % 2) ? a[(NR + 1) / 2] : (a[NR / 2] + a[NR / 2 + 1]) / 2 }'; }
 echo "medians over $runs runs, M robot-ticks/s: measure old new new/old"
-for m in 50 clonal 500 5000; do
+for m in $measures; do
   o=$(awk -v m="$m" -v b="$old" '$1 == m && $2 == b { print $5 }' "$work/lines" | median)
   n=$(awk -v m="$m" -v b="$new" '$1 == m && $2 == b { print $5 }' "$work/lines" | median)
   awk -v m="$m" -v o="$o" -v n="$n" 'BEGIN { printf "%s %.2f %.2f %.3f\n", m, o, n, n / o }'
