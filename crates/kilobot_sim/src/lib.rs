@@ -14,6 +14,7 @@
 mod config;
 mod frame;
 mod grid;
+mod isa;
 mod light;
 mod metrics;
 mod neighbours;

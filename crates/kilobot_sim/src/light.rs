@@ -2,6 +2,7 @@
 //! without its orientation factor.
 
 use crate::config::LightConfig;
+use crate::isa;
 use crate::physics::Pose;
 use std::f64::consts::PI;
 
@@ -51,6 +52,20 @@ pub(crate) fn light_readings(
     readings: &mut [f64],
     args: &mut [f64],
 ) {
+    isa::fastest!(
+        light_readings_v3(poses, lights, cfg, readings, args)
+        else light_readings_now(poses, lights, cfg, readings, args)
+    )
+}
+
+isa::v3_copy!(
+    fn light_readings_v3(poses: &[Pose], lights: &[Light], cfg: &LightConfig, readings: &mut [f64], args: &mut [f64])
+        = light_readings_now
+);
+
+/// [`light_readings`]' work, for both of its copies ([`crate::isa`]).
+#[inline(always)]
+fn light_readings_now(poses: &[Pose], lights: &[Light], cfg: &LightConfig, readings: &mut [f64], args: &mut [f64]) {
     assert!(readings.len() == poses.len() && args.len() == poses.len(), "one reading per pose");
     if cfg.orientation_factor {
         for (r, p) in readings.iter_mut().zip(poses) {

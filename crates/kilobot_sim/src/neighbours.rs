@@ -12,6 +12,7 @@
 //! rebuild: the list changes the speed, never the result.
 
 use crate::grid::Grid;
+use crate::isa;
 use crate::physics::Pose;
 
 /// Up to this many robots a build measures every pair instead of
@@ -107,6 +108,12 @@ impl NeighbourList {
 
     /// Builds the list afresh from `poses`.
     pub(crate) fn rebuild(&mut self, poses: &[Pose]) {
+        isa::fastest!(rebuild_v3(self, poses) else self.rebuild_now(poses))
+    }
+
+    /// [`NeighbourList::rebuild`]'s work, for both of its copies ([`crate::isa`]).
+    #[inline(always)]
+    fn rebuild_now(&mut self, poses: &[Pose]) {
         self.built_at.clear();
         self.built_at.extend(poses.iter().map(|p| (p.x, p.y)));
         if poses.len() <= ALL_PAIRS_UP_TO {
@@ -120,6 +127,7 @@ impl NeighbourList {
 
     /// The build of a small swarm: every pair's distance, no grid. The same
     /// list as the grid's (both keep exactly the pairs within cutoff + skin).
+    #[inline(always)]
     fn rebuild_from_all_pairs(&mut self) {
         let n = self.built_at.len();
         let NeighbourList { start, items, pairs, listed2, built_at, scratch: next, all_pairs, .. } = self;
@@ -165,6 +173,7 @@ impl NeighbourList {
         }
     }
 
+    #[inline(always)]
     fn rebuild_from_grid(&mut self, poses: &[Pose]) {
         let n = poses.len();
         self.grid.rebuild(poses.iter().map(|p| (p.x, p.y)));
@@ -235,6 +244,8 @@ impl ListView<'_> {
     }
 }
 
+isa::v3_copy!(fn rebuild_v3(list: &mut NeighbourList, poses: &[Pose]) = NeighbourList::rebuild_now);
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -248,7 +259,9 @@ mod tests {
     }
 
     fn scattered(count: usize, rng: &mut impl Rng) -> Vec<Pose> {
-        (0..count).map(|_| Pose { x: rng.random_range(-0.49..0.49), y: rng.random_range(-0.49..0.49), theta: 0.0 }).collect()
+        (0..count)
+            .map(|_| Pose { x: rng.random_range(-0.49..0.49), y: rng.random_range(-0.49..0.49), theta: 0.0 })
+            .collect()
     }
 
     #[test]

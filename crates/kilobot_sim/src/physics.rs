@@ -5,6 +5,7 @@
 //! backend.
 
 use crate::config::{PhysicsBackend, SimConfig};
+use crate::isa;
 use crate::neighbours::NeighbourList;
 use kilobot_controller::MotorCommand;
 use rapier2d::prelude::*;
@@ -263,6 +264,18 @@ impl Physics for KinematicPhysics {
     }
 
     fn step(&mut self, commands: &[MotorCommand], poses: &mut [Pose]) {
+        isa::fastest!(step_v3(self, commands, poses) else self.step_now(commands, poses))
+    }
+}
+
+isa::v3_copy!(
+    fn step_v3(physics: &mut KinematicPhysics, commands: &[MotorCommand], poses: &mut [Pose]) = KinematicPhysics::step_now
+);
+
+impl KinematicPhysics {
+    /// [`Physics::step`]'s work, for both of its copies ([`crate::isa`]).
+    #[inline(always)]
+    fn step_now(&mut self, commands: &[MotorCommand], poses: &mut [Pose]) {
         // The series serves every robot unless some command turns one more
         // than 0.1 rad in half a step (never at the Kilobot's speeds): then
         // the drive with its libm fallback for large turns runs instead.

@@ -1,6 +1,7 @@
 //! The stepper: one evaluation of a swarm, tick by tick.
 
 use crate::config::{ConfigError, FitnessConfig, SimConfig};
+use crate::isa;
 use crate::light::{Light, light_readings};
 use crate::metrics::{EvaluationMetrics, MetricsConfig};
 use crate::neighbours::NeighbourList;
@@ -275,6 +276,13 @@ impl Simulation {
     }
 
     fn compute_sensors(&mut self) {
+        isa::fastest!(compute_sensors_v3(self) else self.compute_sensors_in_passes())
+    }
+
+    /// [`Simulation::compute_sensors`]'s work, for both of its copies
+    /// ([`crate::isa`]).
+    #[inline(always)]
+    fn compute_sensors_in_passes(&mut self) {
         let Simulation {
             cfg,
             radio,
@@ -389,6 +397,8 @@ impl Simulation {
     }
 }
 
+isa::v3_copy!(fn compute_sensors_v3(sim: &mut Simulation) = Simulation::compute_sensors_in_passes);
+
 /// The radio list's skin as a share of the range: candidates out to 1.4
 /// ranges, rebuilt after a robot moves a fifth of a range (20 mm, twenty
 /// ticks at full speed, at the paper's 100 mm). Measured at 50 robots: 0.4
@@ -408,9 +418,13 @@ fn offer_nearest(heard: &mut [f64; MAX_MESSAGES], d2: f64) {
     let less = |a: f64, b: f64| if a < b { a } else { b };
     let more = |a: f64, b: f64| if a > b { a } else { b };
     let h = *heard;
-    heard[0] = less(h[0], d2);
+    // `+ 0.0` changes no value here (none is -0), but keeps the stores
+    // plain: without it, the x86-64-v3 copy stores only the changed slots
+    // (`vmaskmovpd`), which stalls the next load of the same slots and made
+    // that copy slower than the baseline (BENCHMARKS.md, "Session 19").
+    heard[0] = less(h[0], d2) + 0.0;
     for k in 1..MAX_MESSAGES {
-        heard[k] = less(h[k], more(h[k - 1], d2));
+        heard[k] = less(h[k], more(h[k - 1], d2)) + 0.0;
     }
 }
 
@@ -571,6 +585,78 @@ mod tests {
             }
             assert_eq!(pairs.fitness(), one_by_one.fitness(), "cap {cap}");
             assert!(full > 1000, "robots must often hear the full {cap} messages ({full} times)");
+        }
+    }
+
+    /// Every reading, pose and fitness as bits, for comparisons where 0 and
+    /// -0 (or two NaNs) must not pass for each other.
+    fn bits(sim: &mut Simulation) -> Vec<u64> {
+        let mut b: Vec<u64> = sim
+            .sense()
+            .iter()
+            .flat_map(|s| [s.light].into_iter().chain(s.distances().iter().copied()))
+            .map(f64::to_bits)
+            .collect();
+        b.extend(sim.poses().iter().flat_map(|p| [p.x, p.y, p.theta]).map(f64::to_bits));
+        b.extend(sim.fitness().iter().map(|f| f.to_bits()));
+        b
+    }
+
+    /// The hot loops' copies for x86-64-v3 ([`crate::isa`]) compute what the
+    /// baseline's compute, bit for bit, in setups that reach every copied
+    /// loop: the pair radio and the robot-by-robot one (conflicts, loss, a
+    /// smaller receive buffer), the light with and without its orientation
+    /// factor, neighbour lists built from all pairs (up to 64 robots) and
+    /// from the grid, crowds pushed apart, and wheels fast enough that the
+    /// drive's libm fallback turns them.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_x86_64_v3_loops_equal_the_baseline_s() {
+        assert!(
+            isa::has_v3(),
+            "this CPU lacks x86-64-v3 (AVX2, FMA, BMI1/2, LZCNT, POPCNT): there is no second copy to compare"
+        );
+        type Setup = (usize, fn(&mut SimConfig));
+        let setups: [Setup; 4] = [
+            (50, |_| {}),
+            (80, |c| {
+                c.comm.conflicts = true;
+                c.comm.drop_probability = 0.1;
+            }),
+            (150, |c| {
+                c.light.orientation_factor = true;
+                c.comm.max_messages = 2;
+            }),
+            (40, |c| c.robots.max_speed_m_s *= 50.0),
+        ];
+        for (n, setup) in setups {
+            let mut cfg = SimConfig::paper_for_tests(n);
+            cfg.ticks = 600;
+            setup(&mut cfg);
+            let index = ndm_index(&cfg);
+            let build = || Simulation::new(cfg.clone(), paper_metrics(), index, FitnessConfig::PAPER).unwrap();
+            let (mut baseline, mut v3) = (build(), build());
+            let seed = EvaluationSeed { trial_seed: 6, index: 3 };
+            baseline.reset(seed).unwrap();
+            v3.reset(seed).unwrap();
+            // One LUT for all: a crowd forms, so robots touch and hear many.
+            let mut controllers = one_random_lut_for_all(index, n, 2);
+            let mut commands = vec![MotorCommand::STOP; n];
+            while v3.tick() < cfg.ticks {
+                let tick = v3.tick();
+                isa::baseline_only(true);
+                let expected = bits(&mut baseline);
+                isa::baseline_only(false);
+                assert!(expected == bits(&mut v3), "{n} robots, tick {tick}: the copies differ");
+                for ((c, s), cmd) in controllers.iter_mut().zip(v3.sense()).zip(commands.iter_mut()) {
+                    *cmd = c.step(s);
+                }
+                isa::baseline_only(true);
+                baseline.step(&commands);
+                isa::baseline_only(false);
+                v3.step(&commands);
+            }
+            assert_eq!(baseline.outcome(), v3.outcome(), "{n} robots");
         }
     }
 
