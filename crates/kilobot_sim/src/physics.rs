@@ -197,7 +197,9 @@ impl KinematicPhysics {
         }
     }
 
-    /// One push-apart pass; returns whether any pair overlapped.
+    /// One push-apart pass; returns whether any pair overlapped. (Inlined
+    /// into the step, so that the step's x86-64-v3 copy has it too.)
+    #[inline(always)]
     fn separate(&mut self) -> bool {
         let KinematicPhysics { poses, contacts, radius, half, .. } = self;
         let any = push_apart(poses, 2.0 * *radius, contacts);
@@ -216,6 +218,7 @@ impl KinematicPhysics {
 /// throughout: a push that carries a robot beyond the list's slack rebuilds
 /// it on the spot and the pass goes on after j, so the pass equals an
 /// all-pairs loop however far the pushes carry the robots.
+#[inline(always)]
 fn push_apart(poses: &mut [Pose], min: f64, list: &mut NeighbourList) -> bool {
     let min2 = min * min;
     let mut any = false;
