@@ -11,9 +11,10 @@
 //! checks it on whole evaluations. The copies run 1.09x (50 robots) to
 //! 1.14x (a clonal generation) as fast (BENCHMARKS.md, "Session 19").
 //!
-//! Four loops have copies, each through [`v3_copy!`] and [`fastest!`]: the
-//! sensing of a tick (`Simulation::compute_sensors`), the light pass, the
-//! neighbour-list builds and the kinematic step; rapier2d runs as it is.
+//! Three functions have copies, each through [`v3_copy!`] and
+//! [`fastest!`]: the sensing of a tick (`Simulation::compute_sensors`, the
+//! light pass inlined in it), the neighbour-list builds (called from both
+//! of the others) and the kinematic step; rapier2d runs as it is.
 
 #[cfg(test)]
 thread_local! {

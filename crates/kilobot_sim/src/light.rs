@@ -2,7 +2,6 @@
 //! without its orientation factor.
 
 use crate::config::LightConfig;
-use crate::isa;
 use crate::physics::Pose;
 use std::f64::consts::PI;
 
@@ -45,6 +44,9 @@ fn exponent(dx: f64, dy: f64, cfg: &LightConfig) -> f64 {
 /// order, starting from 0. Light by light over all robots, the exponent's
 /// argument in a loop of its own (which vectorises) and then the `exp`
 /// calls in a tight loop. `args` is scratch room of the same length.
+/// Inlined into the sensing of a tick, so that its x86-64-v3 copy
+/// ([`crate::isa`]) holds this pass too.
+#[inline(always)]
 pub(crate) fn light_readings(
     poses: &[Pose],
     lights: &[Light],
@@ -52,20 +54,6 @@ pub(crate) fn light_readings(
     readings: &mut [f64],
     args: &mut [f64],
 ) {
-    isa::fastest!(
-        light_readings_v3(poses, lights, cfg, readings, args)
-        else light_readings_now(poses, lights, cfg, readings, args)
-    )
-}
-
-isa::v3_copy!(
-    fn light_readings_v3(poses: &[Pose], lights: &[Light], cfg: &LightConfig, readings: &mut [f64], args: &mut [f64])
-        = light_readings_now
-);
-
-/// [`light_readings`]' work, for both of its copies ([`crate::isa`]).
-#[inline(always)]
-fn light_readings_now(poses: &[Pose], lights: &[Light], cfg: &LightConfig, readings: &mut [f64], args: &mut [f64]) {
     assert!(readings.len() == poses.len() && args.len() == poses.len(), "one reading per pose");
     if cfg.orientation_factor {
         for (r, p) in readings.iter_mut().zip(poses) {
