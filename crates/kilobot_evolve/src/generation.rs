@@ -1,5 +1,6 @@
 //! One generation's evaluations: the in-process [`Evaluator`], which
 //! evaluations a generation runs and in what order ([`generation_jobs`]),
+//! which of them repeat another and need not run ([`GenerationPlan`]),
 //! the one that is shown and recorded ([`shown_evaluation`]), and their
 //! outcomes aggregated into each individual's fitness ([`score_generation`],
 //! in parallel, or [`score_generation_with`] on any [`EvaluationBackend`]).
@@ -117,9 +118,11 @@ pub struct GenerationScore {
 ///   runs it, fitness = mean group performance / robots. Every individual of
 ///   a generation meets the same K placements (common random numbers).
 ///
-/// Evaluation k of generation g is seeded (trial seed, g * K + k). The
-/// evaluations run in parallel on the current rayon pool and are gathered in
-/// order, so the result does not depend on the number of threads.
+/// Evaluation k of generation g is seeded (trial seed, g * K + k). Each
+/// distinct evaluation runs once ([`GenerationPlan`]: a clonal generation's
+/// repeated genomes). They run in parallel on the current rayon pool and
+/// are gathered in order, so the result does not depend on the number of
+/// threads.
 pub fn score_generation(
     cfg: &ExperimentConfig,
     setting: &Setting,
@@ -132,16 +135,17 @@ pub fn score_generation(
     // per-thread evaluators below cannot fail.
     Evaluator::new(cfg, setting)?;
     let new_evaluator = || Evaluator::new(cfg, setting).expect("config validated above").with_cancel(cancel);
-    let jobs = generation_jobs(cfg, trial_seed, generation);
+    let plan = GenerationPlan::new(cfg, population, trial_seed, generation);
     // The final generation's shown evaluation is captured as it runs, when
     // it is known in advance, instead of being run again for the figures.
-    let shown = shown_in_advance(cfg).filter(|_| generation + 1 == cfg.generations);
-    let runs: Vec<(EvaluationOutcome, Option<Vec<Frame>>)> = jobs
-        .into_par_iter()
+    let shown = shown_in_advance(cfg).filter(|_| generation + 1 == cfg.generations).map(|p| plan.of[p]);
+    let runs: Vec<(EvaluationOutcome, Option<Vec<Frame>>)> = plan
+        .distinct
+        .par_iter()
         .enumerate()
-        .map_init(new_evaluator, |ev, (position, job)| {
+        .map_init(new_evaluator, |ev, (d, job)| {
             let swarm = job.swarm(population);
-            if shown == Some(position) {
+            if shown == Some(d) {
                 capture_frames(cfg, ev, &swarm, job.seed).map(|(o, frames)| (o, Some(frames)))
             } else {
                 ev.evaluate(&swarm, job.seed).map(|o| (o, None))
@@ -149,7 +153,7 @@ pub fn score_generation(
         })
         .collect::<Result<_, _>>()?;
     let (outcomes, mut frames): (Vec<EvaluationOutcome>, Vec<Option<Vec<Frame>>>) = runs.into_iter().unzip();
-    let mut score = aggregate(cfg, population.len(), &outcomes);
+    let mut score = aggregate(cfg, population.len(), &plan.spread(&outcomes));
     score.snapshots = frames.iter_mut().find_map(Option::take);
     Ok(score)
 }
@@ -184,16 +188,16 @@ pub fn score_generation_with(
     trial_seed: u64,
     generation: usize,
 ) -> Result<GenerationScore, EvolveError> {
-    let jobs = generation_jobs(cfg, trial_seed, generation);
+    let plan = GenerationPlan::new(cfg, population, trial_seed, generation);
     let outcomes: Vec<EvaluationOutcome> =
-        jobs.iter().map(|job| backend.evaluate(&job.swarm(population), job.seed)).collect::<Result<_, _>>()?;
-    Ok(aggregate(cfg, population.len(), &outcomes))
+        plan.distinct.iter().map(|job| backend.evaluate(&job.swarm(population), job.seed)).collect::<Result<_, _>>()?;
+    Ok(aggregate(cfg, population.len(), &plan.spread(&outcomes)))
 }
 
-/// As [`score_generation`], the generation's evaluations, as (swarm,
-/// seed) pairs in [`generation_jobs`] order, handed to `evaluate_all` at
-/// once (which may run them anywhere, side by side) and its outcomes, in
-/// the same order, aggregated the same way.
+/// As [`score_generation`], the generation's distinct evaluations, as
+/// (swarm, seed) pairs in [`generation_jobs`] order ([`GenerationPlan`]),
+/// handed to `evaluate_all` at once (which may run them anywhere, side by
+/// side) and its outcomes, in the same order, aggregated the same way.
 pub fn score_generation_over(
     cfg: &ExperimentConfig,
     population: &[Genome],
@@ -201,14 +205,14 @@ pub fn score_generation_over(
     generation: usize,
     evaluate_all: impl FnOnce(Vec<(Vec<Genome>, EvaluationSeed)>) -> Result<Vec<EvaluationOutcome>, EvolveError>,
 ) -> Result<GenerationScore, EvolveError> {
-    let jobs = generation_jobs(cfg, trial_seed, generation);
-    let work = jobs.iter().map(|job| (job.swarm(population).into_owned(), job.seed)).collect();
+    let plan = GenerationPlan::new(cfg, population, trial_seed, generation);
+    let work = plan.distinct.iter().map(|job| (job.swarm(population).into_owned(), job.seed)).collect();
     let outcomes = evaluate_all(work)?;
-    if outcomes.len() != jobs.len() {
-        let why = format!("{} outcomes for {} evaluations", outcomes.len(), jobs.len());
+    if outcomes.len() != plan.distinct.len() {
+        let why = format!("{} outcomes for {} evaluations", outcomes.len(), plan.distinct.len());
         return Err(EvolveError::Transport(why.into()));
     }
-    Ok(aggregate(cfg, population.len(), &outcomes))
+    Ok(aggregate(cfg, population.len(), &plan.spread(&outcomes)))
 }
 
 /// Something that runs one evaluation: robot i runs `swarm[i]`.
@@ -251,6 +255,49 @@ pub fn generation_jobs(cfg: &ExperimentConfig, trial_seed: u64, generation: usiz
     match cfg.evaluation {
         EvaluationMode::Heterogeneous => (0..k).map(|e| Job { clone_of: None, seed: seed(e) }).collect(),
         EvaluationMode::Clonal => (0..n * k).map(|j| Job { clone_of: Some(j / k), seed: seed(j % k) }).collect(),
+    }
+}
+
+/// A generation's evaluations with each repeat run once: two jobs with the
+/// same seed and the same swarm, bit for bit, have the same outcome (an
+/// evaluation is a pure function of them), so only the first is run and
+/// its outcome stands for both. This happens in clonal generations, whose
+/// individuals all meet the same placements: the GA copies parents
+/// unchanged (elites, tournament winners without crossover or mutation),
+/// and a population without mutation soon holds a few genomes many times
+/// over. A heterogeneous generation's jobs have distinct seeds, so none
+/// repeats. The scores are those of running every job.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GenerationPlan {
+    /// The jobs to run: the first of each kind, in [`generation_jobs`] order.
+    pub distinct: Vec<Job>,
+    /// For each of [`generation_jobs`], the index in `distinct` of the job that gives its outcome.
+    pub of: Vec<usize>,
+}
+
+impl GenerationPlan {
+    /// The plan of generation `generation` of the trial seeded `trial_seed`, evaluating `population`.
+    pub fn new(cfg: &ExperimentConfig, population: &[Genome], trial_seed: u64, generation: usize) -> GenerationPlan {
+        let jobs = generation_jobs(cfg, trial_seed, generation);
+        // Genes compared as bits: -0 and 0 are not assumed to drive alike.
+        let key = |job: &Job| {
+            (job.seed.index, job.clone_of.map(|i| population[i].iter().map(|g| g.to_bits()).collect::<Vec<u64>>()))
+        };
+        let mut first = std::collections::HashMap::new();
+        let (mut distinct, mut of) = (Vec::new(), Vec::with_capacity(jobs.len()));
+        for job in jobs {
+            let d = *first.entry(key(&job)).or_insert_with(|| {
+                distinct.push(job);
+                distinct.len() - 1
+            });
+            of.push(d);
+        }
+        GenerationPlan { distinct, of }
+    }
+
+    /// Every job's outcome, in [`generation_jobs`] order, from those of the distinct jobs.
+    pub fn spread(&self, outcomes: &[EvaluationOutcome]) -> Vec<EvaluationOutcome> {
+        self.of.iter().map(|&d| outcomes[d].clone()).collect()
     }
 }
 
