@@ -1,8 +1,10 @@
 # Exp 1a with clonal evaluation (SPEC 10), the setup that evolved positive
 # phototaxis in docs/evolvability: every individual is scored in a swarm of
 # 50 copies of itself, so its fitness is no longer mostly the luck of its
-# neighbours. 50 evaluations per generation: 60 generations cost 20 times
-# the paper's 150. Otherwise the SPEC defaults, setting NDM.
+# neighbours. 50 evaluations per generation: 60 generations cost up to 20
+# times the paper's 150 (individuals with the same genes share their
+# evaluations, a fifth fewer under NDM). Otherwise the SPEC defaults,
+# setting NDM.
 name: exp1a-clonal
 description: positive phototaxis, centre light, clonal evaluation (beyond the paper)
 task: positive            # positive (posP, eq. 2) or negative (negP, eq. 3)
