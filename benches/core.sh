@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Robot-ticks per second of the embedded core (`kilobots evolve`, one job,
-# `--record none -q`), one binary against another, alternated run by run.
+# `--record none -q`), one binary against another, alternated run by run
+# (which goes first swaps every round).
 # Marginal: each measure runs a short and a long job, and the rate is the
 # extra robot-ticks over the extra CPU seconds (user + sys), so start-up,
 # placement and figures cancel. Prints one line per run, then per measure
@@ -82,9 +83,13 @@ one_round() {
 }
 
 echo "measure binary short_cpu_s long_cpu_s marginal_M_robot_ticks_per_s"
-for _ in $(seq "$runs"); do
-  one_round "$old" | tee -a "$work/lines"
-  one_round "$new" | tee -a "$work/lines"
+# Old first in odd rounds, new first in even ones: on this machine the
+# second of two back-to-back runs of one binary measured 0.955x the first
+# (BENCHMARKS.md, "Session 20"), so a fixed order would favour one side.
+for r in $(seq "$runs"); do
+  if [ $((r % 2)) -eq 1 ]; then first=$old second=$new; else first=$new second=$old; fi
+  one_round "$first" | tee -a "$work/lines"
+  one_round "$second" | tee -a "$work/lines"
 done
 
 median() { sort -g | awk '{ a[NR] = $1 } END { print (NR % 2) ? a[(NR + 1) / 2] : (a[NR / 2] + a[NR / 2 + 1]) / 2 }'; }
