@@ -37,7 +37,7 @@ fn random_genome(rng: &mut impl Rng, len: usize) -> Genome {
     (0..len).map(|_| rng.random_range(0.0..1.0)).collect()
 }
 
-/// Eight individuals of four kinds: A B A C B A D A', where A' differs from
+/// Eight individuals of five kinds: A B A C B A D A', where A' differs from
 /// A only in the sign of a zero gene (so it is not taken for a repeat: the
 /// plan compares genes as bits).
 fn population_with_repeats() -> Vec<Genome> {
