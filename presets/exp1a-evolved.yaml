@@ -3,7 +3,7 @@
 # every individual is scored in a swarm of 50 copies of itself, and CMA-ES
 # (lambda = 50 candidates a generation) breeds in place of the paper's GA.
 # 50 evaluations per generation: 160 generations are 2e9 robot-ticks a
-# trial, 53 times the paper's 150 generations. Otherwise the SPEC
+# trial, 53 times the paper's 150 generations. Otherwise the MODEL.md
 # defaults, setting NDM.
 name: exp1a-evolved
 description: positive phototaxis, centre light, CMA-ES with clonal evaluation (beyond the paper)
@@ -13,11 +13,11 @@ trials: 5                 # independent evolutionary runs per setting
 generations: 160          # generations per run
 seed: 1                   # master seed; trial t uses the same seed in every setting
 distance_aggregate: auto  # auto (D letter decides: mean with D, sum without) | sum | mean
-alone: worst              # lone robot's distance term: worst (SPEC 5: 400 sum, 100 mean) | range (100 both)
+alone: worst              # lone robot's distance term: worst (MODEL.md §5: 400 sum, 100 mean) | range (100 both)
 negative_light: inverse   # negP light term: inverse (paper: 1 / max(light_term, 0.01)) | linear (the reading: r with O, 100 r with N)
-evaluation: clonal        # heterogeneous (paper: robot i runs individual i) | clonal (SPEC 10)
-optimizer: cmaes          # ga (the paper's GA, SPEC 7) | cmaes (CMA-ES) | es ((mu/mu, lambda)-ES); cmaes and es ignore the ga section and M
-evaluations_per_generation: 1  # placements per generation, fitness averaged (SPEC 10)
+evaluation: clonal        # heterogeneous (paper: robot i runs individual i) | clonal (MODEL.md §10)
+optimizer: cmaes          # ga (the paper's GA, MODEL.md §7) | cmaes (CMA-ES) | es ((mu/mu, lambda)-ES); cmaes and es ignore the ga section and M
+evaluations_per_generation: 1  # placements per generation, fitness averaged (MODEL.md §10)
 snapshot_ticks: [0, 5000]  # arena snapshots of a final-generation evaluation (figures)
 
 sim:
@@ -46,7 +46,7 @@ sim:
   comm:
     range_mm: 100.0       # infrared communication range, centre to centre
     max_messages: 4       # messages heard per tick, nearest first (Kilobot: 4)
-    conflicts: false      # ARGoS conflict model; off (SPEC 4 explains)
+    conflicts: false      # ARGoS conflict model; off (MODEL.md §4 explains)
     drop_probability: 0.0 # independent loss of each received message
   physics:
     backend: kinematic    # kinematic (push-apart, fast) | rapier2d (rigid bodies); they agree, see BENCHMARKS.md
@@ -61,7 +61,7 @@ metrics:
 fitness:
   max_k: 20.0             # P(k) = max_k * k^-alpha, the local performance of row k
   alpha: 3.0
-  scored_share: 1.0       # share of the last ticks whose rows are scored: 1 (SPEC 6, every tick) or less (beyond the paper)
+  scored_share: 1.0       # share of the last ticks whose rows are scored: 1 (MODEL.md §6, every tick) or less (beyond the paper)
 
 ga:
   elites: 1               # best individuals copied unchanged

@@ -5,7 +5,7 @@
 # breeds in place of the paper's GA, and only the rows of the last 2000 of
 # the 10 000 ticks count (fitness.scored_share: 0.2; the paper scores every
 # tick). 50 evaluations per generation: 300 generations are 7.5e9
-# robot-ticks a trial. Otherwise the SPEC defaults, setting NDM.
+# robot-ticks a trial. Otherwise the defaults of MODEL.md, setting NDM.
 name: exp2b-evolved
 description: positive phototaxis, moving light, CMA-ES with clonal evaluation scored over the last fifth (beyond the paper)
 task: positive            # positive (posP, eq. 2) or negative (negP, eq. 3)
@@ -14,11 +14,11 @@ trials: 3                 # independent evolutionary runs per setting
 generations: 300          # generations per run
 seed: 1                   # master seed; trial t uses the same seed in every setting
 distance_aggregate: auto  # auto (D letter decides: mean with D, sum without) | sum | mean
-alone: worst              # lone robot's distance term: worst (SPEC 5: 400 sum, 100 mean) | range (100 both)
+alone: worst              # lone robot's distance term: worst (MODEL.md §5: 400 sum, 100 mean) | range (100 both)
 negative_light: inverse   # negP light term: inverse (paper: 1 / max(light_term, 0.01)) | linear (the reading: r with O, 100 r with N)
-evaluation: clonal        # heterogeneous (paper: robot i runs individual i) | clonal (SPEC 10)
-optimizer: cmaes          # ga (the paper's GA, SPEC 7) | cmaes (CMA-ES) | es ((mu/mu, lambda)-ES); cmaes and es ignore the ga section and M
-evaluations_per_generation: 1  # placements per generation, fitness averaged (SPEC 10)
+evaluation: clonal        # heterogeneous (paper: robot i runs individual i) | clonal (MODEL.md §10)
+optimizer: cmaes          # ga (the paper's GA, MODEL.md §7) | cmaes (CMA-ES) | es ((mu/mu, lambda)-ES); cmaes and es ignore the ga section and M
+evaluations_per_generation: 1  # placements per generation, fitness averaged (MODEL.md §10)
 snapshot_ticks: [0, 2500, 5000, 7500, 10000]  # arena snapshots of a final-generation evaluation (figures)
 
 sim:
@@ -48,7 +48,7 @@ sim:
   comm:
     range_mm: 100.0       # infrared communication range, centre to centre
     max_messages: 4       # messages heard per tick, nearest first (Kilobot: 4)
-    conflicts: false      # ARGoS conflict model; off (SPEC 4 explains)
+    conflicts: false      # ARGoS conflict model; off (MODEL.md §4 explains)
     drop_probability: 0.0 # independent loss of each received message
   physics:
     backend: kinematic    # kinematic (push-apart, fast) | rapier2d (rigid bodies); they agree, see BENCHMARKS.md
@@ -63,7 +63,7 @@ metrics:
 fitness:
   max_k: 20.0             # P(k) = max_k * k^-alpha, the local performance of row k
   alpha: 3.0
-  scored_share: 0.2       # share of the last ticks whose rows are scored: 1 (SPEC 6, every tick) or less (beyond the paper)
+  scored_share: 0.2       # share of the last ticks whose rows are scored: 1 (MODEL.md §6, every tick) or less (beyond the paper)
 
 ga:
   elites: 1               # best individuals copied unchanged

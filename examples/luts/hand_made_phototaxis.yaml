@@ -1,4 +1,4 @@
-# The hand-made positive-phototaxis LUT of SPEC section 10: stop in the five
+# The hand-made positive-phototaxis LUT of MODEL.md §10: stop in the five
 # best situations (rows 1-5), drive in wide arcs otherwise (rows 6-10). Given
 # to every robot in exp1a with setting ND it gathers most of the swarm within
 # 0.2 m of the light (tests/hand_made_lut.rs). Try it:

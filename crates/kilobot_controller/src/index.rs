@@ -1,4 +1,4 @@
-//! The situation value and row index of SPEC section 5 (paper eq. 2 and 3).
+//! The situation value and row index of MODEL.md §5 (paper eq. 2 and 3).
 
 use crate::{LUT_ROWS, MAX_MESSAGES, Sensors};
 use serde::{Deserialize, Serialize};
@@ -33,18 +33,18 @@ pub enum DistanceAggregate {
     Mean,
 }
 
-/// The distance term of a robot that hears no neighbour (SPEC 5).
+/// The distance term of a robot that hears no neighbour (MODEL.md §5).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Alone {
     /// The aggregate's largest value (`dist_max`: 400 for the sum of 4
     /// messages, 100 for the mean at the paper's range): being alone is the
     /// worst case under every aggregate, so sum and mean settings score on
-    /// one scale. SPEC 5's default.
+    /// one scale. MODEL.md §5's default.
     #[default]
     Worst,
     /// The communication range (100 mm) under both aggregates, the first
-    /// edition of SPEC: a lone robot falls in row 10 under the mean but in
+    /// `range` reading: a lone robot falls in row 10 under the mean but in
     /// row 3 under the sum.
     Range,
 }
@@ -62,9 +62,9 @@ impl std::str::FromStr for Alone {
     }
 }
 
-/// The light term of negP (beyond the paper: SPEC 5 has only the inverse).
+/// The light term of negP (beyond the paper: MODEL.md §5 has only the inverse).
 ///
-/// Under SPEC 3's light model a robot never reads more than exp(-0.2) = 0.82
+/// Under MODEL.md §3's light model a robot never reads more than exp(-0.2) = 0.82
 /// (the light hangs 0.1 m above the floor), so the inverse term stays in
 /// [1.2, 5.5] with O and [0.012, 0.055] with N against a bin width of 20:
 /// only a noisy reading clamped at 1 reaches its cap of 100. The linear
@@ -72,7 +72,7 @@ impl std::str::FromStr for Alone {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum NegativeLight {
-    /// `1 / max(light_term, 0.01)` (paper eq. 3, SPEC 5's default).
+    /// `1 / max(light_term, 0.01)` (paper eq. 3, MODEL.md §5's default).
     #[default]
     Inverse,
     /// The reading itself as the penalty: `r` with O, `100 r` with N, in the
@@ -149,7 +149,7 @@ impl SituationIndex {
         }
     }
 
-    /// The situation value p: posP or negP of SPEC 5.
+    /// The situation value p: posP or negP of MODEL.md §5.
     #[inline]
     pub fn value(&self, sensors: &Sensors) -> f64 {
         let dist = self.distance_term(sensors);
@@ -222,7 +222,7 @@ fn row_of_value(p: f64, p_max: f64) -> usize {
 
 #[cfg(test)]
 mod tests {
-    //! Index values worked out by hand from SPEC 5.
+    //! Index values worked out by hand from MODEL.md §5.
     use super::*;
 
     fn idx(task: Task, light: LightTerm, distance: DistanceAggregate) -> SituationIndex {
@@ -296,7 +296,7 @@ mod tests {
 
     #[test]
     fn alone_range_counts_the_range_under_both_aggregates() {
-        // The first edition of SPEC: distance term 100; p = 100.5; p_max = 401; 2.51 -> row 3 under the sum
+        // alone: range: distance term 100; p = 100.5; p_max = 401; 2.51 -> row 3 under the sum
         let sum =
             SituationIndex { alone: Alone::Range, ..idx(Task::Positive, LightTerm::Original, DistanceAggregate::Sum) };
         let s = Sensors::alone(0.5);

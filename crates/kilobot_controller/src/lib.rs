@@ -6,10 +6,10 @@
 //! [`LutController`] runs inside the in-process evaluator and, later, inside a
 //! ROS 2 node.
 //!
-//! The situation index of SPEC section 5 lives here ([`SituationIndex`])
+//! The situation index of MODEL.md §5 lives here ([`SituationIndex`])
 //! because both sides need it: the LUT controller picks its row with it, and
 //! the simulator recomputes it from the readings it delivered to score the
-//! fitness (SPEC 6), so a swapped-in controller cannot misreport its fitness.
+//! fitness (MODEL.md §6), so a swapped-in controller cannot misreport its fitness.
 
 mod index;
 mod lut;
@@ -23,7 +23,7 @@ pub const MAX_MESSAGES: usize = 4;
 /// What one robot perceives in one tick.
 ///
 /// `light` is the normalised, possibly noisy, light reading in `[0, 1]`
-/// (SPEC 4). `distances` are perceived centre-to-centre distances to
+/// (MODEL.md §4). `distances` are perceived centre-to-centre distances to
 /// neighbours in millimetres, at most [`MAX_MESSAGES`] of them, in no
 /// particular order.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -102,7 +102,7 @@ pub trait Controller {
 
     /// `Some` only for the paper's LUT controller, whose command is a pure
     /// function of its situation row: a simulator that has computed the row
-    /// of the same readings under the same index (for the fitness, SPEC 6)
+    /// of the same readings under the same index (for the fitness, MODEL.md §6)
     /// may then look the command up instead of calling [`Controller::step`],
     /// which would compute the row again and give the same command. Every
     /// other controller keeps the default, `None`, and is always stepped.

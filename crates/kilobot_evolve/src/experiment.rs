@@ -25,7 +25,7 @@ pub const PRESETS: [(&str, &str); 9] = [
 ];
 
 /// Whether the D letter of a setting decides the distance aggregate, or the
-/// config forces one (SPEC 9: the paper says Exp 2a/2b used the mean).
+/// config forces one (MODEL.md §9: the paper says Exp 2a/2b used the mean).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum DistanceChoice {
@@ -35,7 +35,7 @@ pub enum DistanceChoice {
     Mean,
 }
 
-/// How a generation is evaluated (SPEC 10). Config files and the command
+/// How a generation is evaluated (MODEL.md §10). Config files and the command
 /// line name it the same way (`heterogeneous`, `clonal`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default, clap::ValueEnum)]
 #[serde(rename_all = "snake_case")]
@@ -58,7 +58,7 @@ fn one() -> usize {
     1
 }
 
-/// The GA's operators (SPEC 7); the population is the robot count.
+/// The GA's operators (MODEL.md §7); the population is the robot count.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GaConfig {
@@ -92,19 +92,19 @@ pub struct ExperimentConfig {
     /// Master seed; trial t of every setting uses the same trial seed.
     pub seed: u64,
     pub distance_aggregate: DistanceChoice,
-    /// A lone robot's distance term: `worst` (SPEC 5, the aggregate's
-    /// largest value) or `range` (the first SPEC edition's 100 mm).
+    /// A lone robot's distance term: `worst` (MODEL.md §5, the aggregate's
+    /// largest value) or `range` (the range, 100 mm, under both aggregates).
     #[serde(default)]
     pub alone: Alone,
     /// negP's light term: `inverse` (the paper's 1 / max(light_term, 0.01),
-    /// SPEC 5) or `linear` (the reading itself, beyond the paper; see
+    /// MODEL.md §5) or `linear` (the reading itself, beyond the paper; see
     /// [`NegativeLight`]). posP ignores it.
     #[serde(default)]
     pub negative_light: NegativeLight,
-    /// heterogeneous (paper) or clonal (SPEC 10).
+    /// heterogeneous (paper) or clonal (MODEL.md §10).
     #[serde(default)]
     pub evaluation: EvaluationMode,
-    /// ga (the paper's, SPEC 7), cmaes or es; the `ga` section's operators
+    /// ga (the paper's, MODEL.md §7), cmaes or es; the `ga` section's operators
     /// and a setting's M letter apply to the GA only.
     #[serde(default)]
     pub optimizer: OptimizerKind,

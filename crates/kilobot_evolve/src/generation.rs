@@ -110,7 +110,7 @@ pub struct GenerationScore {
     pub snapshots: Option<Vec<Frame>>,
 }
 
-/// Evaluates one generation as the config says (SPEC 7, and SPEC 10's options):
+/// Evaluates one generation as the config says (MODEL.md §7, and MODEL.md §10's options):
 ///
 /// - heterogeneous (the paper): robot i runs individual i; each of the K
 ///   evaluations is a fresh placement; fitness is the mean over the K;

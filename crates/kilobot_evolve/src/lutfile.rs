@@ -78,7 +78,7 @@ pub fn parse(text: &str, origin: &str) -> Result<LutSource, LutFileError> {
     }
 }
 
-/// The hand-made positive-phototaxis LUT of SPEC 10 (rows 1-5 stop, rows
+/// The hand-made positive-phototaxis LUT of MODEL.md §10 (rows 1-5 stop, rows
 /// 6-10 drive in wide arcs), as shipped in `examples/luts/`.
 pub fn hand_made_phototaxis() -> Vec<f64> {
     match parse(include_str!("../../../examples/luts/hand_made_phototaxis.yaml"), "hand_made_phototaxis.yaml") {

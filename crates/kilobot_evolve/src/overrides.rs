@@ -60,8 +60,8 @@ pub struct Overrides {
     /// Per-gene mutation probability (settings with M).
     #[arg(long)]
     pub mutation_rate: Option<f64>,
-    /// A lone robot's distance term: worst (SPEC 5, the aggregate's largest
-    /// value) or range (100 mm under both aggregates, the first SPEC edition).
+    /// A lone robot's distance term: worst (MODEL.md §5, the aggregate's largest
+    /// value) or range (100 mm under both aggregates).
     #[arg(long)]
     pub alone: Option<kilobot_controller::Alone>,
     /// negP's light term: inverse (the paper's 1 / max(light_term, 0.01)) or

@@ -1,5 +1,5 @@
 //! Parameter settings of the paper's Table 2 (O, OM, ODM, N, NM, NDM) and
-//! the blind control B of SPEC 5: a typed value, read and written (in
+//! the blind control B of MODEL.md §5: a typed value, read and written (in
 //! configs, CSV, JSON and on the command line) as its letters.
 
 use kilobot_controller::{DistanceAggregate, LightTerm};

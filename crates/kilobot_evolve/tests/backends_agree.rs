@@ -1,5 +1,5 @@
 //! The kinematic and the rapier2d backends agree on behaviour: the hand-made
-//! phototaxis LUT of SPEC 10 and random LUTs give, under both, the same
+//! phototaxis LUT of MODEL.md §10 and random LUTs give, under both, the same
 //! phototaxis share and largest-cluster share within a stated tolerance,
 //! averaged over several seeds. They need not agree tick by tick.
 

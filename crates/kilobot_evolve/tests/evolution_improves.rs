@@ -93,7 +93,7 @@ fn selection_raises_group_performance_beyond_what_random_breeding_gives() {
     // Paired by trial (same first population, same re-evaluation placements):
     // the mean difference must exceed 2.5 standard errors, which a selection
     // that does nothing reaches with probability below 2% (one-sided t, 11
-    // degrees of freedom). The paper's GA is a weak optimiser (SPEC 10): at
+    // degrees of freedom). The paper's GA is a weak optimiser (MODEL.md §10): at
     // this size it measured 2.9 standard errors.
     let diff: Vec<f64> = evolved.iter().zip(&control).map(|(e, c)| e - c).collect();
     let m = mean(&diff);

@@ -1,4 +1,4 @@
-//! Validation of simulator and controller together (SPEC 10): the hand-made
+//! Validation of simulator and controller together (MODEL.md §10): the hand-made
 //! phototaxis LUT (rows 1-5 stop, rows 6-10 drive in wide arcs), given to
 //! every robot in exp1a with setting ND, gathers a clear majority of the
 //! swarm within 0.2 m of the light; random LUTs do not.

@@ -1,6 +1,6 @@
-//! SPEC 5's `alone` choice reaches the fitness: a robot that never hears a
+//! MODEL.md §5's `alone` choice reaches the fitness: a robot that never hears a
 //! neighbour scores as the worst case under the sum aggregate by default
-//! (`alone: worst`, rows 9-10), and as the first SPEC edition scored it
+//! (`alone: worst`, rows 9-10), and as `alone: range` scores it
 //! under `alone: range` (rows 3-4), from a preset or the command line.
 
 use kilobot_controller::{Alone, GENOME_LEN, Lut, LutController};

@@ -1,4 +1,4 @@
-//! negP's light term (`negative_light`, beyond the paper). Under SPEC 3's
+//! negP's light term (`negative_light`, beyond the paper). Under MODEL.md §3's
 //! light model the paper's inverse term 1 / max(light_term, 0.01) hardly
 //! moves the situation value anywhere in exp1b's arena, so the index (and
 //! the fitness) of N settings is all but blind to the light there; the

@@ -1,4 +1,4 @@
-//! The generational GA of SPEC section 7, as ask/tell.
+//! The generational GA of MODEL.md §7, as ask/tell.
 //!
 //! [`Ga::ask`] hands out the current population; the caller evaluates it
 //! however it likes (in-process, over ROS 2 services, on another machine) and
@@ -26,7 +26,7 @@ use serde::{Deserialize, Serialize};
 /// One individual: a vector of genes in `[0, 1]`.
 pub type Genome = Vec<f64>;
 
-/// The GA's parameters (SPEC 7; SPEC 10 makes every one configurable).
+/// The GA's parameters (MODEL.md §7; MODEL.md §10 makes every one configurable).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GaParams {
     /// Individuals per generation (50: one per robot).
@@ -217,7 +217,7 @@ impl Ga {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum OptimizerKind {
-    /// The paper's generational GA (SPEC 7).
+    /// The paper's generational GA (MODEL.md §7).
     #[default]
     Ga,
     /// CMA-ES over the same genes, lambda = the population ([`Cmaes`]).

@@ -144,7 +144,7 @@ impl From<RosError> for Abort {
 /// (`node.*`) and what its caller adds (the experiment, the setting).
 fn parameters(sim: &Simulation, opts: &SimNodeOptions) -> Vec<Param> {
     let mut p = opts.parameters.clone();
-    p.extend(introspect::flatten("sim", sim.config(), "the simulation config (SPEC), as the config file spells it"));
+    p.extend(introspect::flatten("sim", sim.config(), "the simulation config (MODEL.md), as the config file spells it"));
     p.push(Param::string(
         "node.fingerprint",
         &opts.fingerprint,

@@ -1,7 +1,7 @@
 //! The typed, validated configuration of one simulated evaluation.
 //!
-//! Every constant of SPEC sections 2 to 4 and 6 is a field here; the presets
-//! under `presets/` give each its SPEC default with a comment. Values are SI
+//! Every constant of MODEL.md §2 to §4 and §6 is a field here; the presets
+//! under `presets/` give each its default (MODEL.md) with a comment. Values are SI
 //! (metres, seconds, radians) except where a field name says otherwise
 //! (`_mm`, `_deg`), following the paper's own units for distances.
 
@@ -63,7 +63,7 @@ pub struct ArenaConfig {
     pub size_m: f64,
 }
 
-/// The robots' bodies and drive (SPEC 2).
+/// The robots' bodies and drive (MODEL.md §2).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RobotConfig {
@@ -79,7 +79,7 @@ pub struct RobotConfig {
     pub max_speed_m_s: f64,
 }
 
-/// The light sensor model (SPEC 3).
+/// The light sensor model (MODEL.md §3).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LightConfig {
@@ -94,7 +94,7 @@ pub struct LightConfig {
     pub sensor_angle_deg: f64,
 }
 
-/// Sensor noise (SPEC 4).
+/// Sensor noise (MODEL.md §4).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct NoiseConfig {
@@ -106,7 +106,7 @@ pub struct NoiseConfig {
     pub distance_sigma_mm: f64,
 }
 
-/// The infrared radio (SPEC 4).
+/// The infrared radio (MODEL.md §4).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CommConfig {
@@ -115,7 +115,7 @@ pub struct CommConfig {
     /// Most messages a robot hears per tick, the nearest first (4, at most 4).
     pub max_messages: usize,
     /// ARGoS's conflict model: a sender with k other transmitters in range gets
-    /// through with probability 1/(k+1) (false; SPEC 4 says why).
+    /// through with probability 1/(k+1) (false; MODEL.md §4 says why).
     pub conflicts: bool,
     /// Independent probability of losing each received message (0).
     pub drop_probability: f64,
@@ -175,7 +175,7 @@ pub struct PhysicsConfig {
     pub solver_iterations: usize,
 }
 
-/// The local performance P(k) = max_k * k^-alpha summed into each robot's fitness (SPEC 6).
+/// The local performance P(k) = max_k * k^-alpha summed into each robot's fitness (MODEL.md §6).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FitnessConfig {
@@ -184,7 +184,7 @@ pub struct FitnessConfig {
     /// Power-law exponent (3).
     pub alpha: f64,
     /// The share of an evaluation's ticks, counted back from its last, whose
-    /// rows are scored: 1 (SPEC 6, every tick) down to just above 0. Beyond
+    /// rows are scored: 1 (MODEL.md §6, every tick) down to just above 0. Beyond
     /// the paper: below 1 the fitness rewards where the robots are late in
     /// the evaluation (after exp2a's light went off, near exp2b's light's
     /// end), not on the way there. See [`FitnessConfig::first_scored_tick`].
@@ -304,7 +304,7 @@ impl SimConfig {
 }
 
 impl FitnessConfig {
-    /// The paper's fitness (SPEC 6): P(k) = 20 k^-3, every tick scored.
+    /// The paper's fitness (MODEL.md §6): P(k) = 20 k^-3, every tick scored.
     pub const PAPER: FitnessConfig = FitnessConfig { max_k: 20.0, alpha: 3.0, scored_share: 1.0 };
 
     pub fn validate(&self) -> Result<(), ConfigError> {

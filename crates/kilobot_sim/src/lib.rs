@@ -1,4 +1,4 @@
-//! The Kilobot swarm simulation core (SPEC sections 2 to 4, 6 and 8).
+//! The Kilobot swarm simulation core (MODEL.md §2 to §4, §6 and §8).
 //!
 //! [`Simulation`] owns the arena, the robot bodies (differential-drive
 //! discs, moved by the kinematic backend or by rapier2d), the lights of a

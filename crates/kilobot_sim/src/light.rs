@@ -1,4 +1,4 @@
-//! The light model of SPEC 3: ARGoS's Kilobot light sensor, by default
+//! The light model of MODEL.md §3: ARGoS's Kilobot light sensor, by default
 //! without its orientation factor.
 
 use crate::config::LightConfig;

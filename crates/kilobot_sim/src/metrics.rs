@@ -1,4 +1,4 @@
-//! Behavioural metrics at the end of an evaluation (SPEC 8): where the robots
+//! Behavioural metrics at the end of an evaluation (MODEL.md §8): where the robots
 //! ended up, since group performance alone misleads.
 
 use crate::config::{ConfigError, check};

@@ -1,6 +1,6 @@
 //! Light scenarios: where the lights are and which are on, tick by tick.
 //!
-//! A scenario is the experiment hook of SPEC 3 (ARGoS's loop functions): the
+//! A scenario is the experiment hook of MODEL.md §3 (ARGoS's loop functions): the
 //! stepper asks it for the lights of each tick and knows nothing else of it.
 
 use crate::config::{ConfigError, check};

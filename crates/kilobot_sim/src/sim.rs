@@ -480,7 +480,7 @@ mod tests {
     use super::*;
     use kilobot_controller::{DistanceAggregate, GENOME_LEN, LightTerm, Lut, LutController, Task};
 
-    /// The situation index of setting NDM under posP (SPEC 5's defaults).
+    /// The situation index of setting NDM under posP (MODEL.md §5's defaults).
     fn ndm_index(cfg: &SimConfig) -> SituationIndex {
         SituationIndex {
             task: Task::Positive,

@@ -9,11 +9,11 @@ trials: 5                 # independent evolutionary runs per setting
 generations: 100          # generations per run
 seed: 1                   # master seed; trial t uses the same seed in every setting
 distance_aggregate: auto  # auto (D letter decides: mean with D, sum without) | sum | mean
-alone: worst              # lone robot's distance term: worst (SPEC 5: 400 sum, 100 mean) | range (100 both)
+alone: worst              # lone robot's distance term: worst (MODEL.md §5: 400 sum, 100 mean) | range (100 both)
 negative_light: linear    # negP light term: inverse (paper: 1 / max(light_term, 0.01)) | linear (the reading: r with O, 100 r with N)
-evaluation: clonal        # heterogeneous (paper: robot i runs individual i) | clonal (SPEC 10)
-optimizer: cmaes          # ga (the paper's GA, SPEC 7) | cmaes (CMA-ES) | es ((mu/mu, lambda)-ES); cmaes and es ignore the ga section and M
-evaluations_per_generation: 1  # placements per generation, fitness averaged (SPEC 10)
+evaluation: clonal        # heterogeneous (paper: robot i runs individual i) | clonal (MODEL.md §10)
+optimizer: cmaes          # ga (the paper's GA, MODEL.md §7) | cmaes (CMA-ES) | es ((mu/mu, lambda)-ES); cmaes and es ignore the ga section and M
+evaluations_per_generation: 1  # placements per generation, fitness averaged (MODEL.md §10)
 snapshot_ticks: [0, 5000]  # arena snapshots of a final-generation evaluation (figures)
 
 sim:
@@ -42,7 +42,7 @@ sim:
   comm:
     range_mm: 100.0       # infrared communication range, centre to centre
     max_messages: 4       # messages heard per tick, nearest first (Kilobot: 4)
-    conflicts: false      # ARGoS conflict model; off (SPEC 4 explains)
+    conflicts: false      # ARGoS conflict model; off (MODEL.md §4 explains)
     drop_probability: 0.0 # independent loss of each received message
   physics:
     backend: kinematic    # kinematic (push-apart, fast) | rapier2d (rigid bodies); they agree, see BENCHMARKS.md
