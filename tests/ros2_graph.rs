@@ -319,6 +319,59 @@ fn realtime_mode_free_runs_and_reset_moves_the_light() {
     assert!(bad.to_string().contains("inside the arena"), "{bad}");
 }
 
+/// In lockstep (the mode the GA uses), a Reset that carries a scenario
+/// changes what the next evaluations sense, and a Reset whose scenario does
+/// not parse or does not fit is refused with the field named.
+#[test]
+fn a_reset_with_a_scenario_changes_the_next_lockstep_evaluation() {
+    let _serial = one_graph_at_a_time();
+    const DOMAIN: u16 = 85;
+    let node = |bin: &str, extra: &[&str]| {
+        Killed(
+            Command::new(bin_dir().join(bin))
+                .args(["exp1a", "--setting", "N"])
+                .args(extra)
+                .env("ROS_DOMAIN_ID", DOMAIN.to_string())
+                .stderr(Stdio::null())
+                .spawn()
+                .unwrap(),
+        )
+    };
+    let _sim = node("kilobot_sim_node", &["--robots", "4", "--ticks", "60"]);
+    let _ctl = node("kilobot_controller_node", &["--robot-count", "4"]);
+    let ctx = kilobot_ros::net::context_on(kilobot_ros::net::Reach::Localhost, DOMAIN).unwrap();
+    let robots = [0, 1, 2, 3];
+    let mut client = kilobot_ros::client::GraphClient::new(&ctx, &robots).unwrap();
+    let lut = kilobot_evolve::lutfile::hand_made_phototaxis();
+    let luts: Vec<(usize, &[f64])> = robots.iter().map(|&i| (i, lut.as_slice())).collect();
+    client.set_luts(&luts, false).unwrap();
+    let mut evaluate = || {
+        let r = client.evaluate(5, 0, "").unwrap();
+        assert!(r.success, "evaluate failed: {}", r.message);
+        r
+    };
+    let centre = evaluate();
+    client.reset(5, 0, "kind: centre\nlight: [0.4, 0.4]\n").unwrap();
+    let corner = evaluate();
+    // The same seed places the robots alike; only the light moved, so the
+    // readings, and with them the fitness and the distance to the light, differ.
+    assert_ne!(centre.fitness, corner.fitness, "the scenario of the reset did not reach the readings");
+    assert!(
+        (centre.mean_light_distance_m - corner.mean_light_distance_m).abs() > 0.05,
+        "mean distance to the light {} at the centre, {} at (0.4, 0.4)",
+        centre.mean_light_distance_m,
+        corner.mean_light_distance_m
+    );
+    let again = evaluate();
+    assert_eq!(corner.fitness, again.fitness, "the scenario holds for every later evaluation");
+    client.reset(5, 0, "kind: centre\nlight: [0.0, 0.0]\n").unwrap();
+    assert_eq!(evaluate().fitness, centre.fitness, "back at the centre, the first evaluation again");
+    let unknown = client.reset(5, 0, "kind: centre\nlite: [0.1, 0.1]\n").unwrap_err().to_string();
+    assert!(unknown.contains("scenario") && unknown.contains("lite"), "{unknown}");
+    let outside = client.reset(5, 0, "kind: centre\nlight: [3.0, 0.0]\n").unwrap_err().to_string();
+    assert!(outside.contains("scenario.light") || outside.contains("inside the arena"), "{outside}");
+}
+
 #[test]
 fn the_graph_records_what_crossed_dds_and_it_is_what_the_embedded_run_records() {
     let _serial = one_graph_at_a_time();

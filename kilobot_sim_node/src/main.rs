@@ -25,7 +25,8 @@ struct Args {
     /// driving with its last command, evaluations one after the other.
     #[arg(long)]
     realtime: bool,
-    /// Milliseconds to wait for a robot's command before its motors are zero for that tick.
+    /// Milliseconds to wait for a robot's command for a tick; after that the
+    /// evaluation ends, naming the silent robots (the GA asks for it again).
     #[arg(long, default_value_t = 2000)]
     tick_timeout_ms: u64,
     #[command(flatten)]

@@ -327,12 +327,7 @@ impl SimNode {
         }
         if let Some((id, req)) = self.take_request_reset() {
             any = true;
-            let resp = match self.sim.reset(EvaluationSeed { trial_seed: req.trial_seed, index: req.evaluation_index })
-            {
-                Ok(()) => wire::ResetResponse { success: true, message: String::new() },
-                Err(e) => wire::ResetResponse { success: false, message: e.to_string() },
-            };
-            self.answer_reset(id, resp);
+            self.serve_reset(id, &req);
         }
         loop {
             let request = match self.evaluate.receive_request() {
@@ -374,7 +369,13 @@ impl SimNode {
         }
     }
 
-    fn answer_reset(&mut self, id: ros2_client::RmwRequestId, resp: wire::ResetResponse) {
+    /// Applies a reset request and answers it: in lockstep and in real
+    /// time alike, its scenario (if any) holds for every later evaluation.
+    fn serve_reset(&mut self, id: ros2_client::RmwRequestId, req: &wire::ResetRequest) {
+        let resp = match self.reset_to(req) {
+            Ok(()) => wire::ResetResponse { success: true, message: String::new() },
+            Err(e) => wire::ResetResponse { success: false, message: e.to_string() },
+        };
         if let Err(e) = self.reset.send_response(id, resp) {
             self.tools.warn(&format!("answering reset: {e}"));
         }
@@ -405,11 +406,7 @@ impl SimNode {
                 self.sim.reset(EvaluationSeed { trial_seed, index }).map_err(ctx("placing the robots"))?;
             }
             if let Some((id, req)) = self.take_request_reset() {
-                let resp = match self.reset_to(&req) {
-                    Ok(()) => wire::ResetResponse { success: true, message: String::new() },
-                    Err(e) => wire::ResetResponse { success: false, message: e.to_string() },
-                };
-                self.answer_reset(id, resp);
+                self.serve_reset(id, &req);
             }
             self.refresh_listeners(true);
             self.publish_state();
