@@ -7,7 +7,7 @@
 # placement and figures cancel. Prints one line per run, then per measure
 # the medians and the ratio new / old.
 #
-#   benches/core.sh OLD_BIN_DIR NEW_BIN_DIR [RUNS]   (BENCHMARKS.md, "Session 18")
+#   benches/core.sh OLD_BIN_DIR NEW_BIN_DIR [RUNS]   (BENCHMARKS.md, "Core throughput")
 #   MEASURES="50 clonal" benches/core.sh ...          (only those measures)
 #
 # Measures (all at the paper's density, 50 robots per m^2, exp1a NDM):
@@ -85,7 +85,7 @@ one_round() {
 echo "measure binary short_cpu_s long_cpu_s marginal_M_robot_ticks_per_s"
 # Old first in odd rounds, new first in even ones: on this machine the
 # second of two back-to-back runs of one binary measured 0.955x the first
-# (BENCHMARKS.md, "Session 20"), so a fixed order would favour one side.
+# (7 runs), so a fixed order would favour one side.
 for r in $(seq "$runs"); do
   if [ $((r % 2)) -eq 1 ]; then first=$old second=$new; else first=$new second=$old; fi
   one_round "$first" | tee -a "$work/lines"

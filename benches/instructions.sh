@@ -4,7 +4,7 @@
 # counts do not depend on the machine's load, so they tell a change of a few
 # per cent that the timings of benches/core.sh cannot on a noisy day;
 # mispredictions are callgrind's model of a simple predictor, a guide to where
-# a real one stalls, not a count of it. (BENCHMARKS.md, "Session 19")
+# a real one stalls, not a count of it. (BENCHMARKS.md, "Instructions per robot-tick")
 #
 #   benches/instructions.sh BIN_DIR [BIN_DIR ...]   e.g. /tmp/old_target/release target/release
 #

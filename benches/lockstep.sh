@@ -6,7 +6,7 @@
 # start-up cancels. Also the datagrams the namespace delivered in one run of
 # T2 ticks (/proc/net/snmp). Prints one line per run and the medians.
 #
-#   benches/lockstep.sh OLD_BIN_DIR NEW_BIN_DIR [RUNS]   (BENCHMARKS.md, "Session 11")
+#   benches/lockstep.sh OLD_BIN_DIR NEW_BIN_DIR [RUNS]   (BENCHMARKS.md, "ROS 2 lockstep")
 #
 # OLD_BIN_DIR: e.g. a build of an older commit (`git worktree add /tmp/old REV`,
 # `CARGO_TARGET_DIR=/tmp/old_target cargo build --release -p kilobots`, then

@@ -6,7 +6,7 @@
 # ticks, 2 (T2 - T1) / (t2 - t1) over the medians of the runs, so that start-up (and the secure
 # handshakes) cancel. Prints one line per run and the medians.
 #
-#   benches/secure_lockstep.sh [RUNS]        (BENCHMARKS.md, "Session 9: DDS Security")
+#   benches/secure_lockstep.sh [RUNS]        (BENCHMARKS.md, "ROS 2 lockstep, secured")
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 k=$root/target/release/kilobots

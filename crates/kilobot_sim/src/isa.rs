@@ -9,7 +9,7 @@
 //! lanes an operation fills, not what it computes; the calls into libm are
 //! the same calls. `sim::tests::the_x86_64_v3_loops_equal_the_baseline_s`
 //! checks it on whole evaluations. The copies run 1.09x (50 robots) to
-//! 1.14x (a clonal generation) as fast (BENCHMARKS.md, "Session 19").
+//! 1.14x (a clonal generation) as fast (BENCHMARKS.md, "Core throughput").
 //!
 //! Three functions have copies, each through [`v3_copy!`] and
 //! [`fastest!`]: the sensing of a tick (`Simulation::compute_sensors`, the

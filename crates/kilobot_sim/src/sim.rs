@@ -421,7 +421,7 @@ fn offer_nearest(heard: &mut [f64; MAX_MESSAGES], d2: f64) {
     // `+ 0.0` changes no value here (none is -0), but keeps the stores
     // plain: without it, the x86-64-v3 copy stores only the changed slots
     // (`vmaskmovpd`), which stalls the next load of the same slots and made
-    // that copy slower than the baseline (BENCHMARKS.md, "Session 19").
+    // that copy slower than the baseline (BENCHMARKS.md, "Core throughput").
     heard[0] = less(h[0], d2) + 0.0;
     for k in 1..MAX_MESSAGES {
         heard[k] = less(h[k], more(h[k - 1], d2)) + 0.0;
