@@ -9,7 +9,7 @@ it hears on /kilobots/workers (these, and any started on other hosts with
 the same flags, --namespace and --lan). `extra` goes to the simulators and
 the GA (e.g. extra:="--trials 2 --generations 5"). Binaries of
 `cargo build --release` (set bin:= to another folder). The processes start
-0.3 s apart, as evolve.sh starts them (see ARCHITECTURE.md, open findings).
+0.3 s apart, as evolve.sh starts them (ARCHITECTURE.md, "Decisions": starting participants).
 """
 
 from launch import LaunchDescription

@@ -28,7 +28,7 @@ fn bin(name: &str) -> String {
 /// `flags` and `net` (e.g. --lan-address A). Each process starts 0.3 s
 /// after the one before, as `launch_scripts/evolve.sh` starts them:
 /// rustdds participants started at the same instant sometimes never
-/// discover each other (ARCHITECTURE.md, "Open findings").
+/// discover each other (ARCHITECTURE.md, "Decisions": starting participants).
 fn worker(ns: &str, flags: &str, net: &str, dir: &Path) -> String {
     format!(
         "{sim} {flags} --namespace {ns} {net} -q 2>{d}/{ns}.sim.err >/dev/null & NODES=\"$NODES $!\"; sleep 0.3; \

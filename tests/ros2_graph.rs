@@ -345,14 +345,14 @@ fn a_reset_with_a_scenario_changes_the_next_lockstep_evaluation() {
     let lut = kilobot_evolve::lutfile::hand_made_phototaxis();
     let luts: Vec<(usize, &[f64])> = robots.iter().map(|&i| (i, lut.as_slice())).collect();
     client.set_luts(&luts, false).unwrap();
-    let mut evaluate = || {
+    let evaluate = |client: &mut kilobot_ros::client::GraphClient| {
         let r = client.evaluate(5, 0, "").unwrap();
         assert!(r.success, "evaluate failed: {}", r.message);
         r
     };
-    let centre = evaluate();
+    let centre = evaluate(&mut client);
     client.reset(5, 0, "kind: centre\nlight: [0.4, 0.4]\n").unwrap();
-    let corner = evaluate();
+    let corner = evaluate(&mut client);
     // The same seed places the robots alike; only the light moved, so the
     // readings, and with them the fitness and the distance to the light, differ.
     assert_ne!(centre.fitness, corner.fitness, "the scenario of the reset did not reach the readings");
@@ -362,10 +362,10 @@ fn a_reset_with_a_scenario_changes_the_next_lockstep_evaluation() {
         centre.mean_light_distance_m,
         corner.mean_light_distance_m
     );
-    let again = evaluate();
+    let again = evaluate(&mut client);
     assert_eq!(corner.fitness, again.fitness, "the scenario holds for every later evaluation");
     client.reset(5, 0, "kind: centre\nlight: [0.0, 0.0]\n").unwrap();
-    assert_eq!(evaluate().fitness, centre.fitness, "back at the centre, the first evaluation again");
+    assert_eq!(evaluate(&mut client).fitness, centre.fitness, "back at the centre, the first evaluation again");
     let unknown = client.reset(5, 0, "kind: centre\nlite: [0.1, 0.1]\n").unwrap_err().to_string();
     assert!(unknown.contains("scenario") && unknown.contains("lite"), "{unknown}");
     let outside = client.reset(5, 0, "kind: centre\nlight: [3.0, 0.0]\n").unwrap_err().to_string();

@@ -23,7 +23,7 @@ for exp in exp1a exp1b; do
     "paper GA (NDM)=$out/$exp-paper" "K=3 (NDM)=$out/$exp-k3" "K=5 (NDM)=$out/$exp-k5" \
     "clonal (NDM)=$out/$exp-clonal" "blind (BDM)=$out/$exp-blind"
 done
-# Session 8: exp1b's blind control at K = 5's budget (the K=5 NDM run above
+# exp1b's blind control at K = 5's budget (the K=5 NDM run above
 # gives the same generations.csv again).
 "$k" evolve exp1b --setting BDM "${common[@]}" --evaluations-per-generation 5 --out "$out/exp1b-k5-blind"
 "$k" compare --out docs/evolvability/exp1b-k5-blind \

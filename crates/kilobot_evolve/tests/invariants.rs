@@ -29,8 +29,9 @@ fn scenario(kind: u8) -> Scenario {
 /// reproducible; `KILOBOTS_PROPTEST_SEED=N` explores another stream. One
 /// stream found a kinematic crowd above the tolerance (2.51 mm: seed
 /// 4195961990775092399, 47 robots in a 0.728 m arena, 374 ticks, setting BD,
-/// conflicts, drop 0.468, fast; about 1.8 times the paper's density), an
-/// open finding of session 3: the wall clamp after a push-apart pass can undo it.
+/// conflicts, drop 0.468, fast; about 1.8 times the paper's density): the
+/// wall clamp after a push-apart pass can undo it. The fixed seed's cases
+/// stay within the tolerance.
 fn simulation_cases() -> ProptestConfig {
     let seed = std::env::var("KILOBOTS_PROPTEST_SEED").ok().and_then(|s| s.parse().ok()).unwrap_or(20_261_215);
     ProptestConfig { cases: 64, rng_seed: proptest::test_runner::RngSeed::Fixed(seed), ..ProptestConfig::default() }

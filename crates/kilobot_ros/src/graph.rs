@@ -371,7 +371,7 @@ fn start_graph(
         let (s1, s2) = (stop.clone(), stop.clone());
         // Participants one after the other: rustdds participants created at
         // the same instant sometimes never discover each other
-        // (ARCHITECTURE.md, "Open findings").
+        // (ARCHITECTURE.md, "Decisions": starting participants).
         let ctx = graph.participant(cfg, SIM_ENCLAVE, &Role::Sim, ns).map_err(transport)?;
         threads.push(std::thread::spawn(move || -> crate::Result<()> { SimNode::new(&ctx, sim, opts)?.spin(&s1) }));
         let robots = lut_robots(cfg, &graph.external);

@@ -16,6 +16,12 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
+mod io;
+mod lockstep;
+mod realtime;
+
+use lockstep::Abort;
+
 /// Why a reset request was refused (the answer says it; the node goes on).
 #[derive(Debug, thiserror::Error)]
 enum ResetError {
@@ -104,47 +110,16 @@ struct Listeners {
     swarm: bool,
 }
 
-/// Why an evaluation ended early.
-#[derive(Debug)]
-enum Abort {
-    /// These robots sent no command for tick `since` within the tick timeout
-    /// (or, at the first tick, within the handshake timeout).
-    Silent { robots: Vec<usize>, since: u64, waited: Duration },
-    /// Two writers drive one robot.
-    TwoDrivers { robot: usize, first: Gid, second: Gid },
-    /// DDS failed.
-    Dds(RosError),
-}
-
-impl std::fmt::Display for Abort {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Abort::Silent { robots, since, waited } => write!(
-                f,
-                "controller for robots {} silent since tick {since} (no command within {waited:?})",
-                crate::args::robot_ranges(robots)
-            ),
-            Abort::TwoDrivers { robot, first, second } => write!(
-                f,
-                "robot {robot} has two command publishers ({first:?} and {second:?}): only one controller may drive a robot; stop the other (or leave the robot out with --external-robots)"
-            ),
-            Abort::Dds(e) => write!(f, "{e}"),
-        }
-    }
-}
-
-impl From<RosError> for Abort {
-    fn from(e: RosError) -> Abort {
-        Abort::Dds(e)
-    }
-}
-
 /// What `ros2 param list /kilobot_sim` shows: the simulation config as the
 /// config file spells it (`sim.arena.size_m`, ...), the node's own options
 /// (`node.*`) and what its caller adds (the experiment, the setting).
 fn parameters(sim: &Simulation, opts: &SimNodeOptions) -> Vec<Param> {
     let mut p = opts.parameters.clone();
-    p.extend(introspect::flatten("sim", sim.config(), "the simulation config (MODEL.md), as the config file spells it"));
+    p.extend(introspect::flatten(
+        "sim",
+        sim.config(),
+        "the simulation config (MODEL.md), as the config file spells it",
+    ));
     p.push(Param::string(
         "node.fingerprint",
         &opts.fingerprint,
@@ -391,89 +366,6 @@ impl SimNode {
         Ok(self.sim.reset(EvaluationSeed { trial_seed: req.trial_seed, index: req.evaluation_index })?)
     }
 
-    /// Free-running demo mode: one tick per `tick_s` of wall-clock time,
-    /// each robot driving with the last command it sent (whatever its tick),
-    /// a new evaluation (next index) after the last tick; reset requests
-    /// are served in between. Runs until `stop` is set.
-    pub fn run_realtime(&mut self, trial_seed: u64, stop: &Arc<AtomicBool>) -> Result<()> {
-        let period = Duration::from_secs_f64(self.sim.config().tick_s);
-        let mut index = 0;
-        self.sim.reset(EvaluationSeed { trial_seed, index }).map_err(ctx("placing the robots"))?;
-        let mut next = Instant::now();
-        while !stop.load(Ordering::Relaxed) {
-            if self.sim.tick() >= self.sim.config().ticks {
-                index += 1;
-                self.sim.reset(EvaluationSeed { trial_seed, index }).map_err(ctx("placing the robots"))?;
-            }
-            if let Some((id, req)) = self.take_request_reset() {
-                self.serve_reset(id, &req);
-            }
-            self.refresh_listeners(true);
-            self.publish_state();
-            self.publish_readings();
-            next += period;
-            loop {
-                // In free-running mode a command of any tick counts, and any writer may drive.
-                let _ = self.take_commands(None, &mut |s, i, (_, c, _)| {
-                    s.commands[i] = c;
-                    Ok(())
-                });
-                let now = Instant::now();
-                if now >= next {
-                    break;
-                }
-                crate::endpoint::poll_retrying(&mut self.poll, &mut self.events, next - now)
-                    .map_err(ctx("waiting for commands"))?;
-            }
-            let commands = std::mem::take(&mut self.commands);
-            self.sim.step(&commands);
-            self.commands = commands;
-            self.tick += 1;
-            self.drops.warn_now_and_then(&self.tools);
-        }
-        Ok(())
-    }
-
-    fn run_evaluation(&mut self, req: &wire::EvaluateRequest) -> wire::EvaluateResponse {
-        self.evaluation_drops = self.drops.mark();
-        let mine = &self.opts.fingerprint;
-        if !req.fingerprint.is_empty() && !mine.is_empty() && req.fingerprint != *mine {
-            let message = format!(
-                "the simulator runs another configuration (fingerprint {mine}) than the caller's ({}): start both with the same experiment, setting and flags",
-                req.fingerprint
-            );
-            return self.answer(false, message);
-        }
-        if let Err(e) = self.sim.reset(EvaluationSeed { trial_seed: req.trial_seed, index: req.evaluation_index }) {
-            return self.answer(false, e.to_string());
-        }
-        // Commands that came before this evaluation belong to none.
-        let _ = self.take_commands(None, &mut |_, _, _| Ok(()));
-        self.robots.iter_mut().for_each(|r| r.driver = None);
-        self.refresh_listeners(true);
-        let ticks = self.sim.config().ticks;
-        for local in 0..ticks {
-            if let Err(abort) = self.lockstep_tick(local == 0) {
-                let mut resp = self.answer(false, abort.to_string());
-                if let Abort::Silent { robots, since, .. } = abort {
-                    resp.silent_robots = robots.iter().map(|&i| i as u32).collect();
-                    resp.silent_since_tick = since;
-                }
-                return resp;
-            }
-        }
-        let out = self.sim.outcome();
-        let m = out.metrics;
-        wire::EvaluateResponse {
-            fitness: out.fitness,
-            mean_light_distance_m: m.mean_light_distance_m,
-            phototaxis_fraction: m.phototaxis_fraction,
-            clusters: m.clusters as u32,
-            largest_cluster_fraction: m.largest_cluster_fraction,
-            ..self.answer(true, String::new())
-        }
-    }
-
     /// The drop counts so far, with what DDS Security refused.
     fn diagnostics(&self) -> wire::Diagnostics {
         let mut counts = self.drops.counts();
@@ -539,189 +431,6 @@ impl SimNode {
             dropped_counts: counts.iter().map(|c| c.2).collect(),
             ..Default::default()
         }
-    }
-
-    /// Finds out from discovery who reads what, at most once a second unless `now`.
-    fn refresh_listeners(&mut self, now: bool) {
-        if !now && self.listeners_at.elapsed() < Duration::from_secs(1) {
-            return;
-        }
-        self.listeners_at = Instant::now();
-        let read = crate::endpoint::read_topics(&self.context);
-        let ns = &self.opts.namespace;
-        let wanted = |t: Topic| read.contains(&format!("rt{}", t.name_in(ns)));
-        self.listeners = Listeners {
-            clock: wanted(Topic::Clock),
-            poses: wanted(Topic::Poses),
-            markers: wanted(Topic::Markers),
-            lights: wanted(Topic::Lights),
-            swarm: wanted(Topic::SwarmReadings),
-        };
-        for (i, r) in self.robots.iter_mut().enumerate() {
-            r.wants_light = wanted(Topic::Robot(i, RobotTopic::Light));
-            r.wants_neighbours = wanted(Topic::Robot(i, RobotTopic::Neighbours));
-        }
-    }
-
-    /// Publishes this tick's readings: in one swarm message, and on each
-    /// robot's own topics where someone reads them. A reading that cannot
-    /// go out (a full reliable window) leaves its robot silent for now: the
-    /// handshake re-sends, and a robot silent for a whole tick timeout ends
-    /// the evaluation.
-    fn publish_readings(&mut self) {
-        let tick = self.tick;
-        let sensors = self.sim.sense();
-        if self.listeners.swarm {
-            traffic::swarm_readings(tick, sensors, &mut self.readings);
-            let _ = self.swarm_readings.publish(self.readings.clone());
-        }
-        for (r, s) in self.robots.iter().zip(sensors) {
-            if r.wants_light {
-                let _ = r.light.publish(traffic::light_reading(tick, s));
-            }
-            if r.wants_neighbours {
-                let _ = r.neighbours.publish(traffic::neighbours(tick, s));
-            }
-        }
-    }
-
-    /// Publishes the world's state where someone reads it; a viewer that
-    /// cannot keep up loses frames, never the lockstep.
-    fn publish_state(&mut self) {
-        let l = &self.listeners;
-        if !(l.clock || l.poses || l.lights || l.markers) {
-            return;
-        }
-        let state = traffic::tick_state(&self.sim, self.tick);
-        if l.clock {
-            let _ = self.clock.publish(state.clock);
-        }
-        if l.poses {
-            let _ = self.poses.publish(state.poses);
-        }
-        if l.lights {
-            let _ = self.lights.publish(state.lights);
-        }
-        if let Some(markers) = state.markers.filter(|_| l.markers) {
-            let _ = self.markers.publish(markers);
-        }
-    }
-
-    /// Takes the commands that have arrived (of robot `only`, or all) and
-    /// hands each valid one to `accept(robot, command, writer)`.
-    fn take_commands(
-        &mut self,
-        woken: Option<&[bool]>,
-        accept: &mut dyn FnMut(&mut SimNode, usize, (u64, MotorCommand, Gid)) -> std::result::Result<(), Abort>,
-    ) -> std::result::Result<(), Abort> {
-        let n = self.robots.len();
-        if woken.is_none_or(|w| w[n]) {
-            while let Some((m, info)) = self.drops.take(&self.swarm_commands, Topic::SwarmCommands) {
-                match traffic::commands_of(&m, n) {
-                    Ok(list) => {
-                        for (i, c) in list {
-                            accept(self, i, (m.tick, c, info.publisher_gid()))?;
-                        }
-                    }
-                    Err(traffic::SwarmLayoutError::Lengths) => {
-                        self.drops.count(Topic::SwarmCommands, "inconsistent arrays")
-                    }
-                    Err(traffic::SwarmLayoutError::UnknownRobot(_)) => {
-                        self.drops.count(Topic::SwarmCommands, "a robot that does not exist")
-                    }
-                    Err(traffic::SwarmLayoutError::Repeated(_)) => {
-                        self.drops.count(Topic::SwarmCommands, "a robot twice")
-                    }
-                }
-            }
-        }
-        for i in 0..n {
-            if woken.is_some_and(|w| !w[i]) {
-                continue;
-            }
-            let topic = Topic::Robot(i, RobotTopic::MotorCmd);
-            while let Some((m, info)) = self.drops.take(&self.robots[i].motor_cmd, topic) {
-                accept(self, i, (m.tick, MotorCommand { left: m.left, right: m.right }, info.publisher_gid()))?;
-            }
-        }
-        Ok(())
-    }
-
-    /// One command for robot `i` in lockstep: counts if it is for this tick
-    /// and from the robot's one driver.
-    fn accept(&mut self, i: usize, (tick, c, writer): (u64, MotorCommand, Gid)) -> std::result::Result<(), Abort> {
-        match self.robots[i].driver {
-            None => self.robots[i].driver = Some(writer),
-            Some(first) if first != writer => return Err(Abort::TwoDrivers { robot: i, first, second: writer }),
-            Some(_) => {}
-        }
-        if tick != self.tick || self.got[i] {
-            return Ok(());
-        }
-        let in_range = |v: f64| (0.0..=1.0).contains(&v);
-        if !(in_range(c.left) && in_range(c.right)) {
-            // Applied as the embedded run would (clamped, NaN as 0), and counted.
-            self.drops.count(Topic::Robot(i, RobotTopic::MotorCmd), "out-of-range command (clamped)");
-        }
-        self.got[i] = true;
-        self.commands[i] = c;
-        Ok(())
-    }
-
-    /// One tick: publish, wait for every command, step. A robot silent for
-    /// the tick timeout (the handshake timeout at the first tick) ends the
-    /// evaluation: no tick is ever stepped with a command missing.
-    fn lockstep_tick(&mut self, first: bool) -> std::result::Result<(), Abort> {
-        self.refresh_listeners(false);
-        self.heartbeat(first);
-        self.publish_state();
-        self.publish_readings();
-        let n = self.robots.len();
-        self.got.iter_mut().for_each(|g| *g = false);
-        let start = Instant::now();
-        let mut last_send = start;
-        // Reused across ticks (an aborted tick leaves it taken: it is rebuilt).
-        let mut woken = std::mem::take(&mut self.woken);
-        woken.clear();
-        woken.resize(n + 1, true);
-        let limit = if first { self.opts.handshake_timeout } else { self.opts.tick_timeout };
-        loop {
-            let mut accept = |s: &mut SimNode, i, c| s.accept(i, c);
-            self.take_commands(Some(&woken), &mut accept)?;
-            if self.got.iter().all(|&g| g) {
-                break;
-            }
-            let now = Instant::now();
-            if now - start > limit {
-                let robots: Vec<usize> = (0..n).filter(|&i| !self.got[i]).collect();
-                return Err(Abort::Silent { robots, since: self.tick, waited: limit });
-            }
-            self.heartbeat(false);
-            if first && now - last_send > self.opts.handshake_resend {
-                self.refresh_listeners(true);
-                self.publish_state();
-                self.publish_readings();
-                last_send = now;
-            }
-            let wait = Duration::from_millis(if first { 20 } else { 50 });
-            crate::endpoint::poll_retrying(&mut self.poll, &mut self.events, wait)
-                .map_err(ctx("waiting for commands"))?;
-            woken.iter_mut().for_each(|w| *w = false);
-            if self.events.is_empty() {
-                woken.iter_mut().for_each(|w| *w = true);
-            }
-            for e in self.events.iter() {
-                if let Some(w) = woken.get_mut(e.token().0) {
-                    *w = true;
-                }
-            }
-        }
-        self.woken = woken;
-        let commands = std::mem::take(&mut self.commands);
-        self.sim.step(&commands);
-        self.commands = commands;
-        self.tick += 1;
-        Ok(())
     }
 
     pub fn robot_count(&self) -> usize {
