@@ -1,13 +1,16 @@
 //! Every run records a rosbag2 bag that ROS 2 tools read: the Python
 //! readers rosbags (AnyReader) and mcap-ros2-support decode every message of
 //! every topic from the definitions stored in the file alone, and the counts
-//! match metadata.yaml (tests/read_bag.py; the readers are installed with
-//! pip when missing); so do Foxglove's own TypeScript readers
-//! (tests/read_bag_foxglove.mjs, installed with npm when missing). The bag is
+//! match metadata.yaml (tests/read_bag.py; the readers are pinned in
+//! tests/requirements.txt); so do Foxglove's own TypeScript readers
+//! (tests/read_bag_foxglove.mjs; pinned in tests/package.json). A test
+//! whose readers are not installed skips, naming them. The bag is
 //! deterministic like the rest of the run, and `--record` chooses what goes in.
 
-use std::path::Path;
-use std::process::{Command, Output};
+mod graph;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
 
 fn evolve(out: &Path, record: &str) -> Output {
     Command::new(env!("CARGO_BIN_EXE_kilobots"))
@@ -27,70 +30,49 @@ fn evolve_n(out: &Path, exp: &str, ticks: u64, robots: usize) -> Output {
         .expect("kilobots runs")
 }
 
-/// Installs the Python readers once if they are missing (as a newcomer's
-/// machine may lack them); fails the test with pip's words if that fails.
-fn ensure_python_readers() {
-    static ONCE: std::sync::Once = std::sync::Once::new();
-    ONCE.call_once(|| {
-        let check = "import rosbags.highlevel, mcap_ros2.reader, yaml";
-        let ok = Command::new("python3").args(["-c", check]).status().is_ok_and(|s| s.success());
-        if !ok {
-            let o = Command::new("python3")
-                .args(["-m", "pip", "install", "--quiet", "--disable-pip-version-check"])
-                .args(["rosbags", "mcap", "mcap-ros2-support", "pyyaml"])
-                .output()
-                .expect("python3 and pip run");
-            assert!(
-                o.status.success(),
-                "installing the Python readers failed:\n{}",
-                String::from_utf8_lossy(&o.stderr)
-            );
-        }
-    });
+/// Whether the Python readers (tests/requirements.txt) are installed;
+/// skips the test, saying how to install them, where not.
+fn have_python_readers() -> bool {
+    let check = "import rosbags.highlevel, mcap_ros2.reader, yaml";
+    let ok = Command::new("python3").args(["-c", check]).stderr(Stdio::null()).status().is_ok_and(|s| s.success());
+    if !ok {
+        graph::skip(
+            "needs python3 with rosbags, mcap-ros2-support and pyyaml: python3 -m pip install -r tests/requirements.txt",
+        );
+    }
+    ok
 }
 
 fn read_with_python(bag: &Path) -> serde_json::Value {
-    ensure_python_readers();
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/read_bag.py");
-    let o = Command::new("python3").arg(script).arg(bag).output().expect(
-        "python3 runs (the bag test needs python3 with rosbags, mcap and mcap-ros2-support: .ci/run installs them)",
-    );
+    let o = Command::new("python3").arg(script).arg(bag).output().expect("python3 runs");
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(o.status.success(), "the Python readers failed:\n{stdout}\n{}", String::from_utf8_lossy(&o.stderr));
     serde_json::from_str(&stdout).unwrap()
 }
 
 /// Foxglove's readers (@mcap/core, @mcap/support, @foxglove/rosmsg,
-/// @foxglove/rosmsg2-serialization), installed with npm into the target
-/// folder once; the folder that holds them and the reader script.
-fn foxglove_readers() -> std::path::PathBuf {
-    static ONCE: std::sync::Once = std::sync::Once::new();
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("foxglove-readers");
-    ONCE.call_once(|| {
-        std::fs::create_dir_all(&dir).unwrap();
-        let installed = ["@mcap/core", "@mcap/support", "@foxglove/rosmsg", "@foxglove/rosmsg2-serialization"];
-        if !installed.iter().all(|p| dir.join("node_modules").join(p).is_dir()) {
-            let o = Command::new("npm")
-                .args(["install", "--silent", "--no-audit", "--no-fund", "--prefix"])
-                .arg(&dir)
-                .args(installed)
-                .output()
-                .expect("npm runs (node and npm are on the machine image)");
-            assert!(
-                o.status.success(),
-                "installing Foxglove's readers failed:\n{}",
-                String::from_utf8_lossy(&o.stderr)
-            );
-        }
-        // ES modules resolve their imports next to the script: it goes beside node_modules.
-        std::fs::copy(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/read_bag_foxglove.mjs"), dir.join("read.mjs"))
-            .unwrap();
-    });
-    dir
+/// @foxglove/rosmsg2-serialization, pinned in tests/package.json) and
+/// node: the reader script, which resolves them from tests/node_modules;
+/// `None`, and the test skipped, where they are not installed.
+fn foxglove_reader() -> Option<PathBuf> {
+    let tests = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests");
+    let packages = ["@mcap/core", "@mcap/support", "@foxglove/rosmsg", "@foxglove/rosmsg2-serialization"];
+    let node = Command::new("node").arg("--version").stdout(Stdio::null()).status().is_ok_and(|s| s.success());
+    if node && packages.iter().all(|p| tests.join("node_modules").join(p).is_dir()) {
+        Some(tests.join("read_bag_foxglove.mjs"))
+    } else {
+        graph::skip("needs node with Foxglove's readers: npm ci --prefix tests");
+        None
+    }
 }
 
 #[test]
 fn foxglove_decodes_every_message_of_every_topic() {
+    let Some(reader) = foxglove_reader() else { return };
+    if !have_python_readers() {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
     // The bag: 43 topics, every generation's traffic.
@@ -100,8 +82,7 @@ fn foxglove_decodes_every_message_of_every_topic() {
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let readers = foxglove_readers();
-    let o = Command::new("node").arg(readers.join("read.mjs")).arg(out.join("bag/bag_0.mcap")).output().unwrap();
+    let o = Command::new("node").arg(&reader).arg(out.join("bag/bag_0.mcap")).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let read: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(read["errors"], serde_json::json!([]), "Foxglove could not decode");
@@ -112,6 +93,9 @@ fn foxglove_decodes_every_message_of_every_topic() {
 
 #[test]
 fn a_recorded_bag_is_read_whole_by_rosbags_and_mcap_ros2() {
+    if !have_python_readers() {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
     let o = evolve(&out, "final");
@@ -151,6 +135,9 @@ fn a_recorded_bag_is_read_whole_by_rosbags_and_mcap_ros2() {
 
 #[test]
 fn record_modes_choose_what_goes_in() {
+    if !have_python_readers() {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let none = dir.path().join("none");
     assert!(evolve(&none, "none").status.success());

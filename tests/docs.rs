@@ -80,7 +80,8 @@ fn no_file_tells_how_the_project_was_made() {
         if path == Path::new("tests/docs.rs") {
             continue;
         }
-        let prose = path.extension().is_none_or(|e| !["svg", "json", "csv", "png", "gif"].contains(&e.to_str().unwrap()));
+        let prose =
+            path.extension().is_none_or(|e| !["svg", "json", "csv", "png", "gif"].contains(&e.to_str().unwrap()));
         if let (true, Some(text)) = (prose, text_of(&path)) {
             bad.extend(diary_lines(&text).into_iter().map(|l| format!("{}:{l}", path.display())));
         }
@@ -202,7 +203,8 @@ fn every_path_a_markdown_file_names_exists() {
 // ---------------------------------------------------------------- flags
 
 /// Our commands, as a shell line starts them.
-const COMMANDS: [&str; 5] = ["kilobots", "kilobot_sim_node", "kilobot_controller_node", "ga_node", "kilobot_rule_controller"];
+const COMMANDS: [&str; 5] =
+    ["kilobots", "kilobot_sim_node", "kilobot_controller_node", "ga_node", "kilobot_rule_controller"];
 
 /// The `--flags` of `words` up to the end of the command (a comment, a
 /// pipe, a `;` or `&&`) or to `--ros-args` (what follows is the ROS 2
@@ -227,7 +229,8 @@ fn flags_of<'a>(words: impl Iterator<Item = &'a str>) -> Vec<String> {
 /// words, its flags). `cargo run --release --` counts as `kilobots`.
 fn command_line(line: &str) -> Option<(Vec<String>, Vec<String>)> {
     let line = line.trim().trim_start_matches("$ ");
-    let line = line.strip_prefix("cargo run --release -- ").map(|l| format!("kilobots {l}")).unwrap_or(line.to_string());
+    let line =
+        line.strip_prefix("cargo run --release -- ").map(|l| format!("kilobots {l}")).unwrap_or(line.to_string());
     let mut words = line.split_whitespace().skip_while(|w| w.contains('=') && !w.starts_with("--"));
     let first = words.next()?;
     let name = first.rsplit('/').next().unwrap();

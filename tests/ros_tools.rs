@@ -1,6 +1,6 @@
 //! What ROS 2 tools see of a running graph, checked from another vendor's
-//! DDS: a Cyclone DDS peer (PyPI `cyclonedds`, installed when missing; the
-//! script is tests/ros_peer_cyclone.py) joins a simulator node and a
+//! DDS: a Cyclone DDS peer (PyPI `cyclonedds`, pinned in
+//! tests/requirements.txt; the script is tests/ros_peer_cyclone.py) joins a simulator node and a
 //! controller node in a network namespace of their own and reports what
 //! `ros2 node list`, `ros2 topic info -v`, `ros2 param` and rqt_console
 //! would show: our node names in `ros_discovery_info` (each writer under
@@ -11,24 +11,22 @@
 
 mod graph;
 
-use graph::{bin_dir, in_namespace, one_graph_at_a_time, require_namespaces};
+use graph::{bin_dir, have_namespaces, in_namespace, one_graph_at_a_time};
 use kilobot_msgs::topics::{RobotTopic, Topic};
 use std::process::{Command, Stdio};
 
-/// Installs Cyclone DDS's Python binding once if it is missing; fails the
-/// test with pip's words if that fails.
-fn ensure_cyclonedds() {
-    static ONCE: std::sync::Once = std::sync::Once::new();
-    ONCE.call_once(|| {
-        let ok = Command::new("python3").args(["-c", "import cyclonedds.domain"]).status().is_ok_and(|s| s.success());
-        if !ok {
-            let o = Command::new("python3")
-                .args(["-m", "pip", "install", "--quiet", "--disable-pip-version-check", "cyclonedds==11.0.1"])
-                .output()
-                .expect("python3 and pip run");
-            assert!(o.status.success(), "installing cyclonedds failed:\n{}", String::from_utf8_lossy(&o.stderr));
-        }
-    });
+/// Whether Cyclone DDS's Python binding (tests/requirements.txt) is
+/// installed; skips the test, saying how to install it, where not.
+fn have_cyclonedds() -> bool {
+    let ok = Command::new("python3")
+        .args(["-c", "import cyclonedds.domain"])
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    if !ok {
+        graph::skip("needs python3 with cyclonedds: python3 -m pip install -r tests/requirements.txt");
+    }
+    ok
 }
 
 /// The nodes and DDS topics the peer waits for (and the test checks).
@@ -38,7 +36,6 @@ const TOPICS: &str = "rt/kilobot_3/light,rt/kilobots/swarm_commands,rt/kilobots/
 /// Starts the simulator and a controller for robots 0-9, then the Cyclone
 /// peer; the peer's JSON report.
 fn what_a_cyclone_peer_sees() -> serde_json::Value {
-    ensure_cyclonedds();
     let bin = bin_dir();
     let peer = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/ros_peer_cyclone.py");
     let script = format!(
@@ -56,7 +53,9 @@ fn what_a_cyclone_peer_sees() -> serde_json::Value {
 
 #[test]
 fn a_cyclone_peer_sees_our_nodes_hashes_parameters_and_warnings() {
-    require_namespaces();
+    if !have_namespaces() || !have_cyclonedds() {
+        return;
+    }
     let _one = one_graph_at_a_time();
     let seen = what_a_cyclone_peer_sees();
 

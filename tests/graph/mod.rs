@@ -1,5 +1,6 @@
-//! What the graph tests share: the node binaries, running a command,
-//! killing a child when a test fails, and one graph at a time.
+//! What the system tests share: the node binaries, running a command,
+//! killing a child when a test fails, one graph at a time, network
+//! namespaces, and skipping a test that needs what this machine lacks.
 
 #![allow(dead_code)] // each test binary uses its own part
 
@@ -67,26 +68,88 @@ impl Drop for Killed {
     }
 }
 
+/// A test that needs what this machine lacks skips, saying in one line
+/// what is missing, unless `KILOBOTS_NO_SKIP` is set (as `.ci/run` sets it):
+/// then it fails, so that CI runs every test. The line goes to stderr
+/// directly, past the test harness's capture, so `cargo test` shows it.
+pub fn skip(what: &str) {
+    if std::env::var_os("KILOBOTS_NO_SKIP").is_some_and(|v| !v.is_empty() && v != "0") {
+        panic!("{what}; KILOBOTS_NO_SKIP is set, so this is a failure, not a skip");
+    }
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr().lock(), "skipped: {what}");
+}
+
+/// How this process can make a network namespace: as root (`unshare -n`),
+/// or inside a user namespace of its own (`unshare -rn`), or not at all.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Namespaces {
+    Root,
+    User,
+}
+
+pub fn namespaces() -> Option<Namespaces> {
+    static KIND: std::sync::OnceLock<Option<Namespaces>> = std::sync::OnceLock::new();
+    *KIND.get_or_init(|| {
+        let works = |flags: &str| {
+            Command::new("unshare")
+                .args([flags, "sh", "-c", "ip link set lo up"])
+                .stderr(std::process::Stdio::null())
+                .status()
+                .is_ok_and(|s| s.success())
+        };
+        if works("-n") {
+            Some(Namespaces::Root)
+        } else if works("-rn") {
+            Some(Namespaces::User)
+        } else {
+            None
+        }
+    })
+}
+
 /// `sh -c script` in a fresh network namespace holding only `lo`, up (no
-/// multicast flag, as Linux makes it); nothing it starts reaches any other address.
+/// multicast flag, as Linux makes it); nothing it starts reaches any other
+/// address. Call [`have_namespaces`] first.
 pub fn in_namespace(script: &str) -> Command {
+    let flags = if namespaces() == Some(Namespaces::Root) { "-n" } else { "-rn" };
     let mut c = Command::new("unshare");
-    c.args(["-n", "sh", "-c", &format!("ip link set lo up && {script}")]);
+    c.args([flags, "sh", "-c", &format!("ip link set lo up && {script}")]);
     c
 }
 
-/// Fails, saying why, where network namespaces cannot be made (not root).
-pub fn require_namespaces() {
-    let ok = Command::new("unshare").args(["-n", "true"]).status().is_ok_and(|s| s.success());
-    assert!(ok, "these tests make network namespaces (unshare -n, ip netns): run them as root, as CI does");
+/// Whether network namespaces can be made here (as root, or through a user
+/// namespace, which unprivileged users get where the kernel allows it);
+/// skips the test, saying why, where not.
+pub fn have_namespaces() -> bool {
+    let ok = namespaces().is_some();
+    if !ok {
+        skip(
+            "this test runs its graph in a network namespace, and neither `unshare -n` (root) nor `unshare -rn` (a user namespace) works here",
+        );
+    }
+    ok
+}
+
+/// Whether this process may make network namespaces of its own threads and
+/// named ones (`ip netns`), which only root may; skips the test, saying
+/// why, where not.
+pub fn have_root_namespaces() -> bool {
+    let ok = namespaces() == Some(Namespaces::Root);
+    if !ok {
+        skip(
+            "this test makes network namespaces inside its own process or with `ip netns`, which needs root (`unshare -n`)",
+        );
+    }
+    ok
 }
 
 /// Runs `f` on a thread of its own in a fresh network namespace holding
 /// only `lo`, up: every socket the thread opens (DDS participants of this
 /// test process included) and every process it starts lives there, so
 /// nothing reaches another address or another test's graph.
+/// Call [`have_root_namespaces`] first.
 pub fn in_own_network_namespace<T: Send>(f: impl FnOnce() -> T + Send) -> T {
-    require_namespaces();
     std::thread::scope(|s| {
         s.spawn(|| {
             // SAFETY: unshare(2) with CLONE_NEWNET changes only this thread's network namespace.

@@ -99,6 +99,7 @@ impl NeighbourList {
         // for the few dozen robots of a typical swarm. A NaN position
         // (never produced by the physics) compares false: rebuild then too.
         let mut far = false;
+        #[allow(clippy::neg_cmp_op_on_partial_ord)] // a NaN distance must count as far
         for (p, &(x, y)) in poses.iter().zip(&self.built_at) {
             let (dx, dy) = (p.x - x, p.y - y);
             far |= !(dx * dx + dy * dy <= self.slack2);
@@ -237,6 +238,7 @@ pub(crate) struct ListView<'a> {
 impl ListView<'_> {
     /// Whether robot i, now at `pose`, has moved so far since the last build
     /// that the list may miss a pair with it.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)] // a NaN distance must count as far
     pub(crate) fn moved_too_far(&self, i: usize, pose: &Pose) -> bool {
         let (x, y) = self.built_at[i];
         let (dx, dy) = (pose.x - x, pose.y - y);

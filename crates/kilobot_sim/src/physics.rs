@@ -74,14 +74,16 @@ const WALL_M: f64 = 0.05;
 
 impl RapierPhysics {
     pub fn new(cfg: &SimConfig) -> RapierPhysics {
-        let mut params = IntegrationParameters::default();
-        params.dt = (cfg.tick_s / cfg.physics.substeps as f64) as Real;
-        params.num_solver_iterations = cfg.physics.solver_iterations;
-        // rapier scales its tolerances by `length_unit`. Smaller units (0.1,
-        // 0.3, one diameter) were measured to give *deeper* robot overlaps in
-        // crowds, because the speculative contact margin then falls below the
-        // 1 mm a robot travels per 0.1 s step; 1 m, rapier's default, was best.
-        params.length_unit = 1.0;
+        let params = IntegrationParameters {
+            dt: (cfg.tick_s / cfg.physics.substeps as f64) as Real,
+            num_solver_iterations: cfg.physics.solver_iterations,
+            // rapier scales its tolerances by `length_unit`. Smaller units (0.1,
+            // 0.3, one diameter) were measured to give *deeper* robot overlaps in
+            // crowds, because the speculative contact margin then falls below the
+            // 1 mm a robot travels per 0.1 s step; 1 m, rapier's default, was best.
+            length_unit: 1.0,
+            ..IntegrationParameters::default()
+        };
         RapierPhysics {
             world: PhysicsWorld::new(),
             bodies: Vec::new(),

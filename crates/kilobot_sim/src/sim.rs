@@ -612,10 +612,17 @@ mod tests {
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn the_x86_64_v3_loops_equal_the_baseline_s() {
-        assert!(
-            isa::has_v3(),
-            "this CPU lacks x86-64-v3 (AVX2, FMA, BMI1/2, LZCNT, POPCNT): there is no second copy to compare"
-        );
+        if !isa::has_v3() {
+            // No second copy runs on this CPU, so there is nothing to
+            // compare: skip, saying so, unless KILOBOTS_NO_SKIP (CI) is set.
+            let what =
+                "this CPU lacks x86-64-v3 (AVX2, FMA, BMI1/2, LZCNT, POPCNT): there is no second copy to compare";
+            let strict = std::env::var_os("KILOBOTS_NO_SKIP").is_some_and(|v| !v.is_empty() && v != "0");
+            assert!(!strict, "{what}; KILOBOTS_NO_SKIP is set, so this is a failure, not a skip");
+            use std::io::Write;
+            let _ = writeln!(std::io::stderr().lock(), "skipped: {what}");
+            return;
+        }
         type Setup = (usize, fn(&mut SimConfig));
         let setups: [Setup; 4] = [
             (50, |_| {}),

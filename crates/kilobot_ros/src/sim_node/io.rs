@@ -4,6 +4,9 @@
 
 use super::*;
 
+/// A command as it arrived: the tick it is for, the command, its writer.
+pub(super) type Arrived = (u64, MotorCommand, Gid);
+
 impl SimNode {
     /// Finds out from discovery who reads what, at most once a second unless `now`.
     pub(super) fn refresh_listeners(&mut self, now: bool) {
@@ -76,7 +79,7 @@ impl SimNode {
     pub(super) fn take_commands(
         &mut self,
         woken: Option<&[bool]>,
-        accept: &mut dyn FnMut(&mut SimNode, usize, (u64, MotorCommand, Gid)) -> std::result::Result<(), Abort>,
+        accept: &mut dyn FnMut(&mut SimNode, usize, Arrived) -> std::result::Result<(), Abort>,
     ) -> std::result::Result<(), Abort> {
         let n = self.robots.len();
         if woken.is_none_or(|w| w[n]) {
