@@ -39,7 +39,7 @@ fn ctrl_c_writes_the_results_so_far_and_a_finished_bag() {
     let o = child.wait_with_output().unwrap();
     assert_eq!(o.status.code(), Some(130), "{}", String::from_utf8_lossy(&o.stderr));
     let n = rows(&out);
-    assert!(n >= 1 && n < 100000, "{n} generations written");
+    assert!((1..100000).contains(&n), "{n} generations written");
     assert!(out.join("populations/N_trial00.json").exists());
     assert!(out.join("bag/metadata.yaml").exists(), "metadata.yaml written");
     let i = kilobots().args(["inspect", out.join("bag").to_str().unwrap()]).output().unwrap();

@@ -83,7 +83,7 @@ fn snapshots_replay_the_final_generation_exactly() {
     let (cfg, results) = read_run(&out).unwrap();
     let frames = final_generation_frames(&cfg, &results[0]).unwrap();
     assert_eq!(frames.iter().map(|f| f.tick).collect::<Vec<_>>(), vec![0, 2000, 2500]);
-    assert!(frames[1].lights[0].on == false && frames[1].lights[1].on, "light 0 is off from tick 2000");
+    assert!(!frames[1].lights[0].on && frames[1].lights[1].on, "light 0 is off from tick 2000");
     // The last frame is where the final generation's evaluation ended: its
     // largest cluster matches the recorded metric.
     let last = frames.last().unwrap();

@@ -74,14 +74,17 @@ struct Package {
 }
 
 /// The workspace packages, and each package's normal dependencies reachable from it.
-fn metadata() -> (Vec<Package>, BTreeMap<String, BTreeSet<String>>) {
+/// For each package, the names of the crates it reaches.
+type Reach = BTreeMap<String, BTreeSet<String>>;
+
+fn metadata() -> (Vec<Package>, Reach) {
     let (packages, reach, _) = metadata_with_tests();
     (packages, reach)
 }
 
 /// As [`metadata`], plus what building each package's tests reaches (its
 /// dev-dependencies too).
-fn metadata_with_tests() -> (Vec<Package>, BTreeMap<String, BTreeSet<String>>, BTreeMap<String, BTreeSet<String>>) {
+fn metadata_with_tests() -> (Vec<Package>, Reach, Reach) {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let out = Command::new(cargo)
         .args(["metadata", "--format-version", "1", "--manifest-path"])

@@ -30,7 +30,7 @@ pub fn tick_state(sim: &Simulation, tick: u64) -> TickState {
     TickState {
         poses: poses(sim, &header),
         lights: lights(sim, tick),
-        markers: (sim.tick() % MARKERS_EVERY == 0).then(|| markers(sim, &header)),
+        markers: sim.tick().is_multiple_of(MARKERS_EVERY).then(|| markers(sim, &header)),
         clock: wire::Clock { clock: stamp },
     }
 }
