@@ -27,7 +27,7 @@ struct Args {
     /// The one setting of this graph (default: the experiment's first).
     #[arg(long, short = 's')]
     setting: Option<Setting>,
-    /// Output folder (default: results/<experiment name>).
+    /// Output folder (default: results/NAME, NAME the experiment's name).
     #[arg(long, short = 'o')]
     out: Option<PathBuf>,
     #[command(flatten)]

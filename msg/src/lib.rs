@@ -195,15 +195,15 @@ pub fn tick_ns(tick: u64, tick_s: f64) -> u64 {
 // ---- kilobot_msgs ----
 
 wire!(
-    /// kilobot_msgs/msg/LightReading, on /kilobot_<i>/light.
+    /// kilobot_msgs/msg/LightReading, on `/kilobot_<i>/light`.
     LightReading = "kilobot_msgs/msg/LightReading" { tick: u64 = "uint64", light: f64 = "float64" }
 );
 wire!(
-    /// kilobot_msgs/msg/Neighbours, on /kilobot_<i>/neighbours.
+    /// kilobot_msgs/msg/Neighbours, on `/kilobot_<i>/neighbours`.
     Neighbours = "kilobot_msgs/msg/Neighbours" { tick: u64 = "uint64", distances_mm: Vec<f64> = "float64[]" }
 );
 wire!(
-    /// kilobot_msgs/msg/MotorCommand, on /kilobot_<i>/motor_cmd.
+    /// kilobot_msgs/msg/MotorCommand, on `/kilobot_<i>/motor_cmd`.
     MotorCommand = "kilobot_msgs/msg/MotorCommand" { tick: u64 = "uint64", left: f64 = "float64", right: f64 = "float64" }
 );
 wire!(

@@ -26,7 +26,7 @@ pub struct EvolveArgs {
     /// Setting(s) to run, e.g. N or O,NDM (default: the preset's list).
     #[arg(long = "setting", short = 's', value_delimiter = ',')]
     pub settings: Vec<Setting>,
-    /// Output folder (default: results/<experiment name>).
+    /// Output folder (default: results/NAME, NAME the experiment's name).
     #[arg(long, short = 'o')]
     pub out: Option<PathBuf>,
     #[command(flatten)]
@@ -58,7 +58,7 @@ pub struct TransportArgs {
     #[command(flatten)]
     pub rejoin: RejoinArgs,
     /// With --transport ros2: start N simulator workers (with their
-    /// controllers, namespaces /sim_0 ... /sim_<N-1>) and dispatch the
+    /// controllers, namespaces /sim_0, /sim_1, ...) and dispatch the
     /// evaluations over them and over any other worker that announces
     /// itself with this run's configuration, the trials side by side; the
     /// bag is then written from the evaluations' seeds, as the embedded run

@@ -19,7 +19,7 @@ use std::time::Instant;
 pub struct ReproduceArgs {
     /// exp1a, exp1b, exp2a, exp2b, or all.
     pub experiment: String,
-    /// Output folder; each experiment goes into DIR/<experiment>.
+    /// Output folder; each experiment goes into DIR/EXPERIMENT.
     #[arg(long, short = 'o')]
     pub out: PathBuf,
     #[command(flatten)]

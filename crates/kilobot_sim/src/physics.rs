@@ -156,7 +156,7 @@ impl Physics for RapierPhysics {
 /// Deterministic, and independent of how pairs are found: a pass visits the
 /// pairs (i, j), i < j, in ascending order of i, then j, exactly as an
 /// all-pairs loop would. The candidates come from a Verlet list
-/// ([`NeighbourList`]) that a grid rebuilds only after some robot has moved
+/// (`NeighbourList`) that a grid rebuilds only after some robot has moved
 /// a robot radius, so the cost is linear in the number of robots.
 pub struct KinematicPhysics {
     poses: Vec<Pose>,
