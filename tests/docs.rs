@@ -82,7 +82,12 @@ fn no_file_tells_how_the_project_was_made() {
         }
         let prose =
             path.extension().is_none_or(|e| !["svg", "json", "csv", "png", "gif"].contains(&e.to_str().unwrap()));
-        if let (true, Some(text)) = (prose, text_of(&path)) {
+        // A patch's own words are its header; the diff below it is upstream's code.
+        let ours = |text: String| match text.find("\ndiff --git ") {
+            Some(end) if path.extension().is_some_and(|e| e == "patch") => text[..end].to_string(),
+            _ => text,
+        };
+        if let (true, Some(text)) = (prose, text_of(&path).map(ours)) {
             bad.extend(diary_lines(&text).into_iter().map(|l| format!("{}:{l}", path.display())));
         }
     }

@@ -78,7 +78,7 @@ pub fn secure_context(reach: Reach, enclave: Option<&Enclave>) -> Result<Context
 pub fn secure_context_on(reach: Reach, domain: u16, enclave: Option<&Enclave>) -> Result<Context> {
     // Every participant probes all 120 participant ids of this host, so that
     // a graph of many processes finds itself without loopback multicast
-    // (rustdds probes 12 by default; vendor/rustdds/KILOBOTS_PATCH.md).
+    // (rustdds probes 12 by default; vendor/patches/rustdds/01-same-host-peer-count.patch).
     // The participant's USER_DATA as Jazzy's RMWs write it: the enclave,
     // `/` when not secured.
     let user_data = enclave.map_or(b"enclave=/;".to_vec(), Enclave::user_data);
