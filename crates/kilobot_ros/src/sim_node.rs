@@ -16,9 +16,14 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
+mod health;
 mod io;
 mod lockstep;
+mod options;
 mod realtime;
+
+pub use options::SimNodeOptions;
+use options::parameters;
 
 use lockstep::Abort;
 
@@ -31,62 +36,6 @@ enum ResetError {
     Config(#[from] kilobot_sim::ConfigError),
     #[error(transparent)]
     Placement(#[from] kilobot_sim::PlacementError),
-}
-
-/// How the simulator waits for the controllers.
-#[derive(Clone, Debug)]
-pub struct SimNodeOptions {
-    /// After this long without a robot's command for the current tick the
-    /// evaluation ends, naming the silent robots (2 s).
-    pub tick_timeout: Duration,
-    /// At the first tick of an evaluation the readings are re-sent every
-    /// `handshake_resend` until every robot has answered (100 ms) ...
-    pub handshake_resend: Duration,
-    /// ... for at most this long, then the evaluation fails (30 s).
-    pub handshake_timeout: Duration,
-    /// A digest of the simulation config this node runs; an evaluate
-    /// request that names another is refused (empty: no check).
-    pub fingerprint: String,
-    /// Where its topics and services live (bare names by default); it
-    /// announces itself with it on /kilobots/workers.
-    pub namespace: Namespace,
-    /// Settings the node cannot know itself (the experiment's name, the
-    /// setting), shown to `ros2 param` beside its own (`sim.*`, `node.*`).
-    pub parameters: Vec<Param>,
-}
-
-impl SimNodeOptions {
-    /// The options of a simulator of `cfg`'s `setting` in namespace `ns`:
-    /// its fingerprint, and the experiment and setting as parameters.
-    pub fn for_setting(
-        cfg: &kilobot_evolve::ExperimentConfig,
-        setting: &kilobot_evolve::Setting,
-        ns: Namespace,
-    ) -> SimNodeOptions {
-        SimNodeOptions {
-            fingerprint: cfg.fingerprint(setting),
-            namespace: ns,
-            parameters: vec![
-                Param::string("experiment", &cfg.name, "the experiment (preset or config file name)"),
-                Param::string("setting", setting.to_string(), "the setting whose situation index scores the fitness"),
-                Param::integer("seed", cfg.seed as i64, "the experiment's master seed"),
-            ],
-            ..SimNodeOptions::default()
-        }
-    }
-}
-
-impl Default for SimNodeOptions {
-    fn default() -> Self {
-        SimNodeOptions {
-            tick_timeout: Duration::from_secs(2),
-            handshake_resend: Duration::from_millis(100),
-            handshake_timeout: Duration::from_secs(30),
-            fingerprint: String::new(),
-            namespace: Namespace::default(),
-            parameters: Vec::new(),
-        }
-    }
 }
 
 struct Robot {
@@ -108,40 +57,6 @@ struct Listeners {
     markers: bool,
     lights: bool,
     swarm: bool,
-}
-
-/// What `ros2 param list /kilobot_sim` shows: the simulation config as the
-/// config file spells it (`sim.arena.size_m`, ...), the node's own options
-/// (`node.*`) and what its caller adds (the experiment, the setting).
-fn parameters(sim: &Simulation, opts: &SimNodeOptions) -> Vec<Param> {
-    let mut p = opts.parameters.clone();
-    p.extend(introspect::flatten(
-        "sim",
-        sim.config(),
-        "the simulation config (MODEL.md), as the config file spells it",
-    ));
-    p.push(Param::string(
-        "node.fingerprint",
-        &opts.fingerprint,
-        "digest of the config; evaluate requests naming another are refused",
-    ));
-    p.push(Param::string(
-        "node.namespace",
-        endpoint::node_namespace(&opts.namespace, "/"),
-        "worker namespace of every topic and service (/ for bare names)",
-    ));
-    p.push(Param::integer(
-        "node.tick_timeout_ms",
-        opts.tick_timeout.as_millis() as i64,
-        "how long a robot may stay silent within an evaluation",
-    ));
-    p.push(Param::integer(
-        "node.handshake_timeout_ms",
-        opts.handshake_timeout.as_millis() as i64,
-        "how long the first tick waits for every robot",
-    ));
-    p.push(Param::integer("node.robots", sim.robot_count() as i64, "robots in the swarm"));
-    p
 }
 
 /// Tokens: per robot i its motor_cmd (i); the swarm commands after them.
@@ -366,73 +281,6 @@ impl SimNode {
         Ok(self.sim.reset(EvaluationSeed { trial_seed: req.trial_seed, index: req.evaluation_index })?)
     }
 
-    /// The drop counts so far, with what DDS Security refused.
-    fn diagnostics(&self) -> wire::Diagnostics {
-        let mut counts = self.drops.counts();
-        counts.extend(security_rows(rustdds::security_rejections()));
-        wire::Diagnostics {
-            tick: self.tick,
-            dropped_topics: counts.iter().map(|c| c.0.clone()).collect(),
-            dropped_reasons: counts.iter().map(|c| c.1.clone()).collect(),
-            dropped_counts: counts.iter().map(|c| c.2).collect(),
-        }
-    }
-
-    /// The diagnostics on the heartbeat topic, if a second has passed since
-    /// the last (or `now`: an evaluation begins).
-    fn heartbeat(&mut self, now: bool) {
-        if now || self.heartbeat_at.elapsed() >= Duration::from_secs(1) {
-            self.heartbeat_at = Instant::now();
-            let _ = self.heartbeat.publish(self.diagnostics());
-            self.announce(true);
-        }
-    }
-
-    /// Says (stderr and /rosout) what DDS Security refused since the last report, if anything.
-    fn warn_of_security_rejections(&mut self) {
-        let now = rustdds::security_rejections();
-        if now != self.security_reported {
-            self.security_reported = now;
-            let rows: Vec<String> = security_rows(now).iter().map(|(_, what, n)| format!("{what}: {n}")).collect();
-            self.tools.warn(&format!(
-                "DDS Security so far: {} (unauthenticated, unprotected or forged traffic, in this process)",
-                rows.join(", ")
-            ));
-        }
-    }
-
-    /// Tells GAs on /kilobots/workers where this worker is and what it runs.
-    fn announce(&mut self, busy: bool) {
-        self.announced_at = Instant::now();
-        let _ = self.workers.publish(wire::Worker {
-            namespace: self.opts.namespace.as_str().to_string(),
-            fingerprint: self.opts.fingerprint.clone(),
-            robots: self.robots.len() as u32,
-            evaluations: self.evaluations,
-            busy,
-        });
-    }
-
-    /// An answer carrying the drop counts, also sent on /kilobots/diagnostics.
-    fn answer(&mut self, success: bool, message: String) -> wire::EvaluateResponse {
-        self.drops.warn(&self.tools);
-        self.warn_of_security_rejections();
-        if !success {
-            self.tools.warn(&format!("evaluation failed: {message}"));
-        }
-        let _ = self.diagnostics.publish(self.diagnostics());
-        // The answer counts this evaluation's drops; /kilobots/diagnostics all since start.
-        let counts = self.drops.counts_since(&self.evaluation_drops);
-        wire::EvaluateResponse {
-            success,
-            message,
-            dropped_topics: counts.iter().map(|c| c.0.clone()).collect(),
-            dropped_reasons: counts.iter().map(|c| c.1.clone()).collect(),
-            dropped_counts: counts.iter().map(|c| c.2).collect(),
-            ..Default::default()
-        }
-    }
-
     pub fn robot_count(&self) -> usize {
         self.robots.len()
     }
@@ -456,15 +304,4 @@ fn publisher<T: wire::WireType + ros2_client::Message>(
 ) -> Result<Publisher<T>> {
     let dds = endpoint::topic_in(node, ns, topic, &qos::of(topic.delivery()))?;
     node.create_publisher(&dds, None).map_err(ctx(&format!("{} publisher", topic.name_in(ns))))
-}
-
-/// What DDS Security refused, as rows of the diagnostics: (`(DDS Security)`,
-/// what, count), none zero. The counts are rustdds's, over all participants
-/// of the process (`evolve --transport ros2` runs every node in one).
-fn security_rows(r: rustdds::SecurityRejections) -> Vec<(String, String, u64)> {
-    [(r.participants, "participants refused"), (r.submessages, "submessages rejected")]
-        .into_iter()
-        .filter(|(n, _)| *n > 0)
-        .map(|(n, what)| ("(DDS Security)".to_string(), what.to_string(), n))
-        .collect()
 }
