@@ -77,7 +77,8 @@ pub fn skip(what: &str) {
         panic!("{what}; KILOBOTS_NO_SKIP is set, so this is a failure, not a skip");
     }
     use std::io::Write;
-    let _ = writeln!(std::io::stderr().lock(), "skipped: {what}");
+    let test = std::thread::current().name().unwrap_or("a test").to_string();
+    let _ = writeln!(std::io::stderr().lock(), "skipped: {test}: {what}");
 }
 
 /// How this process can make a network namespace: as root (`unshare -n`),

@@ -620,7 +620,7 @@ mod tests {
             let strict = std::env::var_os("KILOBOTS_NO_SKIP").is_some_and(|v| !v.is_empty() && v != "0");
             assert!(!strict, "{what}; KILOBOTS_NO_SKIP is set, so this is a failure, not a skip");
             use std::io::Write;
-            let _ = writeln!(std::io::stderr().lock(), "skipped: {what}");
+            let _ = writeln!(std::io::stderr().lock(), "skipped: the_x86_64_v3_loops_equal_the_baseline_s: {what}");
             return;
         }
         type Setup = (usize, fn(&mut SimConfig));
