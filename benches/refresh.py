@@ -218,6 +218,41 @@ def workers(a, work):
     )
 
 
+def solver(a, work):
+    rows = []
+    for iters in [1, 2, 4]:
+        out = sh(["cargo", "run", "--release", "-q", "-p", "kilobot_evolve", "--example", "overlap_probe", "--", "50", str(iters)])
+        m = re.search(r"worst pair overlap ([\d.]+) mm", out)
+        if not m:
+            sys.exit("refresh: overlap_probe printed no overlap")
+        text = (ROOT / "presets/exp1a.yaml").read_text()
+        text, n = re.subn(r"(?m)^(    solver_iterations:) *\d+", rf"\g<1> {iters}", text)
+        if n != 1:
+            sys.exit("refresh: presets/exp1a.yaml has no solver_iterations")
+        cfg = work / f"iters{iters}.yaml"
+        cfg.write_text(text)
+        cmd = evolve(a, work, str(cfg), "--setting", "N", "--trials", "1", "--generations", "30", "--jobs", "1",
+                     "--physics", "rapier2d", "--record", "none")
+        wall = statistics.median(timed(cmd)[0] for _ in range(a.runs))
+        rows.append((str(iters), f"{float(m[1]):.2f} mm", f"{30 * 5000 * 50 / wall / 1e6:.2f}"))
+    return f"`overlap_probe -- 50 N` and 30 generations of exp1a N on rapier2d, one job, {a.runs} runs each", table(
+        ["solver iterations", "worst overlap", "M robot-ticks/s (wall, start-up included)"], rows
+    )
+
+
+def checkpoints(a, work):
+    walls = {"default": [], "every1000": []}
+    for _ in range(a.runs):
+        for name, extra in [("default", []), ("every1000", ["--checkpoint-every", "1000"])]:
+            walls[name].append(timed(evolve(a, work, "exp1a", "--setting", "N", "--record", "none", *extra))[0])
+    d, e = statistics.median(walls["default"]), statistics.median(walls["every1000"])
+    rows = [("synced every generation (default)", f"{d:.2f} s"), ("`--checkpoint-every 1000`", f"{e:.2f} s"),
+            ("cost of the default", f"{100 * (d / e - 1):.1f}%, {1000 * (d - e) / 1500:.2f} ms per fsync (1500 of them)")]
+    return f"`kilobots evolve exp1a --setting N --record none`, {a.runs} rounds alternated, medians", table(
+        ["checkpoints", "wall time"], rows
+    )
+
+
 MEASURES = {
     "core": (core, False),
     "instructions": (instructions, False),
@@ -230,6 +265,8 @@ MEASURES = {
     "lockstep": (lockstep, False),
     "secure": (secure, False),
     "workers": (workers, True),
+    "solver": (solver, True),
+    "checkpoints": (checkpoints, True),
 }
 
 

@@ -1,8 +1,9 @@
 //! How deep do robots overlap in a crowd? 3000 ticks of exp1a with every
 //! robot driving at nearly full speed (rows (1.0, 0.97)), reporting the worst
-//! robot-robot overlap and wall penetration seen.
+//! robot-robot overlap and wall penetration seen, on rapier2d (its solver
+//! iterations) or, when asked, on the kinematic backend (its push-apart passes).
 //!
-//!     cargo run --release --example overlap_probe -- ROBOTS SOLVER_ITERATIONS
+//!     cargo run --release --example overlap_probe -- ROBOTS SOLVER_ITERATIONS [rapier2d|kinematic]
 use kilobot_controller::{Lut, LutController};
 use kilobot_evolve::{ExperimentConfig, Setting};
 use kilobot_sim::EvaluationSeed;
@@ -12,6 +13,8 @@ fn main() {
     let iters: usize = std::env::args().nth(2).map(|a| a.parse().unwrap()).unwrap_or(1);
     cfg.sim.robots.count = n;
     cfg.sim.physics.solver_iterations = iters;
+    cfg.sim.physics.backend =
+        std::env::args().nth(3).map_or(kilobot_sim::PhysicsBackend::Rapier2d, |b| b.parse().unwrap());
     let setting: Setting = "N".parse().unwrap();
     let index = cfg.index(&setting);
     let mut sim = cfg.simulation(&setting).unwrap();
@@ -38,7 +41,8 @@ fn main() {
         }
     }
     println!(
-        "n={n} iters={iters}: worst pair overlap {:.3} mm, worst wall penetration {:.3} mm",
+        "n={n} iters={iters} {}: worst pair overlap {:.3} mm, worst wall penetration {:.3} mm",
+        cfg.sim.physics.backend,
         worst_pair * 1e3,
         worst_wall * 1e3
     );
