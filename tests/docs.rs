@@ -329,13 +329,13 @@ fn every_flag_readme_and_controllers_show_is_in_the_commands_help() {
         let text = text_of(Path::new(doc)).unwrap();
         let (by_command, loose) = shown_flags(&text);
         assert!(!by_command.is_empty(), "{doc}: no command line found; is the parser broken?");
-        let mut seen = BTreeSet::new();
+        let mut helps = std::collections::BTreeMap::new();
         for (cmd, flag) in by_command {
-            if flag == "--help" || !seen.insert((cmd.clone(), flag.clone())) {
+            if flag == "--help" {
                 continue;
             }
-            let h = help(&cmd);
-            if !lists(&h, &flag) {
+            let h: &String = helps.entry(cmd.clone()).or_insert_with(|| help(&cmd));
+            if !lists(h, &flag) {
                 bad.push(format!("{doc}: `{} {flag}`: not in `{} --help`", cmd.join(" "), cmd.join(" ")));
             }
         }
