@@ -74,8 +74,10 @@ fn jobs_do_not_change_the_bytes() {
     let (a, b) = (dir.path().join("a"), dir.path().join("b"));
     assert!(small_run(&a, "1").status.success());
     assert!(small_run(&b, "2").status.success());
-    let read = |p: &Path| std::fs::read(p.join("generations.csv")).unwrap();
-    assert_eq!(read(&a), read(&b));
+    for file in ["generations.csv", "bag/bag_0.mcap", "bag/metadata.yaml"] {
+        let read = |p: &Path| std::fs::read(p.join(file)).unwrap();
+        assert!(read(&a) == read(&b), "{file} differs between 1 and 2 jobs");
+    }
 }
 
 #[test]

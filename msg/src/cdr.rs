@@ -37,9 +37,18 @@ impl std::error::Error for CdrError {
 
 /// `msg` as little-endian CDR with its header.
 pub fn encode<T: Serialize>(msg: &T) -> Result<Vec<u8>, CdrError> {
-    let mut data = HEADER_LE.to_vec();
-    data.extend(cdr_encoding::to_vec::<T, byteorder::LittleEndian>(msg).map_err(CdrError::Malformed)?);
+    let mut data = Vec::new();
+    encode_into(msg, &mut data)?;
     Ok(data)
+}
+
+/// [`encode`] into `data` (cleared first), reusing its allocation: a
+/// writer of many messages encodes them all into one buffer.
+pub fn encode_into<T: Serialize>(msg: &T, data: &mut Vec<u8>) -> Result<(), CdrError> {
+    data.clear();
+    data.extend_from_slice(&HEADER_LE);
+    // The body's alignment counts from its own start, after the header.
+    cdr_encoding::to_writer::<T, byteorder::LittleEndian, _>(&mut *data, msg).map_err(CdrError::Malformed)
 }
 
 /// The message in `data` (CDR with its header, either byte order).
@@ -66,6 +75,9 @@ mod tests {
         let data = encode(&m).unwrap();
         assert_eq!(&data[..4], &HEADER_LE);
         assert_eq!(decode::<LightReading>(&data).unwrap(), m);
+        let mut reused = vec![9; 40];
+        encode_into(&m, &mut reused).unwrap();
+        assert_eq!(reused, data, "encoding into a used buffer gives the same bytes");
         assert!(matches!(decode::<LightReading>(&data[..2]), Err(CdrError::NoHeader)));
         assert!(matches!(decode::<LightReading>(&data[..8]), Err(CdrError::Malformed(_))));
     }

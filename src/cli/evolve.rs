@@ -5,13 +5,16 @@
 use super::{RunArgs, check_out};
 use kilobot_bag::RecordMode;
 use kilobot_evolve::exit::{BadArgument, Failure, StopSignals};
-use kilobot_evolve::{Cancel, EvolveError, ExperimentConfig, Hooks, Setting, TrialResult, run_experiment};
+use kilobot_evolve::{
+    Cancel, EvolveError, ExperimentConfig, GenerationRecord, Hooks, Progress, Setting, TrialResult, run_experiment,
+};
 use kilobot_report::checkpoint::{FileJournal, FolderArgs, RunFolder};
 use kilobot_report::output;
 use kilobot_report::progress::{Bars, summary};
 use kilobot_ros::args::{GraphArgs, RejoinArgs};
 use kilobot_ros::controller_node::Lockstep;
 use kilobot_ros::graph::{GraphOptions, run_experiment_in_process_graph};
+use kilobot_ros::record::BagWriter;
 use kilobot_ros::recorder::LiveRecording;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -179,12 +182,18 @@ pub fn evolve(mut args: EvolveArgs) -> Result<ExitCode, Failure> {
     // Last of the checks, first of the writes: nothing is written before it.
     let folder = RunFolder::open(&out, &cfg, args.folder.mode()).map_err(Failure::usage)?;
     let journal = folder.journal(args.folder.checkpoint_every as usize).map_err(Failure::runtime)?;
-    let results = run_and_write(&cfg, &transport, &args.record, args.run.quiet, &out, &journal, signals.cancel())?;
-    // One simulator over ROS 2 recorded what crossed DDS while it ran;
-    // otherwise the bag is written from the evaluations' seeds.
-    if !transport.records_live() {
-        kilobot_ros::record::record(&out, &cfg, &results, &args.record)
-            .map_err(|e| Failure::runtime(format!("writing the bag into {}/bag: {e}", out.display())))?;
+    // One simulator over ROS 2 records what crosses DDS while it runs;
+    // otherwise the bag is written from the evaluations' seeds, each trial
+    // as it finishes.
+    let bag_failed = |e| Failure::runtime(format!("writing the bag into {}/bag: {e}", out.display()));
+    let bag = match transport.records_live() {
+        true => None,
+        false => BagWriter::start(&out, &cfg, &args.record).map_err(bag_failed)?,
+    };
+    let recording = Recording { mode: &args.record, beside: bag.as_ref() };
+    let results = run_and_write(&cfg, &transport, recording, args.run.quiet, &out, &journal, signals.cancel())?;
+    if let Some(bag) = bag {
+        bag.finish(&results).map_err(bag_failed)?;
     }
     if let Some(code) = signals.exit_code() {
         eprintln!("stopped; wrote what had run into {} (continue with --resume {})", out.display(), out.display());
@@ -232,10 +241,42 @@ fn ros_with_recording(
 }
 
 /// Runs every setting and trial of `cfg` and writes the results into `out`.
+/// What a run records: `mode`, and the bag written beside the run, if any
+/// (trials go to it as they finish).
+#[derive(Clone, Copy)]
+pub struct Recording<'a> {
+    pub mode: &'a RecordMode,
+    pub beside: Option<&'a BagWriter>,
+}
+
+impl Recording<'_> {
+    /// No bag.
+    pub const NONE: Recording<'static> = Recording { mode: &RecordMode::None, beside: None };
+}
+
+/// Progress that also hands each finished trial to the bag written beside the run.
+struct WithBag<'a> {
+    progress: &'a dyn Progress,
+    bag: Option<&'a BagWriter>,
+}
+
+impl Progress for WithBag<'_> {
+    fn generation_done(&self, record: &GenerationRecord) {
+        self.progress.generation_done(record);
+    }
+
+    fn trial_done(&self, result: &TrialResult) {
+        self.progress.trial_done(result);
+        if let Some(bag) = self.bag {
+            bag.trial_done(result);
+        }
+    }
+}
+
 pub fn run_and_write(
     cfg: &ExperimentConfig,
     transport: &Transport,
-    record: &RecordMode,
+    recording: Recording<'_>,
     quiet: bool,
     out: &Path,
     journal: &FileJournal,
@@ -269,10 +310,11 @@ pub fn run_and_write(
     if resumed > 0 && !quiet {
         eprintln!("resuming: {resumed} generations already done in {}/checkpoints", out.display());
     }
-    let hooks = Hooks { progress: &progress, journal, cancel };
+    let progress_and_bag = WithBag { progress: &progress, bag: recording.beside };
+    let hooks = Hooks { progress: &progress_and_bag, journal, cancel };
     let results = match transport {
         Transport::Embedded { jobs } => run_experiment(cfg, *jobs, hooks),
-        Transport::Ros2(graph) => ros_with_recording(cfg, graph, hooks, record, out),
+        Transport::Ros2(graph) => ros_with_recording(cfg, graph, hooks, recording.mode, out),
     }
     .map_err(|e| match e {
         EvolveError::Config(_) => Failure::usage(e),

@@ -2,7 +2,7 @@
 //! experiments, all six settings), `plot` (redraw a run), `compare` (runs
 //! side by side) and `presets`.
 
-use super::evolve::{TransportArgs, run_and_write};
+use super::evolve::{Recording, TransportArgs, run_and_write};
 use super::{RunArgs, check_out};
 use kilobot_bag::RecordMode;
 use kilobot_evolve::exit::{BadArgument, Failure, StopSignals};
@@ -73,7 +73,7 @@ pub fn reproduce(mut args: ReproduceArgs) -> Result<ExitCode, Failure> {
         let journal = folder.journal(args.checkpoint_every as usize).map_err(Failure::runtime)?;
         let transport = args.transport.choose(cfg, jobs, args.run.quiet, &RecordMode::None)?;
         let cancel = signals.cancel();
-        let results = run_and_write(cfg, &transport, &RecordMode::None, args.run.quiet, &out, &journal, cancel)?;
+        let results = run_and_write(cfg, &transport, Recording::NONE, args.run.quiet, &out, &journal, cancel)?;
         all.push((cfg.clone(), results));
         if let Some(code) = signals.exit_code() {
             eprintln!("stopped; wrote what had run into {} (continue with --resume)", out.display());

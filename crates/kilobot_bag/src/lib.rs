@@ -47,10 +47,30 @@ pub enum BagError {
 }
 
 struct Channel {
-    id: u16,
+    /// Its MCAP channel, added to the file with its first message (so that
+    /// a channel taken early changes nothing in the file).
+    id: Option<u16>,
+    topic: String,
     ros_type: String,
     count: u64,
 }
+
+/// A topic of an open [`Bag`] whose messages are `T`s: what
+/// [`Bag::channel`] gives and [`Bag::write_to`] writes on, with no lookup
+/// of the topic's name per message.
+pub struct BagChannel<T> {
+    /// The channel's place in [`Bag`]'s `slots`.
+    slot: usize,
+    message: std::marker::PhantomData<fn(&T)>,
+}
+
+// Copy whatever `T` is (a derive would ask `T: Copy`).
+impl<T> Clone for BagChannel<T> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<T> Copy for BagChannel<T> {}
 
 /// Chunk size for a bag of `topics` topics: 1 MiB, or 512 bytes per topic
 /// when that is more (at most 8 MiB). The writer keeps, for every chunk
@@ -61,12 +81,22 @@ fn chunk_bytes(topics: usize) -> u64 {
     (topics as u64 * 512).clamp(1 << 20, 8 << 20)
 }
 
+/// The zstd level of every chunk: 1, what rosbag2's MCAP storage writes
+/// by default (the MCAP library's `CompressionLevel::Default`). On our
+/// traffic it made chunks 3% smaller than zstd's own default (3) in 45%
+/// less time (BENCHMARKS.md, "The main job").
+const ZSTD_LEVEL: u32 = 1;
+
 /// An open bag. Write messages with [`Bag::write`], then [`Bag::finish`].
 pub struct Bag {
     dir: PathBuf,
     writer: mcap::Writer<BufWriter<File>>,
     schemas: BTreeMap<String, u16>,
-    channels: BTreeMap<String, Channel>,
+    /// Each topic's place in `slots`, by name (sorted, as `metadata.yaml` lists them).
+    channels: BTreeMap<String, usize>,
+    slots: Vec<Channel>,
+    /// The CDR of the message being written.
+    encoded: Vec<u8>,
     sequence: u32,
     first_ns: Option<u64>,
     last_ns: u64,
@@ -84,6 +114,7 @@ impl Bag {
             .profile("ros2")
             .library("kilobots")
             .compression(Some(mcap::Compression::Zstd))
+            .compression_level(ZSTD_LEVEL)
             .chunk_size(Some(chunk_bytes(topics)))
             // No zstd worker threads: they held 10 MB more resident memory at
             // 15 000 topics, for no gain in wall time (BENCHMARKS.md, "Allocation and memory").
@@ -99,16 +130,32 @@ impl Bag {
             writer,
             schemas: BTreeMap::new(),
             channels: BTreeMap::new(),
+            slots: Vec::new(),
+            encoded: Vec::new(),
             sequence: 0,
             first_ns: None,
             last_ns: 0,
         })
     }
 
-    fn channel(&mut self, topic: &str, ros_type: &str) -> Result<u16, BagError> {
-        if let Some(c) = self.channels.get(topic) {
-            return Ok(c.id);
+    /// The slot of `topic`.
+    fn slot(&mut self, topic: &str, ros_type: &str) -> usize {
+        if let Some(&slot) = self.channels.get(topic) {
+            return slot;
         }
+        self.slots.push(Channel { id: None, topic: topic.to_string(), ros_type: ros_type.to_string(), count: 0 });
+        self.channels.insert(topic.to_string(), self.slots.len() - 1);
+        self.slots.len() - 1
+    }
+
+    /// The MCAP channel of `slot`, its schema and channel records written
+    /// into the file when its first message is.
+    fn mcap_channel(&mut self, slot: usize) -> Result<u16, BagError> {
+        if let Some(id) = self.slots[slot].id {
+            return Ok(id);
+        }
+        let (topic, ros_type) = (self.slots[slot].topic.clone(), self.slots[slot].ros_type.clone());
+        let (topic, ros_type) = (topic.as_str(), ros_type.as_str());
         let schema = match self.schemas.get(ros_type) {
             Some(&id) => id,
             None => {
@@ -126,20 +173,42 @@ impl Bag {
             metadata.insert("offered_qos_profiles".to_string(), t.delivery().rosbag2_qos_yaml());
         }
         let id = self.writer.add_channel(schema, topic, "cdr", &metadata)?;
-        self.channels.insert(topic.to_string(), Channel { id, ros_type: ros_type.to_string(), count: 0 });
+        self.slots[slot].id = Some(id);
         Ok(id)
+    }
+
+    /// The channel of `topic` for messages of type `T` (in the file from
+    /// its first message on). Writing many messages on a few topics, take
+    /// each topic's channel once and [`Bag::write_to`] it.
+    pub fn channel<T: WireType>(&mut self, topic: &str) -> BagChannel<T> {
+        BagChannel { slot: self.slot(topic, T::ROS_TYPE), message: std::marker::PhantomData }
     }
 
     /// Writes `msg` on `topic` at `time_ns`, under its own ROS type.
     pub fn write<T: WireType>(&mut self, topic: &str, time_ns: u64, msg: &T) -> Result<(), BagError> {
-        let data = kilobot_msgs::cdr::encode(msg)?;
-        self.write_cdr(topic, T::ROS_TYPE, time_ns, &data)
+        let channel = self.channel::<T>(topic);
+        self.write_to(channel, time_ns, msg)
+    }
+
+    /// Writes `msg` at `time_ns` on a channel of this bag.
+    pub fn write_to<T: WireType>(&mut self, channel: BagChannel<T>, time_ns: u64, msg: &T) -> Result<(), BagError> {
+        let mut data = std::mem::take(&mut self.encoded);
+        let written = kilobot_msgs::cdr::encode_into(msg, &mut data)
+            .map_err(BagError::from)
+            .and_then(|()| self.write_slot(channel.slot, time_ns, &data));
+        self.encoded = data;
+        written
     }
 
     /// Writes an already serialised message (CDR with its 4-byte header) of
     /// ROS type `ros_type` (`pkg/msg/Type`).
     pub fn write_cdr(&mut self, topic: &str, ros_type: &str, time_ns: u64, data: &[u8]) -> Result<(), BagError> {
-        let channel_id = self.channel(topic, ros_type)?;
+        let slot = self.slot(topic, ros_type);
+        self.write_slot(slot, time_ns, data)
+    }
+
+    fn write_slot(&mut self, slot: usize, time_ns: u64, data: &[u8]) -> Result<(), BagError> {
+        let channel_id = self.mcap_channel(slot)?;
         let header = mcap::records::MessageHeader {
             channel_id,
             sequence: self.sequence,
@@ -150,15 +219,13 @@ impl Bag {
         self.sequence = self.sequence.wrapping_add(1);
         self.first_ns = Some(self.first_ns.map_or(time_ns, |f| f.min(time_ns)));
         self.last_ns = self.last_ns.max(time_ns);
-        if let Some(c) = self.channels.get_mut(topic) {
-            c.count += 1;
-        }
+        self.slots[slot].count += 1;
         Ok(())
     }
 
     /// Messages written so far.
     pub fn message_count(&self) -> u64 {
-        self.channels.values().map(|c| c.count).sum()
+        self.slots.iter().map(|c| c.count).sum()
     }
 
     /// Writes the MCAP summary and `metadata.yaml`.
@@ -189,7 +256,9 @@ impl Bag {
         y.push_str(&format!("  duration:\n    nanoseconds: {}\n", self.last_ns.saturating_sub(start)));
         y.push_str(&format!("  starting_time:\n    nanoseconds_since_epoch: {start}\n"));
         y.push_str(&format!("  message_count: {}\n  topics_with_message_count:\n", self.message_count()));
-        for (topic, c) in &self.channels {
+        // The topics with messages: those the file has channels for.
+        for c in self.channels.values().map(|&slot| &self.slots[slot]).filter(|c| c.id.is_some()) {
+            let topic = &c.topic;
             let qos = match Topic::parse(topic) {
                 Some(t) => t.delivery().rosbag2_qos_yaml(),
                 None => "[]".to_string(),
@@ -458,4 +527,58 @@ pub fn recover(path: &Path) -> Result<BagInfo, BagError> {
         return Err(BagError::NothingReadable(file));
     }
     Ok(BagInfo { topics, message_count, start_ns: if message_count == 0 { 0 } else { start }, end_ns: end, config })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use kilobot_msgs::LightReading;
+    use std::io::Write;
+
+    /// Each chunk holds exactly what zstd at [`ZSTD_LEVEL`] makes of the
+    /// chunk's records compressed in one piece: writing message by message
+    /// (many small writes into the compressor) changes no byte.
+    #[test]
+    fn zstd_chunks_hold_what_one_piece_compresses() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut bag = Bag::create(dir.path(), "seed: 1\n", 10).unwrap();
+        let channels: Vec<BagChannel<LightReading>> = (0..10).map(|i| bag.channel(&format!("/kb_{i}/light"))).collect();
+        for tick in 0..30_000u64 {
+            let light = (tick as f64 * 0.37).sin().abs();
+            bag.write_to(channels[tick as usize % 10], tick * 1000, &LightReading { tick, light }).unwrap();
+        }
+        bag.finish().unwrap();
+        let bytes = std::fs::read(dir.path().join("bag_0.mcap")).unwrap();
+        let mut chunks = 0;
+        for record in mcap::read::LinearReader::new(&bytes).unwrap() {
+            if let mcap::records::Record::Chunk { header, data } = record.unwrap() {
+                assert_eq!(header.compression, "zstd");
+                let raw = zstd::bulk::decompress(&data, header.uncompressed_size as usize).unwrap();
+                let mut one_piece = zstd::stream::write::Encoder::new(Vec::new(), ZSTD_LEVEL as i32).unwrap();
+                one_piece.write_all(&raw).unwrap();
+                assert!(one_piece.finish().unwrap() == *data, "chunk {chunks} is not its records compressed at once");
+                chunks += 1;
+            }
+        }
+        assert!(chunks >= 1);
+        let info = inspect(dir.path()).unwrap();
+        assert_eq!(info.message_count, 30_000);
+        assert_eq!(info.topics.len(), 10);
+    }
+
+    /// A channel taken but never written is not in the file or in metadata.yaml.
+    #[test]
+    fn a_channel_without_messages_leaves_no_trace() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut bag = Bag::create(dir.path(), "", 2).unwrap();
+        let unused: BagChannel<LightReading> = bag.channel("/unused");
+        let used = bag.channel("/used");
+        bag.write_to(used, 5, &LightReading { tick: 1, light: 0.5 }).unwrap();
+        let _ = unused;
+        bag.finish().unwrap();
+        let info = inspect(dir.path()).unwrap();
+        assert_eq!(info.topics, [("/used".to_string(), LightReading::ROS_TYPE.to_string(), 1)]);
+        let yaml = std::fs::read_to_string(dir.path().join("metadata.yaml")).unwrap();
+        assert!(yaml.contains("/used") && !yaml.contains("/unused"), "{yaml}");
+    }
 }

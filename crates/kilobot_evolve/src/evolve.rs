@@ -9,7 +9,6 @@ use crate::setting::Setting;
 use kilobot_controller::LUT_ROWS;
 use kilobot_ga::{GaError, Genome, Optimizer};
 use kilobot_sim::{ConfigError, PlacementError, Stream, stream_seed};
-use rayon::prelude::*;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -250,26 +249,49 @@ pub struct Quiet;
 impl Progress for Quiet {}
 
 /// Runs every (setting, trial) of `cfg` on `jobs` threads; with several
-/// evaluations per generation those run in parallel too. The results come
-/// back in (setting, trial) order whatever the thread timing, and each trial
-/// depends only on its own seed, so the output is the same for any `jobs`.
+/// evaluations per generation those run in parallel too. The trials start
+/// in (setting, trial) order, each thread taking the next one not yet
+/// started, so that they also finish about in that order (a bag written
+/// beside the run writes them in that order as they finish). The results
+/// come back in (setting, trial) order whatever the thread timing, and each
+/// trial depends only on its own seed, so the output is the same for any `jobs`.
 pub fn run_experiment(cfg: &ExperimentConfig, jobs: usize, hooks: Hooks<'_>) -> Result<Vec<TrialResult>, EvolveError> {
     let work: Vec<(Setting, usize)> = cfg.settings.iter().flat_map(|&s| (0..cfg.trials).map(move |t| (s, t))).collect();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs.max(1))
         .build()
         .expect("a thread pool of a few threads can always be built");
-    let all: Vec<TrialResult> = pool.install(|| {
-        work.par_iter()
-            .map(|(setting, trial)| {
-                let result = run_trial(cfg, setting, *trial, hooks)?;
-                if result.generations.len() == cfg.generations {
-                    hooks.progress.trial_done(&result);
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let failed = AtomicBool::new(false);
+    let done: Vec<std::sync::Mutex<Option<Result<TrialResult, EvolveError>>>> =
+        work.iter().map(|_| std::sync::Mutex::new(None)).collect();
+    pool.scope(|scope| {
+        for _ in 0..jobs.clamp(1, work.len().max(1)) {
+            scope.spawn(|_| {
+                // After a failure no new trial starts (the first failure in
+                // trial order is the one reported).
+                while !failed.load(Ordering::Relaxed) {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    let Some((setting, trial)) = work.get(i) else { break };
+                    let result = run_trial(cfg, setting, *trial, hooks);
+                    match &result {
+                        Ok(r) if r.generations.len() == cfg.generations => hooks.progress.trial_done(r),
+                        Ok(_) => {}
+                        Err(_) => failed.store(true, Ordering::Relaxed),
+                    }
+                    *done[i].lock().unwrap_or_else(|e| e.into_inner()) = Some(result);
                 }
-                Ok(result)
-            })
-            .collect::<Result<_, EvolveError>>()
-    })?;
+            });
+        }
+    });
+    let mut all = Vec::with_capacity(work.len());
+    for slot in done {
+        match slot.into_inner().unwrap_or_else(|e| e.into_inner()) {
+            Some(result) => all.push(result?),
+            // Not started: a trial before it failed.
+            None => break,
+        }
+    }
     // An interrupted run keeps the trials that ran at least one generation.
     Ok(all.into_iter().filter(|r| !r.generations.is_empty()).collect())
 }

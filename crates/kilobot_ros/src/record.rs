@@ -37,26 +37,125 @@ pub fn record(
     if *mode == RecordMode::None {
         return Ok(());
     }
-    let mut bag = Bag::create(&dir.join("bag"), &cfg.to_yaml(), Topic::of_graph(cfg.sim.robots.count).len())?;
-    let tick_s = cfg.sim.tick_s;
-    let gen_ticks = cfg.sim.ticks * cfg.runs_per_generation() as u64;
-    bag.write(&Topic::Arena.name(), 0, &traffic::arena(cfg.sim.arena.size_m))?;
-    for (k, r) in results.iter().enumerate() {
-        let trial_start = k as u64 * cfg.generations as u64 * gen_ticks;
+    let mut bag = TrialBag::create(dir, cfg, mode)?;
+    for r in results {
+        bag.write_trial(r)?;
+    }
+    bag.finish()
+}
+
+/// The bag being written, trial after trial.
+struct TrialBag {
+    bag: Bag,
+    cfg: ExperimentConfig,
+    mode: RecordMode,
+    /// How many trials are in it.
+    written: usize,
+}
+
+impl TrialBag {
+    fn create(dir: &Path, cfg: &ExperimentConfig, mode: &RecordMode) -> Result<TrialBag, RecordError> {
+        let mut bag = Bag::create(&dir.join("bag"), &cfg.to_yaml(), Topic::of_graph(cfg.sim.robots.count).len())?;
+        bag.write(&Topic::Arena.name(), 0, &traffic::arena(cfg.sim.arena.size_m))?;
+        Ok(TrialBag { bag, cfg: cfg.clone(), mode: mode.clone(), written: 0 })
+    }
+
+    /// Writes the next trial of the run: its recorded traffic and every
+    /// generation's statistics and population.
+    fn write_trial(&mut self, r: &TrialResult) -> Result<(), RecordError> {
+        let cfg = &self.cfg;
+        let tick_s = cfg.sim.tick_s;
+        let gen_ticks = cfg.sim.ticks * cfg.runs_per_generation() as u64;
+        let trial_start = self.written as u64 * cfg.generations as u64 * gen_ticks;
         for (g, rec) in r.generations.iter().enumerate() {
             let start = trial_start + g as u64 * gen_ticks;
             let pop = r.history.get(g).unwrap_or(&r.final_population);
-            if mode.traffic_of(g, r.generations.len()) {
+            if self.mode.traffic_of(g, r.generations.len()) {
                 let shown = shown_evaluation(cfg, pop, r.trial_seed, g);
                 let at = start + shown.position as u64 * cfg.sim.ticks;
-                record_evaluation(&mut bag, cfg, r.setting, &shown, at)?;
+                record_evaluation(&mut self.bag, cfg, r.setting, &shown, at)?;
             }
             let end = tick_ns(start + gen_ticks, tick_s);
-            bag.write(&Topic::Generation.name(), end, &generation_stats(rec))?;
-            bag.write(&Topic::Population.name(), end, &population_msg(r.setting, r.trial, g, pop))?;
+            self.bag.write(&Topic::Generation.name(), end, &generation_stats(rec))?;
+            self.bag.write(&Topic::Population.name(), end, &population_msg(r.setting, r.trial, g, pop))?;
         }
+        self.written += 1;
+        Ok(())
     }
-    Ok(bag.finish()?)
+
+    fn finish(self) -> Result<(), RecordError> {
+        Ok(self.bag.finish()?)
+    }
+}
+
+/// The bag of a run written beside the evolution, on a thread of its own:
+/// each trial goes in as soon as it and every trial before it have
+/// finished, rather than all of them after the run. It writes the very
+/// bytes [`record`] writes from the same results.
+///
+/// Give it each finished trial ([`BagWriter::trial_done`], from the run's
+/// progress hook), then the run's results ([`BagWriter::finish`]), which writes what the hook did
+/// not give (trials cut short, trials resumed from checkpoints) and closes
+/// the bag. It holds a finished trial until
+/// the trials before it are written: with trials started in order, about
+/// as many as the run has jobs.
+pub struct BagWriter {
+    sender: std::sync::mpsc::Sender<TrialResult>,
+    /// Gives the bag back once the run has ended.
+    thread: std::thread::JoinHandle<Result<TrialBag, RecordError>>,
+}
+
+impl BagWriter {
+    /// Creates `dir/bag/` and starts writing it; `None` for [`RecordMode::None`].
+    pub fn start(dir: &Path, cfg: &ExperimentConfig, mode: &RecordMode) -> Result<Option<BagWriter>, RecordError> {
+        if *mode == RecordMode::None {
+            return Ok(None);
+        }
+        // Created here, so that a bag that cannot be created fails the run
+        // before any evolution; then moved to the thread.
+        let mut bag = TrialBag::create(dir, cfg, mode)?;
+        let (sender, trials) = std::sync::mpsc::channel::<TrialResult>();
+        let thread = std::thread::Builder::new()
+            .name("bag writer".into())
+            .spawn(move || {
+                let cfg = &bag.cfg;
+                let order: Vec<(Setting, usize)> =
+                    cfg.settings.iter().flat_map(|&s| (0..cfg.trials).map(move |t| (s, t))).collect();
+                let mut waiting = std::collections::BTreeMap::new();
+                // Until the run ends (the sender is dropped): trials in the
+                // run's order, each once every trial before it is written.
+                for r in trials.iter() {
+                    if let Some(i) = order.iter().position(|&(s, t)| s == r.setting && t == r.trial) {
+                        waiting.insert(i, r);
+                    }
+                    while let Some(r) = waiting.remove(&bag.written) {
+                        bag.write_trial(&r)?;
+                    }
+                }
+                Ok(bag)
+            })
+            .map_err(BagError::Io)?;
+        Ok(Some(BagWriter { sender, thread }))
+    }
+
+    /// A trial that ran all its generations.
+    pub fn trial_done(&self, result: &TrialResult) {
+        // A send fails only once the thread has stopped on an error, which
+        // `finish` reports.
+        let _ = self.sender.send(result.clone());
+    }
+
+    /// Writes the trials of `results` (the run's, in its order) not yet in
+    /// the bag, and the bag's summary.
+    pub fn finish(self, results: &[TrialResult]) -> Result<(), RecordError> {
+        let BagWriter { sender, thread } = self;
+        drop(sender);
+        let mut bag = thread.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic))?;
+        for r in results.iter().skip(bag.written) {
+            bag.write_trial(r)?;
+        }
+        bag.finish()
+    }
 }
 
 /// Every message one evaluation produces, at global ticks from `start`.
@@ -69,23 +168,29 @@ fn record_evaluation(
 ) -> Result<(), RecordError> {
     let mut ev = Evaluator::new(cfg, &setting).map_err(EvolveError::from)?;
     let tick_s = cfg.sim.tick_s;
-    let names: Vec<[String; 3]> =
-        (0..shown.swarm.len()).map(|i| RobotTopic::ALL.map(|r| Topic::Robot(i, r).name())).collect();
-    let [clock, poses, lights, markers] = [Topic::Clock, Topic::Poses, Topic::Lights, Topic::Markers].map(Topic::name);
+    let clock = bag.channel(&Topic::Clock.name());
+    let poses = bag.channel(&Topic::Poses.name());
+    let lights = bag.channel(&Topic::Lights.name());
+    let markers = bag.channel(&Topic::Markers.name());
+    let mut robots = Vec::with_capacity(shown.swarm.len());
+    for i in 0..shown.swarm.len() {
+        let [light, neighbours, motor_cmd] = RobotTopic::ALL.map(|r| Topic::Robot(i, r).name());
+        robots.push((bag.channel(&light), bag.channel(&neighbours), bag.channel(&motor_cmd)));
+    }
     let mut emit = |sim: &Simulation, sensors: &[Sensors], commands: &[MotorCommand]| -> Result<(), BagError> {
         let tick = start + sim.tick();
         let t = tick_ns(tick, tick_s);
         let state = traffic::tick_state(sim, tick);
-        bag.write(&clock, t, &state.clock)?;
-        bag.write(&poses, t, &state.poses)?;
-        bag.write(&lights, t, &state.lights)?;
+        bag.write_to(clock, t, &state.clock)?;
+        bag.write_to(poses, t, &state.poses)?;
+        bag.write_to(lights, t, &state.lights)?;
         if let Some(m) = &state.markers {
-            bag.write(&markers, t, m)?;
+            bag.write_to(markers, t, m)?;
         }
-        for ((s, c), [light, neighbours, motor_cmd]) in sensors.iter().zip(commands).zip(&names) {
-            bag.write(light, t, &traffic::light_reading(tick, s))?;
-            bag.write(neighbours, t, &traffic::neighbours(tick, s))?;
-            bag.write(motor_cmd, t, &traffic::motor_command(tick, c))?;
+        for ((s, c), &(light, neighbours, motor_cmd)) in sensors.iter().zip(commands).zip(&robots) {
+            bag.write_to(light, t, &traffic::light_reading(tick, s))?;
+            bag.write_to(neighbours, t, &traffic::neighbours(tick, s))?;
+            bag.write_to(motor_cmd, t, &traffic::motor_command(tick, c))?;
         }
         Ok(())
     };
@@ -105,5 +210,42 @@ fn record_evaluation(
     match failure {
         Some(e) => Err(e.into()),
         None => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use kilobot_evolve::{Cancel, Hooks, Overrides, SimOverrides, run_experiment};
+
+    #[test]
+    fn a_bag_written_beside_the_run_is_the_bag_written_after_it() {
+        let overrides = Overrides {
+            settings: vec!["N".parse().unwrap(), "O".parse().unwrap()],
+            trials: Some(2),
+            generations: Some(2),
+            sim: SimOverrides { ticks: Some(60), robots: Some(8), ..Default::default() },
+            ..Default::default()
+        };
+        let cfg = ExperimentConfig::resolve("exp1a", &overrides).unwrap();
+        let cancel = Cancel::default();
+        let results = run_experiment(&cfg, 1, Hooks::new(&cancel)).unwrap();
+        let after = tempfile::tempdir().unwrap();
+        record(after.path(), &cfg, &results, &RecordMode::All).unwrap();
+        let bytes = |dir: &Path| std::fs::read(dir.join("bag/bag_0.mcap")).unwrap();
+
+        // Trials arriving out of order, or only some of them (the rest from the results).
+        for given in [vec![3, 2, 1, 0], vec![1, 0], vec![2], vec![]] {
+            let beside = tempfile::tempdir().unwrap();
+            let writer = BagWriter::start(beside.path(), &cfg, &RecordMode::All).unwrap().unwrap();
+            for &i in &given {
+                writer.trial_done(&results[i]);
+            }
+            writer.finish(&results).unwrap();
+            assert!(bytes(beside.path()) == bytes(after.path()), "trials {given:?} given beside the run");
+            let meta = |dir: &Path| std::fs::read(dir.join("bag/metadata.yaml")).unwrap();
+            assert_eq!(meta(beside.path()), meta(after.path()));
+        }
+        assert!(BagWriter::start(after.path(), &cfg, &RecordMode::None).unwrap().is_none());
     }
 }
