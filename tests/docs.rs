@@ -25,7 +25,10 @@ fn tracked() -> Vec<PathBuf> {
     String::from_utf8(o.stdout)
         .unwrap()
         .split('\0')
-        .filter(|p| !p.is_empty() && !p.starts_with("vendor/rustdds/") && !p.starts_with("vendor/ros2-client/"))
+        .filter(|p| {
+            !p.is_empty()
+                && !["vendor/rustdds/", "vendor/ros2-client/", "vendor/mcap/"].iter().any(|v| p.starts_with(v))
+        })
         .map(PathBuf::from)
         .filter(|p| root().join(p).is_file())
         .collect()

@@ -87,10 +87,42 @@ fn chunk_bytes(topics: usize) -> u64 {
 /// less time (BENCHMARKS.md, "The main job").
 const ZSTD_LEVEL: u32 = 1;
 
+/// A writer that knows its position: asking it costs no system call. The
+/// MCAP writer asks for it once per message index, one per topic and
+/// chunk, which through a `BufWriter<File>` is a flush and an `lseek`
+/// each (15 000 of each per chunk at 5000 robots).
+struct Positioned<W> {
+    inner: W,
+    position: u64,
+}
+
+impl<W: io::Write> io::Write for Positioned<W> {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        let n = self.inner.write(buf)?;
+        self.position += n as u64;
+        Ok(n)
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        self.inner.flush()
+    }
+}
+
+impl<W: io::Seek> io::Seek for Positioned<W> {
+    fn seek(&mut self, to: io::SeekFrom) -> io::Result<u64> {
+        self.position = self.inner.seek(to)?;
+        Ok(self.position)
+    }
+
+    fn stream_position(&mut self) -> io::Result<u64> {
+        Ok(self.position)
+    }
+}
+
 /// An open bag. Write messages with [`Bag::write`], then [`Bag::finish`].
 pub struct Bag {
     dir: PathBuf,
-    writer: mcap::Writer<BufWriter<File>>,
+    writer: mcap::Writer<Positioned<BufWriter<File>>>,
     schemas: BTreeMap<String, u16>,
     /// Each topic's place in `slots`, by name (sorted, as `metadata.yaml` lists them).
     channels: BTreeMap<String, usize>,
@@ -109,7 +141,7 @@ impl Bag {
     pub fn create(dir: &Path, config_yaml: &str, topics: usize) -> Result<Bag, BagError> {
         release_free_memory();
         std::fs::create_dir_all(dir)?;
-        let file = BufWriter::new(File::create(dir.join("bag_0.mcap"))?);
+        let file = Positioned { inner: BufWriter::new(File::create(dir.join("bag_0.mcap"))?), position: 0 };
         let opts = mcap::WriteOptions::new()
             .profile("ros2")
             .library("kilobots")
@@ -117,7 +149,7 @@ impl Bag {
             .compression_level(ZSTD_LEVEL)
             .chunk_size(Some(chunk_bytes(topics)))
             // No zstd worker threads: they held 10 MB more resident memory at
-            // 15 000 topics, for no gain in wall time (BENCHMARKS.md, "Allocation and memory").
+            // 15 000 topics, for no gain in wall time (BENCHMARKS.md, "Fixed cost and memory at 5000 robots").
             .compression_threads(0);
         let mut writer = opts.create(file)?;
         let metadata = mcap::records::Metadata {
@@ -289,8 +321,9 @@ impl Bag {
 /// MB with this) and before the bag's end makes its copies of
 /// `metadata.yaml` (three at once, inside the MCAP writer, 8 MB each at
 /// 15 000 topics: 103 MB with a 67 MB heap, kinematic). BENCHMARKS.md,
-/// "Allocation and memory".
-fn release_free_memory() {
+/// "Fixed cost and memory at 5000 robots". A bag written beside the run calls it before
+/// each trial it writes, for the memory the finished trials freed.
+pub fn release_free_memory() {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     // SAFETY: malloc_trim only returns free pages of the allocator's arenas to the kernel.
     unsafe {

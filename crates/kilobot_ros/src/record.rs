@@ -63,6 +63,7 @@ impl TrialBag {
     /// Writes the next trial of the run: its recorded traffic and every
     /// generation's statistics and population.
     fn write_trial(&mut self, r: &TrialResult) -> Result<(), RecordError> {
+        kilobot_bag::release_free_memory();
         let cfg = &self.cfg;
         let tick_s = cfg.sim.tick_s;
         let gen_ticks = cfg.sim.ticks * cfg.runs_per_generation() as u64;
