@@ -100,16 +100,36 @@ def evolve(a, work, *args):
     return [f"{a.bin}/kilobots", "evolve", *args, "-q", "--force", "--out", str(work / "out")]
 
 
-def main_job(a, work):
+def with_and_without_bag(a, run):
+    """Runs `run(record)` for `--record final` and `--record none`, alternating,
+    a.runs times each: (rows of median and range, median of the paired ratios)."""
+    runs = {"final": [], "none": []}
+    for _ in range(a.runs):
+        for record in runs:
+            runs[record].append(timed(run(record)))
     rows = []
     for record, label in [("final", "`--record final` (default)"), ("none", "`--record none`")]:
-        runs = [timed(evolve(a, work, "exp1a", "--setting", "N", "--record", record)) for _ in range(a.runs)]
-        walls = sorted(w for w, _ in runs)
-        rows.append((label, f"{statistics.median(walls):.1f} s ({walls[0]:.1f} to {walls[-1]:.1f})",
-                     f"{max(r for _, r in runs):.0f} MB"))
-    return f"`kilobots evolve exp1a --setting N --record R`, {a.runs} runs each, wall time", table(
+        walls = sorted(w for w, _ in runs[record])
+        rows.append((label, f"{statistics.median(walls):.2f} s ({walls[0]:.2f} to {walls[-1]:.2f})",
+                     f"{max(r for _, r in runs[record]):.0f} MB"))
+    ratio = statistics.median(f[0] / n[0] for f, n in zip(runs["final"], runs["none"]))
+    return rows, ratio
+
+
+def main_job(a, work):
+    rows, ratio = with_and_without_bag(a, lambda r: evolve(a, work, "exp1a", "--setting", "N", "--record", r))
+    return f"`kilobots evolve exp1a --setting N --record R`, {a.runs} runs each, alternated, wall time", table(
         ["run", "wall time, median (range)", "max RSS"], rows
-    )
+    ) + f"\n\nWith the bag / without, median of the paired runs: {ratio:.3f}."
+
+
+def recording(a, work):
+    big = sized_preset(work, 5000, 10.0)
+    args = ["--setting", "N", "--trials", "1", "--generations", "2", "--ticks", "200", "--jobs", "1"]
+    rows, ratio = with_and_without_bag(a, lambda r: evolve(a, work, str(big), *args, "--record", r))
+    return f"5000 robots, 2 generations of 200 ticks, one job, `--record R`, {a.runs} runs each, alternated", table(
+        ["run", "wall time, median (range)", "max RSS"], rows
+    ) + f"\n\nWith the bag / without, median of the paired runs: {ratio:.3f}."
 
 
 def clonal(a, work):
@@ -257,6 +277,7 @@ MEASURES = {
     "core": (core, False),
     "instructions": (instructions, False),
     "main": (main_job, True),
+    "recording": (recording, True),
     "clonal": (clonal, True),
     "reproduction": (reproduction, True),
     "memory": (memory, True),
