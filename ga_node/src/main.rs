@@ -100,12 +100,12 @@ fn run(mut args: Args) -> Result<ExitCode, Failure> {
         true => kilobot_ros::graph::run_setting_on_graph(&cfg, &setting, &graph, hooks, recording.as_ref()),
     };
     if let Some(r) = recording {
-        r.finish().map_err(|e| Failure::runtime(format!("writing the bag: {e}")))?;
+        r.finish().map_err(|e| Failure::runtime(format!("{}/bag: {e}", out.display())))?;
     }
     let results = results.map_err(Failure::runtime)?;
     if !graph.records_live() {
         kilobot_ros::record::record(&out, &cfg, &results, &args.record)
-            .map_err(|e| Failure::runtime(format!("writing the bag: {e}")))?;
+            .map_err(|e| Failure::runtime(format!("{}/bag: {e}", out.display())))?;
     }
     progress.finish();
     journal.sync().map_err(|e| Failure::runtime(format!("syncing the checkpoints: {e}")))?;

@@ -185,7 +185,7 @@ pub fn evolve(mut args: EvolveArgs) -> Result<ExitCode, Failure> {
     // One simulator over ROS 2 records what crosses DDS while it runs;
     // otherwise the bag is written from the evaluations' seeds, each trial
     // as it finishes.
-    let bag_failed = |e| Failure::runtime(format!("writing the bag into {}/bag: {e}", out.display()));
+    let bag_failed = |e| Failure::runtime(format!("{}/bag: {e}", out.display()));
     let bag = match transport.records_live() {
         true => None,
         false => BagWriter::start(&out, &cfg, &args.record).map_err(bag_failed)?,
@@ -240,7 +240,6 @@ fn ros_with_recording(
     results
 }
 
-/// Runs every setting and trial of `cfg` and writes the results into `out`.
 /// What a run records: `mode`, and the bag written beside the run, if any
 /// (trials go to it as they finish).
 #[derive(Clone, Copy)]
@@ -273,6 +272,7 @@ impl Progress for WithBag<'_> {
     }
 }
 
+/// Runs every setting and trial of `cfg` and writes the results into `out`.
 pub fn run_and_write(
     cfg: &ExperimentConfig,
     transport: &Transport,

@@ -33,7 +33,7 @@ pub enum BagError {
     #[error("reading the bag: {0}")]
     Records(#[source] mcap::McapError),
     #[error("writing the bag: {0}")]
-    Mcap(#[from] mcap::McapError),
+    Mcap(#[source] mcap::McapError),
     #[error("writing the bag: {0}")]
     Io(#[from] io::Error),
     #[error("no ros2msg definition of {0}")]
@@ -44,6 +44,17 @@ pub enum BagError {
     BadChunk { path: PathBuf, index: usize, start_ns: u64, why: String },
     #[error("{}: no readable record at all: not a bag, or cut short before its first chunk", .0.display())]
     NothingReadable(PathBuf),
+}
+
+impl From<mcap::McapError> for BagError {
+    /// The MCAP writer's I/O errors as what they are ("No space left on
+    /// device"), not as its own words for them.
+    fn from(e: mcap::McapError) -> BagError {
+        match e {
+            mcap::McapError::Io(e) => BagError::Io(e),
+            other => BagError::Mcap(other),
+        }
+    }
 }
 
 struct Channel {

@@ -256,7 +256,7 @@ impl Progress for Quiet {}
 /// come back in (setting, trial) order whatever the thread timing, and each
 /// trial depends only on its own seed, so the output is the same for any `jobs`.
 pub fn run_experiment(cfg: &ExperimentConfig, jobs: usize, hooks: Hooks<'_>) -> Result<Vec<TrialResult>, EvolveError> {
-    let work: Vec<(Setting, usize)> = cfg.settings.iter().flat_map(|&s| (0..cfg.trials).map(move |t| (s, t))).collect();
+    let work = cfg.trial_order();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs.max(1))
         .build()

@@ -325,6 +325,12 @@ impl ExperimentConfig {
         t
     }
 
+    /// Every (setting, trial) of the run, in the order the trials start and
+    /// their results are listed.
+    pub fn trial_order(&self) -> Vec<(Setting, usize)> {
+        self.settings.iter().flat_map(|&s| (0..self.trials).map(move |t| (s, t))).collect()
+    }
+
     /// Evaluations one generation runs: K placements, each run by every
     /// individual's clone swarm in clonal mode.
     pub fn runs_per_generation(&self) -> usize {

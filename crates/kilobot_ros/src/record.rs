@@ -95,9 +95,9 @@ impl TrialBag {
 /// bytes [`record`] writes from the same results.
 ///
 /// Give it each finished trial ([`BagWriter::trial_done`], from the run's
-/// progress hook), then the run's results ([`BagWriter::finish`]), which writes what the hook did
-/// not give (trials cut short, trials resumed from checkpoints) and closes
-/// the bag. It holds a finished trial until
+/// progress hook), then the run's results ([`BagWriter::finish`]), which
+/// writes what the hook did not give (trials cut short, trials resumed
+/// from checkpoints) and closes the bag. It holds a finished trial until
 /// the trials before it are written: with trials started in order, about
 /// as many as the run has jobs.
 pub struct BagWriter {
@@ -119,9 +119,7 @@ impl BagWriter {
         let thread = std::thread::Builder::new()
             .name("bag writer".into())
             .spawn(move || {
-                let cfg = &bag.cfg;
-                let order: Vec<(Setting, usize)> =
-                    cfg.settings.iter().flat_map(|&s| (0..cfg.trials).map(move |t| (s, t))).collect();
+                let order = bag.cfg.trial_order();
                 let mut waiting = std::collections::BTreeMap::new();
                 // Until the run ends (the sender is dropped): trials in the
                 // run's order, each once every trial before it is written.
