@@ -15,6 +15,7 @@ mod config;
 mod frame;
 mod grid;
 mod isa;
+pub mod kernels;
 mod light;
 mod metrics;
 mod neighbours;

@@ -6,6 +6,7 @@
 
 use crate::config::{PhysicsBackend, SimConfig};
 use crate::isa;
+use crate::kernels::{cos_sin_series, separation};
 use crate::neighbours::NeighbourList;
 use kilobot_controller::MotorCommand;
 use rapier2d::prelude::*;
@@ -239,14 +240,11 @@ fn push_apart(poses: &mut [Pose], min: f64, list: &mut NeighbourList) -> bool {
             continue;
         }
         any = true;
-        let d = d2.sqrt();
-        // Coincident centres: push apart along x, lower index to the left.
-        let (ux, uy) = if d > 1e-12 { (dx / d, dy / d) } else { (1.0, 0.0) };
-        let push = 0.5 * (min - d);
-        poses[i].x -= push * ux;
-        poses[i].y -= push * uy;
-        poses[j].x += push * ux;
-        poses[j].y += push * uy;
+        let (px, py) = separation(dx, dy, d2, min);
+        poses[i].x -= px;
+        poses[i].y -= py;
+        poses[j].x += px;
+        poses[j].y += py;
         if view.moved_too_far(i, &poses[i]) || view.moved_too_far(j, &poses[j]) {
             list.rebuild(poses);
             view = list.view();
@@ -338,18 +336,6 @@ fn drive_all(
 /// turns (|a| <= 0.1 rad: error below 1e-14), by libm otherwise.
 fn small_angle_cos_sin(a: f64) -> (f64, f64) {
     if a.abs() > 0.1 { cos_sin_libm(a) } else { cos_sin_series(a) }
-}
-
-/// The Taylor series of cos and sin, for |a| <= 0.1 rad only.
-#[inline(always)]
-fn cos_sin_series(a: f64) -> (f64, f64) {
-    // Multiplications by the reciprocals: divisions by constants stay
-    // divisions in IEEE arithmetic, and eight of them were a tenth of a step.
-    let a2 = a * a;
-    let cos = 1.0 - a2 * 0.5 * (1.0 - a2 * (1.0 / 12.0) * (1.0 - a2 * (1.0 / 30.0) * (1.0 - a2 * (1.0 / 56.0))));
-    let sin = a
-        * (1.0 - a2 * (1.0 / 6.0) * (1.0 - a2 * (1.0 / 20.0) * (1.0 - a2 * (1.0 / 42.0) * (1.0 - a2 * (1.0 / 72.0)))));
-    (cos, sin)
 }
 
 /// An angle brought back into (-pi, pi] after one step's turn.

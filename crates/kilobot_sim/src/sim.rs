@@ -2,6 +2,7 @@
 
 use crate::config::{ConfigError, FitnessConfig, SimConfig};
 use crate::isa;
+use crate::kernels::offer_nearest;
 use crate::light::{Light, light_readings};
 use crate::metrics::{EvaluationMetrics, MetricsConfig};
 use crate::neighbours::NeighbourList;
@@ -404,29 +405,6 @@ isa::v3_copy!(fn compute_sensors_v3(sim: &mut Simulation) = Simulation::compute_
 /// ticks at full speed, at the paper's 100 mm). Measured at 50 robots: 0.4
 /// beat 0.2 by 1% and 0.8 by 1% (interleaved runs).
 const RADIO_SKIN: f64 = 0.4;
-
-/// Keeps `heard` the nearest [`MAX_MESSAGES`] squared distances offered so
-/// far, ascending (unfilled slots infinite), so that `heard[..cap]` are the
-/// nearest `cap` for every `cap`. Without a branch: each slot becomes the
-/// smaller of itself and the larger of the slot before and `d2` (the sorted
-/// merge of one new value into a sorted array; a unit test compares it with
-/// an insertion). `d2` is never NaN (positions are finite); `less` and
-/// `more` are one `minsd`/`maxsd` each, where `f64::min` and `f64::max`
-/// also handle NaN.
-#[inline(always)]
-fn offer_nearest(heard: &mut [f64; MAX_MESSAGES], d2: f64) {
-    let less = |a: f64, b: f64| if a < b { a } else { b };
-    let more = |a: f64, b: f64| if a > b { a } else { b };
-    let h = *heard;
-    // `+ 0.0` changes no value here (none is -0), but keeps the stores
-    // plain: without it, the x86-64-v3 copy stores only the changed slots
-    // (`vmaskmovpd`), which stalls the next load of the same slots and made
-    // that copy slower than the baseline (BENCHMARKS.md, "Core throughput").
-    heard[0] = less(h[0], d2) + 0.0;
-    for k in 1..MAX_MESSAGES {
-        heard[k] = less(h[k], more(h[k - 1], d2)) + 0.0;
-    }
-}
 
 fn dist2(a: &Pose, b: &Pose) -> f64 {
     let (dx, dy) = (a.x - b.x, a.y - b.y);
