@@ -68,6 +68,28 @@ cleanup() {
 trap cleanup EXIT
 trap 'cleanup; exit 130' INT TERM
 
+# Each worker's simulator and controllers run on one CPU of their own, as
+# in `kilobots evolve --transport ros2`: a swarm-path tick is four hand-offs
+# between threads, each slow when it wakes a thread on another CPU
+# (ARCHITECTURE.md, "Decisions"). Not for --lockstep per-robot, which is
+# bound by its CPU time; not without taskset, or with one CPU allowed.
+cpus=()
+if command -v taskset >/dev/null && [[ " ${node_args[*]} " != *" per-robot "* && " ${node_args[*]} " != *"=per-robot "* ]]; then
+  IFS=',' read -r -a ranges <<< "$(taskset -cp $$ | sed 's/.*: *//')"
+  for r in "${ranges[@]}"; do
+    for ((c = ${r%-*}; c <= ${r#*-}; c++)); do cpus+=("$c"); done
+  done
+  # The first worker on the CPU this script runs on now, so that two runs
+  # started side by side do not both take the first CPU.
+  here=$(ps -o psr= -p $$ | tr -d ' ')
+  for ((i = 0; i < ${#cpus[@]}; i++)); do [ "${cpus[i]}" = "$here" ] && { first=$i; break; }; done
+fi
+# The command prefix that puts worker K on its CPU (nothing when not pinning).
+on_cpu() {
+  [ "${#cpus[@]}" -ge 2 ] && echo taskset -c "${cpus[(${first:-0} + $1) % ${#cpus[@]}]}"
+  true
+}
+
 IFS=',' read -r -a setting_list <<< "$settings"
 for s in "${setting_list[@]}"; do
   dir=$out
@@ -77,16 +99,20 @@ for s in "${setting_list[@]}"; do
   ext_args=()
   [ -n "$external" ] && ext_args=(--external-robots "$external")
   if [ -z "$simulators" ]; then
-    "$bin/kilobot_sim_node" "$experiment" --setting "$s" "${node_args[@]}" "${lan[@]}" "${sec[@]}" & pids+=($!)
-    "$bin/kilobot_controller_node" "$experiment" --setting "$s" "${count_args[@]}" ${external:+--except "$external"} "${lan[@]}" "${sec[@]}" & pids+=($!)
+    # shellcheck disable=SC2046 # on_cpu's words are the prefix
+    $(on_cpu 0) "$bin/kilobot_sim_node" "$experiment" --setting "$s" "${node_args[@]}" "${lan[@]}" "${sec[@]}" & pids+=($!)
+    # shellcheck disable=SC2046
+    $(on_cpu 0) "$bin/kilobot_controller_node" "$experiment" --setting "$s" "${count_args[@]}" ${external:+--except "$external"} "${lan[@]}" "${sec[@]}" & pids+=($!)
     "$bin/ga_node" "$experiment" --setting "$s" "${node_args[@]}" "${ga_args[@]}" "${ext_args[@]}" "${lan[@]}" "${sec[@]}" --out "$dir"
   else
     for ((k = 0; k < simulators; k++)); do
       # One process every 0.3 s: rustdds participants started at the same
       # instant sometimes never discover each other (ARCHITECTURE.md).
-      "$bin/kilobot_sim_node" "$experiment" --setting "$s" "${node_args[@]}" --namespace "sim_$k" "${lan[@]}" "${sec[@]}" & pids+=($!)
+      # shellcheck disable=SC2046
+      $(on_cpu "$k") "$bin/kilobot_sim_node" "$experiment" --setting "$s" "${node_args[@]}" --namespace "sim_$k" "${lan[@]}" "${sec[@]}" & pids+=($!)
       sleep 0.3
-      "$bin/kilobot_controller_node" "$experiment" --setting "$s" "${count_args[@]}" ${external:+--except "$external"} \
+      # shellcheck disable=SC2046
+      $(on_cpu "$k") "$bin/kilobot_controller_node" "$experiment" --setting "$s" "${count_args[@]}" ${external:+--except "$external"} \
         --namespace "sim_$k" "${lan[@]}" "${sec[@]}" & pids+=($!)
       sleep 0.3
     done

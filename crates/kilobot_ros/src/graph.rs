@@ -3,6 +3,7 @@
 //! as ROS 2 nodes (in this process or in others).
 
 use crate::RosError;
+use crate::affinity::PinnedForWorker;
 use crate::client::{GraphClient, Patience, StatsPublisher, outcome_of};
 use crate::controller_node::{ControllerHost, Lockstep};
 use crate::dispatch::{DispatchOptions, Dispatcher};
@@ -365,7 +366,15 @@ fn start_graph(
     let stop = Arc::new(AtomicBool::new(false));
     let lockstep = graph.lockstep;
     let mut threads = Vec::new();
-    for ns in workers {
+    let start = PinnedForWorker::start();
+    for (k, ns) in workers.iter().enumerate() {
+        // The swarm path's worker on one CPU, its participants' threads and
+        // its node threads alike (crate::affinity says why); the per-robot
+        // path is bound by its CPU time, not by hand-offs, and spreads.
+        let _pinned = match lockstep {
+            Lockstep::Swarm => PinnedForWorker::new(k, start),
+            Lockstep::PerRobot => None,
+        };
         let sim = cfg.simulation(setting)?;
         let opts = SimNodeOptions::for_setting(cfg, setting, ns.clone());
         let (s1, s2) = (stop.clone(), stop.clone());

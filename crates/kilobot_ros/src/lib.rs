@@ -28,6 +28,7 @@
 //! and the GA are the same library code as the embedded run; this crate
 //! only moves their inputs and outputs over DDS.
 
+pub mod affinity;
 pub mod args;
 pub mod client;
 pub mod controller_node;
