@@ -10,6 +10,15 @@ fn kilobots(args: &[&str]) -> Output {
 }
 
 fn small_run(out: &Path, jobs: &str) -> Output {
+    small_run_with(out, jobs, "3")
+}
+
+/// [`small_run`] on one job with another master seed.
+fn small_run_seeded(out: &Path, seed: &str) -> Output {
+    small_run_with(out, "1", seed)
+}
+
+fn small_run_with(out: &Path, jobs: &str, seed: &str) -> Output {
     kilobots(&[
         "evolve",
         "exp1a",
@@ -24,7 +33,7 @@ fn small_run(out: &Path, jobs: &str) -> Output {
         "--robots",
         "12",
         "--seed",
-        "3",
+        seed,
         "--jobs",
         jobs,
         "--out",
@@ -207,17 +216,30 @@ fn compare_draws_runs_side_by_side() {
     let (a, b, out) = (dir.path().join("a"), dir.path().join("b"), dir.path().join("cmp"));
     assert!(small_run(&a, "1").status.success());
     assert!(small_run(&b, "1").status.success());
-    let o = kilobots(&[
-        "compare",
-        "--out",
-        out.to_str().unwrap(),
-        &format!("first={}", a.display()),
-        &format!("second={}", b.display()),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let md = std::fs::read_to_string(out.join("compare.md")).unwrap();
+    let compare = |runs: [(&str, &Path); 2]| {
+        let specs: Vec<String> = runs.iter().map(|(label, dir)| format!("{label}={}", dir.display())).collect();
+        let o = kilobots(&["compare", "--out", out.to_str().unwrap(), &specs[0], &specs[1]]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        std::fs::read_to_string(out.join("compare.md")).unwrap()
+    };
+    let md = compare([("first", &a), ("second", &b)]);
     assert!(md.contains("| first | 4 |") && md.contains("| second | 4 |"), "{md}");
     assert!(out.join("comparison.png").exists());
+    // The same seeds on both sides: trials paired by (setting, seed), each
+    // measure tested with the Wilcoxon signed-rank test; the runs are the
+    // same, so every difference is zero and nothing is significant.
+    assert!(md.contains("## Statistics") && md.contains("95% bootstrap intervals"), "{md}");
+    let rows: Vec<&str> = md.lines().filter(|l| l.starts_with("| first vs second |")).collect();
+    assert_eq!(rows.len(), 5, "one row per measure: {md}");
+    assert!(rows.iter().all(|r| r.contains("| Wilcoxon signed-rank") && r.contains("| 0 pairs |")), "{md}");
+    assert!(rows.iter().all(|r| r.contains("| 1.0000 | 1.0000 |")), "{md}");
+    // Other seeds: not paired, so the Mann-Whitney U test.
+    let c = dir.path().join("c");
+    assert!(small_run_seeded(&c, "4").status.success());
+    let md = compare([("first", &a), ("other", &c)]);
+    let rows: Vec<&str> = md.lines().filter(|l| l.starts_with("| first vs other |")).collect();
+    assert_eq!(rows.len(), 5, "{md}");
+    assert!(rows.iter().all(|r| r.contains("| Mann-Whitney U") && r.contains("| 4 + 4 |")), "{md}");
     let o = kilobots(&["compare", "--out", out.to_str().unwrap(), "no-equals-sign"]);
     assert_eq!(o.status.code(), Some(2));
 }

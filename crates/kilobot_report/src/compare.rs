@@ -6,7 +6,8 @@
 //! every robot.
 
 use crate::plot::PlotError;
-use crate::report::{final_values, mean_sd};
+use crate::report::mean_sd;
+use crate::stats;
 use kilobot_evolve::{Evaluator, EvolveError, ExperimentConfig, Setting, TrialResult};
 use kilobot_sim::EvaluationSeed;
 use std::fmt::Write as _;
@@ -46,6 +47,137 @@ fn measure(cfg: &ExperimentConfig, setting: &Setting, swarm: &[Vec<f64>]) -> Res
     Ok((p, c))
 }
 
+/// The measures compared, as (column heading, short name).
+const MEASURES: [(&str, &str); 5] = [
+    ("phototaxis, last generation (own evaluations)", "phototaxis, last generation"),
+    ("re-measured swarm: phototaxis", "swarm: phototaxis"),
+    ("re-measured swarm: largest cluster", "swarm: largest cluster"),
+    ("best individual cloned: phototaxis", "cloned: phototaxis"),
+    ("best individual cloned: largest cluster", "cloned: largest cluster"),
+];
+
+/// One run's values, one per trial (in its trial order) for each of [`MEASURES`].
+struct Measured {
+    /// Each trial's (setting, trial seed).
+    trials: Vec<(String, u64)>,
+    values: [Vec<f64>; 5],
+}
+
+fn measure_run(r: &Run) -> Result<Measured, CompareError> {
+    let mut m = Measured { trials: Vec::new(), values: Default::default() };
+    for t in &r.results {
+        let setting = t.setting;
+        let measured = |source| CompareError::Measure { label: r.label.clone(), source };
+        let pop: Vec<Vec<f64>> = t.final_population.iter().map(|i| i.genes.clone()).collect();
+        let best_genes = t
+            .final_population
+            .iter()
+            .max_by(|a, b| a.fitness.total_cmp(&b.fitness))
+            .map(|i| i.genes.clone())
+            .ok_or_else(|| CompareError::EmptyPopulation(r.label.clone()))?;
+        let (sp, sc) = measure(&r.cfg, &setting, &pop).map_err(measured)?;
+        let (cp, cc) = measure(&r.cfg, &setting, &vec![best_genes; pop.len()]).map_err(measured)?;
+        let own = t.generations.last().map_or(f64::NAN, |g| g.metrics.phototaxis_fraction);
+        for (column, v) in m.values.iter_mut().zip([own, sp, sc, cp, cc]) {
+            column.push(v);
+        }
+        m.trials.push((t.setting.to_string(), t.trial_seed));
+    }
+    Ok(m)
+}
+
+/// The two runs' values of one measure as pairs: by trial seed when each
+/// run ran each seed once and both ran the same seeds (trial t has the same
+/// seed in every setting), else by (setting, trial seed) when both ran the
+/// same of those; `None` when the trials do not pair up.
+fn paired(a: &Measured, b: &Measured, k: usize) -> Option<(Vec<f64>, Vec<f64>)> {
+    fn by<K: Ord + Clone>(m: &Measured, k: usize, key: impl Fn(&(String, u64)) -> K) -> Option<Vec<(K, f64)>> {
+        let mut v: Vec<(K, f64)> = m.trials.iter().map(&key).zip(m.values[k].iter().copied()).collect();
+        v.sort_by(|x, y| x.0.cmp(&y.0));
+        v.windows(2).all(|w| w[0].0 != w[1].0).then_some(v)
+    }
+    fn matched<K: Ord>(a: Option<Vec<(K, f64)>>, b: Option<Vec<(K, f64)>>) -> Option<(Vec<f64>, Vec<f64>)> {
+        let (a, b) = (a?, b?);
+        let same = a.len() == b.len() && a.iter().zip(&b).all(|(x, y)| x.0 == y.0);
+        same.then(|| (a.into_iter().map(|p| p.1).collect(), b.into_iter().map(|p| p.1).collect()))
+    }
+    matched(by(a, k, |t| t.1), by(b, k, |t| t.1)).or_else(|| matched(by(a, k, |t| t.clone()), by(b, k, |t| t.clone())))
+}
+
+/// "mean [low, high]" of a 95% bootstrap interval.
+fn with_interval(v: &[f64]) -> String {
+    let i = stats::bootstrap_mean(v);
+    format!("{:.3} [{:.3}, {:.3}]", i.mean, i.low, i.high)
+}
+
+/// A p-value as the tables show it.
+fn p_value(p: f64) -> String {
+    if p < 1e-4 { format!("{p:.1e}") } else { format!("{p:.4}") }
+}
+
+/// The statistics section of `compare.md`: every measure's mean with its
+/// interval per run, then every pair of runs tested on every measure, the
+/// p-values Holm-corrected over that whole family.
+fn statistics(runs: &[Run], measured: &[Measured]) -> String {
+    let mut md = String::from("## Statistics\n\n");
+    let _ = writeln!(
+        md,
+        "Means over trials with 95% bootstrap intervals ({} resamples). For each pair of runs and each measure: the Wilcoxon signed-rank test where both ran the same trial seeds (pairs by seed), the Mann-Whitney U test otherwise, both two-sided; p Holm-corrected over the {} tests of the table; effect: the rank-biserial correlation (positive: the first run higher).\n",
+        stats::BOOTSTRAP_RESAMPLES,
+        MEASURES.len() * runs.len() * runs.len().saturating_sub(1) / 2
+    );
+    md.push_str("| run | trials |");
+    for (_, short) in MEASURES {
+        let _ = write!(md, " {short} |");
+    }
+    md.push_str("\n|---|---|");
+    md.push_str(&"---|".repeat(MEASURES.len()));
+    md.push('\n');
+    for (r, m) in runs.iter().zip(measured) {
+        let _ = write!(md, "| {} | {} |", r.label, m.trials.len());
+        for v in &m.values {
+            let _ = write!(md, " {} |", with_interval(v));
+        }
+        md.push('\n');
+    }
+    let mut rows = Vec::new();
+    for i in 0..runs.len() {
+        for j in i + 1..runs.len() {
+            for (k, (_, short)) in MEASURES.iter().enumerate() {
+                let (a, b) = (&measured[i], &measured[j]);
+                let test = match paired(a, b, k) {
+                    Some((x, y)) => stats::wilcoxon_signed_rank(&x, &y),
+                    None => stats::mann_whitney_u(&a.values[k], &b.values[k]),
+                };
+                let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+                let difference = mean(&a.values[k]) - mean(&b.values[k]);
+                rows.push((format!("{} vs {}", runs[i].label, runs[j].label), *short, test, difference));
+            }
+        }
+    }
+    if rows.is_empty() {
+        return md;
+    }
+    let adjusted = stats::holm(&rows.iter().map(|r| r.2.p).collect::<Vec<_>>());
+    md.push_str("\n| runs | measure | test | n | statistic | p | p (Holm) | effect | difference of means |\n|---|---|---|---|---|---|---|---|---|\n");
+    for ((pair, short, t, difference), holm) in rows.iter().zip(adjusted) {
+        let n = match t.test {
+            stats::Test::WilcoxonSignedRank => format!("{} pairs", t.n.0),
+            stats::Test::MannWhitneyU => format!("{} + {}", t.n.0, t.n.1),
+        };
+        let name = if t.exact { format!("{} (exact)", t.test.name()) } else { t.test.name().to_string() };
+        let _ = writeln!(
+            md,
+            "| {pair} | {short} | {name} | {n} | {:.1} | {} | {} | {:+.2} | {difference:+.3} |",
+            t.statistic,
+            p_value(t.p),
+            p_value(holm),
+            t.effect
+        );
+    }
+    md
+}
+
 /// Draws `out/comparison.{png,svg}` and returns the text of `compare.md`.
 pub fn compare(runs: &[Run], out: &Path, title: &str) -> Result<String, CompareError> {
     let labelled: Vec<(&str, &[TrialResult])> = runs.iter().map(|r| (r.label.as_str(), &r.results[..])).collect();
@@ -56,10 +188,18 @@ pub fn compare(runs: &[Run], out: &Path, title: &str) -> Result<String, CompareE
         md,
         "{REMEASURE_EVALUATIONS} fresh placements, as a heterogeneous swarm and as its fittest individual on every robot.\n"
     );
-    md.push_str("| run | trials | generations | robot-ticks per generation | robot-ticks per trial | phototaxis, last generation (own evaluations) | best generation mean | re-measured swarm: phototaxis | re-measured swarm: largest cluster | best individual cloned: phototaxis | best individual cloned: largest cluster |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
-    for r in runs {
-        let trials: Vec<&TrialResult> = r.results.iter().collect();
-        let photo = final_values(&trials, |g| g.metrics.phototaxis_fraction);
+    md.push_str("| run | trials | generations | robot-ticks per generation | robot-ticks per trial |");
+    for (k, (column, _)) in MEASURES.iter().enumerate() {
+        let _ = write!(md, " {column} |");
+        if k == 0 {
+            md.push_str(" best generation mean |");
+        }
+    }
+    md.push_str("\n|---|---|---|---|---|---|");
+    md.push_str(&"---|".repeat(MEASURES.len()));
+    md.push('\n');
+    let measured = runs.iter().map(measure_run).collect::<Result<Vec<_>, _>>()?;
+    for (r, m) in runs.iter().zip(&measured) {
         let curve = crate::plot::summarise(&r.results, |g| g.metrics.phototaxis_fraction);
         let (best_gen, best) = curve
             .values()
@@ -68,43 +208,26 @@ pub fn compare(runs: &[Run], out: &Path, title: &str) -> Result<String, CompareE
                 v.iter().enumerate().fold((0, f64::NEG_INFINITY), |b, (g, x)| if x.0 > b.1 { (g, x.0) } else { b })
             })
             .unwrap_or((0, f64::NAN));
-        let (mut swarm_p, mut swarm_c, mut clone_p, mut clone_c) = (vec![], vec![], vec![], vec![]);
-        for t in &r.results {
-            let setting = t.setting;
-            let measured = |source| CompareError::Measure { label: r.label.clone(), source };
-            let pop: Vec<Vec<f64>> = t.final_population.iter().map(|i| i.genes.clone()).collect();
-            let best_genes = t
-                .final_population
-                .iter()
-                .max_by(|a, b| a.fitness.total_cmp(&b.fitness))
-                .map(|i| i.genes.clone())
-                .ok_or_else(|| CompareError::EmptyPopulation(r.label.clone()))?;
-            let (p, c) = measure(&r.cfg, &setting, &pop).map_err(measured)?;
-            swarm_p.push(p);
-            swarm_c.push(c);
-            let (p, c) = measure(&r.cfg, &setting, &vec![best_genes; pop.len()]).map_err(measured)?;
-            clone_p.push(p);
-            clone_c.push(c);
-        }
-        let ms = |v: &[f64]| {
-            let (m, s) = mean_sd(v);
-            format!("{m:.3} ± {s:.3}")
-        };
         let per_gen = r.cfg.robot_ticks_per_generation();
-        let _ = writeln!(
+        let _ = write!(
             md,
-            "| {} | {} | {} | {:.2e} | {:.2e} | {} | {best:.3} (gen {best_gen}) | {} | {} | {} | {} |",
+            "| {} | {} | {} | {:.2e} | {:.2e} |",
             r.label,
             r.results.len(),
             r.cfg.generations,
             per_gen,
             per_gen * r.cfg.generations as f64,
-            ms(&photo),
-            ms(&swarm_p),
-            ms(&swarm_c),
-            ms(&clone_p),
-            ms(&clone_c)
         );
+        for (k, v) in m.values.iter().enumerate() {
+            let (mean, sd) = mean_sd(v);
+            let _ = write!(md, " {mean:.3} ± {sd:.3} |");
+            if k == 0 {
+                let _ = write!(md, " {best:.3} (gen {best_gen}) |");
+            }
+        }
+        md.push('\n');
     }
+    md.push('\n');
+    md.push_str(&statistics(runs, &measured));
     Ok(md)
 }

@@ -1,9 +1,9 @@
 //! What a run leaves on disk and shows on the terminal: `config.yaml`,
 //! `generations.csv`, `populations/` (written and read back), the figures
 //! (plotters, PNG and SVG), `report.md`, arena snapshots re-run from their
-//! seed, runs compared side by side, frames drawn from a bag, and the
-//! progress bars of a run; and the run folder itself: its lock and its
-//! checkpoints.
+//! seed, runs compared side by side (with their statistics), frames drawn
+//! from a bag, and the progress bars of a run; and the run folder itself:
+//! its lock and its checkpoints.
 
 pub mod checkpoint;
 pub mod compare;
@@ -13,3 +13,4 @@ pub mod progress;
 pub mod replay;
 pub mod report;
 pub mod snapshot;
+pub mod stats;
