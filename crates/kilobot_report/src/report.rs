@@ -91,6 +91,30 @@ pub fn final_table(cfg: &ExperimentConfig, results: &[TrialResult]) -> String {
     out
 }
 
+/// The final generation's means with their 95% bootstrap intervals, per
+/// setting, as Markdown: what [`final_table`]'s spreads are not.
+pub fn interval_table(cfg: &ExperimentConfig, results: &[TrialResult]) -> String {
+    let mut out = format!(
+        "Means over trials with 95% bootstrap intervals ({} resamples):\n\n| setting | trials | group performance | phototaxis fraction | largest cluster |\n|---|---|---|---|---|\n",
+        crate::stats::BOOTSTRAP_RESAMPLES
+    );
+    let interval = |v: &[f64], digits: usize| {
+        let i = crate::stats::bootstrap_mean(v);
+        format!("{:.digits$} [{:.digits$}, {:.digits$}]", i.mean, i.low, i.high)
+    };
+    for (setting, trials) in by_setting(cfg, results) {
+        let _ = writeln!(
+            out,
+            "| {setting} | {} | {} | {} | {} |",
+            trials.len(),
+            interval(&final_values(&trials, |g| g.group_performance), 0),
+            interval(&final_values(&trials, |g| g.metrics.phototaxis_fraction), 3),
+            interval(&final_values(&trials, |g| g.metrics.largest_cluster_fraction), 3),
+        );
+    }
+    out
+}
+
 /// `report.md` of one experiment folder; `figures` is the figures folder relative to the report.
 pub fn experiment_report(cfg: &ExperimentConfig, results: &[TrialResult], figures: &str) -> String {
     let mut out = String::new();
@@ -125,6 +149,8 @@ pub fn experiment_report(cfg: &ExperimentConfig, results: &[TrialResult], figure
     );
     let _ = writeln!(out, "## Final generation (generation {}), mean ± sd over trials\n", cfg.generations - 1);
     out.push_str(&final_table(cfg, results));
+    out.push('\n');
+    out.push_str(&interval_table(cfg, results));
     let _ = writeln!(
         out,
         "\nConvergence generation: the first generation whose trailing 5-generation mean group performance reaches 95% of the rise from generations 0-4 to the last 10% of the run.\n"
@@ -148,6 +174,8 @@ pub fn summary_report(runs: &[(ExperimentConfig, Vec<TrialResult>)], wall_s: f64
         let _ = writeln!(out, "![group performance]({}/figures/group_performance.png)\n", cfg.name);
         let _ = writeln!(out, "![behaviour]({}/figures/behaviour.png)\n", cfg.name);
         out.push_str(&final_table(cfg, results));
+        out.push('\n');
+        out.push_str(&interval_table(cfg, results));
         out.push('\n');
     }
     out
