@@ -75,13 +75,14 @@ trap 'cleanup; exit 130' INT TERM
 # bound by its CPU time; not without taskset, or with one CPU allowed.
 cpus=()
 if command -v taskset >/dev/null && [[ " ${node_args[*]} " != *" per-robot "* && " ${node_args[*]} " != *"=per-robot "* ]]; then
-  IFS=',' read -r -a ranges <<< "$(taskset -cp $$ | sed 's/.*: *//')"
+  IFS=',' read -r -a ranges <<< "$(taskset -cp $$ 2>/dev/null | sed 's/.*: *//' || true)"
   for r in "${ranges[@]}"; do
+    [[ "$r" =~ ^[0-9]+(-[0-9]+)?$ ]] || continue
     for ((c = ${r%-*}; c <= ${r#*-}; c++)); do cpus+=("$c"); done
   done
   # The first worker on the CPU this script runs on now, so that two runs
   # started side by side do not both take the first CPU.
-  here=$(ps -o psr= -p $$ | tr -d ' ')
+  here=$(ps -o psr= -p $$ 2>/dev/null | tr -d ' ' || true)
   for ((i = 0; i < ${#cpus[@]}; i++)); do [ "${cpus[i]}" = "$here" ] && { first=$i; break; }; done
 fi
 # The command prefix that puts worker K on its CPU (nothing when not pinning).
