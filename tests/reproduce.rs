@@ -2,7 +2,8 @@
 //! reproduction of one experiment writes the same outputs as `evolve` for
 //! all six settings, the figures (PNG and SVG, each PNG under 300 KB) and a
 //! report; `plot` redraws the same report from the files; and the arena
-//! snapshots re-run the final generation exactly.
+//! snapshots re-run the final generation exactly; a study committed with
+//! its data regenerates from it.
 
 use kilobot_report::output::read_run;
 use kilobot_report::snapshot::final_generation_frames;
@@ -101,4 +102,35 @@ fn plot_and_reproduce_refuse_bad_input() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("unknown experiment 'exp3'"));
     assert!(!std::path::Path::new("/tmp/never-written").exists());
+}
+
+/// A study committed with its data (docs/evolvability/evolved-exp1a-seed11:
+/// config.yaml, generations.csv, populations/) regenerates its report and
+/// every figure byte for byte with `kilobots plot`, without evolving again.
+#[test]
+fn a_committed_study_regenerates_its_report_and_figures_from_its_data() {
+    let study = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/evolvability/evolved-exp1a-seed11");
+    let dir = tempfile::tempdir().unwrap();
+    let copy = dir.path().join("study");
+    std::fs::create_dir_all(copy.join("populations")).unwrap();
+    for f in ["config.yaml", "generations.csv"] {
+        std::fs::copy(study.join(f), copy.join(f)).unwrap();
+    }
+    for p in std::fs::read_dir(study.join("populations")).unwrap() {
+        let p = p.unwrap().path();
+        std::fs::copy(&p, copy.join("populations").join(p.file_name().unwrap())).unwrap();
+    }
+    let o = kilobots(&["plot", copy.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mut compared = 0;
+    for f in std::iter::once("report.md".to_string()).chain(
+        std::fs::read_dir(study.join("figures"))
+            .unwrap()
+            .map(|e| format!("figures/{}", e.unwrap().file_name().to_str().unwrap())),
+    ) {
+        let (want, got) = (std::fs::read(study.join(&f)).unwrap(), std::fs::read(copy.join(&f)).unwrap());
+        assert!(want == got, "{f} differs from the committed one");
+        compared += 1;
+    }
+    assert!(compared >= 9, "the report and the figures, PNG and SVG ({compared} files)");
 }
