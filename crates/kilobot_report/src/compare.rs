@@ -104,12 +104,6 @@ fn paired(a: &Measured, b: &Measured, k: usize) -> Option<(Vec<f64>, Vec<f64>)> 
     matched(by(a, k, |t| t.1), by(b, k, |t| t.1)).or_else(|| matched(by(a, k, |t| t.clone()), by(b, k, |t| t.clone())))
 }
 
-/// "mean [low, high]" of a 95% bootstrap interval.
-fn with_interval(v: &[f64]) -> String {
-    let i = stats::bootstrap_mean(v);
-    format!("{:.3} [{:.3}, {:.3}]", i.mean, i.low, i.high)
-}
-
 /// A p-value as the tables show it.
 fn p_value(p: f64) -> String {
     if p < 1e-4 { format!("{p:.1e}") } else { format!("{p:.4}") }
@@ -136,7 +130,7 @@ fn statistics(runs: &[Run], measured: &[Measured]) -> String {
     for (r, m) in runs.iter().zip(measured) {
         let _ = write!(md, "| {} | {} |", r.label, m.trials.len());
         for v in &m.values {
-            let _ = write!(md, " {} |", with_interval(v));
+            let _ = write!(md, " {} |", stats::bootstrap_mean(v).show(3));
         }
         md.push('\n');
     }

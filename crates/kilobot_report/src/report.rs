@@ -98,10 +98,7 @@ pub fn interval_table(cfg: &ExperimentConfig, results: &[TrialResult]) -> String
         "Means over trials with 95% bootstrap intervals ({} resamples):\n\n| setting | trials | group performance | phototaxis fraction | largest cluster |\n|---|---|---|---|---|\n",
         crate::stats::BOOTSTRAP_RESAMPLES
     );
-    let interval = |v: &[f64], digits: usize| {
-        let i = crate::stats::bootstrap_mean(v);
-        format!("{:.digits$} [{:.digits$}, {:.digits$}]", i.mean, i.low, i.high)
-    };
+    let interval = |v: &[f64], digits: usize| crate::stats::bootstrap_mean(v).show(digits);
     for (setting, trials) in by_setting(cfg, results) {
         let _ = writeln!(
             out,

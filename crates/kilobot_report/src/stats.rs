@@ -10,8 +10,9 @@
 //!   the normal approximation with the tie correction otherwise.
 //!   Effect: the matched-pairs rank-biserial correlation (W+ - W-) / (W+ + W-).
 //! - Otherwise: the Mann-Whitney U test, two-sided; exact without ties when
-//!   either sample has at most 8 values (and n1 n2 <= 10 000), else the
-//!   normal approximation with the tie and continuity corrections. Effect: the rank-biserial
+//!   either sample has at most 8 values (and the other at most 100, which
+//!   bounds the exact table), else the normal approximation with the tie
+//!   and continuity corrections. Effect: the rank-biserial
 //!   correlation 2 U / (n1 n2) - 1, P(x > y) - P(x < y).
 //!
 //! These are the methods SciPy's `wilcoxon` and `mannwhitneyu` choose by
@@ -32,6 +33,13 @@ pub struct MeanInterval {
     pub mean: f64,
     pub low: f64,
     pub high: f64,
+}
+
+impl MeanInterval {
+    /// "mean [low, high]" with `digits` decimals, as the tables show it.
+    pub fn show(&self, digits: usize) -> String {
+        format!("{:.digits$} [{:.digits$}, {:.digits$}]", self.mean, self.low, self.high)
+    }
 }
 
 /// The mean of `values` and the 2.5th and 97.5th percentiles of the means
@@ -125,7 +133,7 @@ fn tie_term(ties: &[usize]) -> f64 {
     ties.iter().map(|&t| (t * t * t - t) as f64).sum()
 }
 
-/// Two-sided p of a statistic `s` under a normal approximation.
+/// Two-sided p of a standardised statistic `z` under the normal approximation.
 fn normal_two_sided(z: f64) -> f64 {
     let n = Normal::new(0.0, 1.0).expect("the standard normal");
     (2.0 * n.sf(z.abs())).min(1.0)
@@ -185,7 +193,7 @@ pub fn mann_whitney_u(x: &[f64], y: &[f64]) -> TestOutcome {
     let u1 = r1 - (n1 * (n1 + 1)) as f64 / 2.0;
     let prod = (n1 * n2) as f64;
     let effect = 2.0 * u1 / prod - 1.0;
-    if ties.is_empty() && (n1 <= 8 || n2 <= 8) && n1 * n2 <= 10_000 {
+    if ties.is_empty() && n1.min(n2) <= 8 && n1.max(n2) <= 100 {
         // The exact distribution of U: f(i, j, u) arrangements of i x's and
         // j y's with u (x, y) pairs where x > y, built over j.
         let max = n1 * n2;

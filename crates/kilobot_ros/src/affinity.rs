@@ -128,7 +128,15 @@ mod tests {
             let before = allowed();
             assert!(!before.is_empty(), "sched_getaffinity answers on Linux");
             let Some(pinned) = PinnedForWorker::new(0, PinnedForWorker::start()) else {
-                assert_eq!(before.len(), 1, "only a single allowed CPU leaves nothing to pin");
+                if before.len() > 1 {
+                    // Several CPUs, yet this process may not change its
+                    // affinity (a container's policy): the graph then runs
+                    // unpinned, and there is nothing here to check.
+                    let what = "sched_setaffinity is refused here: the pinning cannot be checked";
+                    let strict = std::env::var_os("KILOBOTS_NO_SKIP").is_some_and(|v| !v.is_empty() && v != "0");
+                    assert!(!strict, "{what}; KILOBOTS_NO_SKIP is set, so this is a failure, not a skip");
+                    eprintln!("skipped: a_pinned_thread_and_the_threads_it_starts_run_on_one_cpu_until_the_guard_drops: {what}");
+                }
                 return;
             };
             let here = allowed();
