@@ -93,6 +93,40 @@ impl std::str::FromStr for NegativeLight {
     }
 }
 
+/// Which values getIndex's ten bins cover (beyond the paper, which does not
+/// define getIndex; MODEL.md §5).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum IndexBins {
+    /// `[0, p_max]` (MODEL.md §5's default).
+    #[default]
+    Full,
+    /// `[c, p_max]`, c the closest two robot centres can be (two radii):
+    /// the lowest distance term bodies allow, so that row 1 is reachable
+    /// under the mean too.
+    Reachable,
+}
+
+impl IndexBins {
+    /// Whether these are the default bins (a config leaves them unwritten).
+    pub fn is_full(&self) -> bool {
+        *self == IndexBins::Full
+    }
+}
+
+impl std::str::FromStr for IndexBins {
+    type Err = String;
+
+    /// `full` or `reachable`, as a config file spells them.
+    fn from_str(s: &str) -> Result<IndexBins, String> {
+        match s {
+            "full" => Ok(IndexBins::Full),
+            "reachable" => Ok(IndexBins::Reachable),
+            _ => Err(format!("'{s}' is neither 'full' nor 'reachable'")),
+        }
+    }
+}
+
 /// Everything needed to turn [`Sensors`] into a LUT row index.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SituationIndex {
@@ -107,6 +141,16 @@ pub struct SituationIndex {
     /// How negP counts the light (posP ignores it).
     #[serde(default)]
     pub negative_light: NegativeLight,
+    /// The value bin 1 starts from: 0 (MODEL.md §5), or with
+    /// [`IndexBins::Reachable`] the closest two robot centres can be, in mm.
+    /// Unwritten when 0, so that an index of the default bins serialises as
+    /// it did before the option existed (and keeps its fingerprint).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub lowest_value: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 /// The inverse light term of negP is capped: `1 / max(light_term, FLOOR)`.
@@ -189,11 +233,12 @@ impl SituationIndex {
         dist_max + light_max
     }
 
-    /// getIndex: the 1-based LUT row, `clamp(floor(10 p / p_max) + 1, 1, 10)`.
+    /// getIndex: the 1-based LUT row, `clamp(floor(10 (p - lo) / (p_max - lo)) + 1, 1, 10)`
+    /// with lo the [`SituationIndex::lowest_value`] (0 by default).
     /// A NaN value maps to row 10 (the worst situation).
     #[inline]
     pub fn row(&self, sensors: &Sensors) -> usize {
-        row_of_value(self.value(sensors), self.max_value())
+        row_of_value(self.value(sensors) - self.lowest_value, self.max_value() - self.lowest_value)
     }
 
     /// [`SituationIndex::row`] with the setting's largest value worked out
@@ -201,12 +246,15 @@ impl SituationIndex {
     /// fitness pass): the same row for every reading.
     #[inline]
     pub fn row_fn(&self) -> impl Fn(&Sensors) -> usize + '_ {
-        let p_max = self.max_value();
-        move |sensors| row_of_value(self.value(sensors), p_max)
+        let (lo, span) = (self.lowest_value, self.max_value() - self.lowest_value);
+        move |sensors| row_of_value(self.value(sensors) - lo, span)
     }
 }
 
-/// getIndex on a value: `clamp(floor(10 p / p_max) + 1, 1, 10)`, NaN to 10.
+/// getIndex on a value p counted from the bottom of bin 1 (`p - lo`, which
+/// is p itself under the default bins: subtracting 0 changes no bit), with
+/// `p_max` the width of all ten bins: `clamp(floor(10 p / p_max) + 1, 1, 10)`,
+/// NaN to 10.
 #[inline]
 fn row_of_value(p: f64, p_max: f64) -> usize {
     let bin = LUT_ROWS as f64 * p / p_max;
@@ -233,6 +281,7 @@ mod tests {
             range_mm: 100.0,
             alone: Alone::Worst,
             negative_light: NegativeLight::Inverse,
+            lowest_value: 0.0,
         }
     }
 
@@ -362,5 +411,37 @@ mod tests {
             assert_eq!(i.row(&Sensors::new(0.1, &[20.0])), 3);
             assert_eq!(i.row(&Sensors::new(0.9, &[20.0])), 3);
         }
+    }
+
+    #[test]
+    fn reachable_bins_start_at_two_radii_so_row_1_is_reachable_under_the_mean() {
+        // ND, posP, bins over [0, 200]: a mean of 33 mm and a deficit of 0.2
+        // (p = 33 + 20 = 53) is row floor(2.65) + 1 = 3.
+        let full = idx(Task::Positive, LightTerm::Normalised, DistanceAggregate::Mean);
+        let s = Sensors::new(0.8, &[33.0, 33.0]);
+        assert_eq!(full.row(&s), 3);
+        // Bins over [33, 200]: 10 (53 - 33) / 167 = 1.198 -> row 2; touching
+        // neighbours under a bright light (p = 33 + 1 = 34) -> row 1.
+        let reachable = SituationIndex { lowest_value: 33.0, ..full };
+        assert_eq!(reachable.row(&s), 2);
+        assert_eq!(reachable.row(&Sensors::new(0.99, &[33.0])), 1);
+        assert_eq!(full.row(&Sensors::new(0.99, &[33.0])), 2);
+        // A noisy distance below two radii is still row 1; the top is unchanged.
+        assert_eq!(reachable.row(&Sensors::new(1.0, &[31.0])), 1);
+        assert_eq!(reachable.row(&Sensors::alone(0.0)), 10);
+        let row = reachable.row_fn();
+        for s in [s, Sensors::new(0.5, &[60.0, 70.0]), Sensors::alone(0.3)] {
+            assert_eq!(row(&s), reachable.row(&s));
+        }
+    }
+
+    #[test]
+    fn default_bins_serialise_without_the_lowest_value() {
+        let full = idx(Task::Positive, LightTerm::Normalised, DistanceAggregate::Mean);
+        let json = serde_json::to_string(&full).unwrap();
+        assert!(!json.contains("lowest_value"), "{json}");
+        let reachable = SituationIndex { lowest_value: 33.0, ..full };
+        let back: SituationIndex = serde_json::from_str(&serde_json::to_string(&reachable).unwrap()).unwrap();
+        assert_eq!(back, reachable);
     }
 }

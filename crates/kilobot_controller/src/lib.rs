@@ -14,7 +14,7 @@
 mod index;
 mod lut;
 
-pub use index::{Alone, DistanceAggregate, LightTerm, NegativeLight, SituationIndex, Task};
+pub use index::{Alone, DistanceAggregate, IndexBins, LightTerm, NegativeLight, SituationIndex, Task};
 pub use lut::{GENOME_LEN, LUT_ROWS, Lut, LutController, LutError};
 
 /// The most neighbour messages a Kilobot hears in one tick (ARGoS `KILOBOT_MAX_RX`).

@@ -107,6 +107,7 @@ mod tests {
             range_mm: 100.0,
             alone: crate::Alone::Worst,
             negative_light: crate::NegativeLight::Inverse,
+            lowest_value: 0.0,
         };
         let mut c = LutController::new(Lut::from_genes(&genes).unwrap(), index);
         // row 2 (see index tests): genes 2 and 3

@@ -3,7 +3,7 @@
 
 use crate::overrides::Overrides;
 use crate::setting::Setting;
-use kilobot_controller::{Alone, DistanceAggregate, GENOME_LEN, NegativeLight, SituationIndex, Task};
+use kilobot_controller::{Alone, DistanceAggregate, GENOME_LEN, IndexBins, NegativeLight, SituationIndex, Task};
 use kilobot_ga::{GaParams, OptimizerKind};
 use kilobot_sim::{ConfigError, FitnessConfig, MetricsConfig, SimConfig};
 use serde::{Deserialize, Serialize};
@@ -26,7 +26,7 @@ pub const PRESETS: [(&str, &str); 9] = [
 
 /// Whether the D letter of a setting decides the distance aggregate, or the
 /// config forces one (MODEL.md §9: the paper says Exp 2a/2b used the mean).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "snake_case")]
 pub enum DistanceChoice {
     /// Mean with D, sum without.
@@ -101,6 +101,12 @@ pub struct ExperimentConfig {
     /// [`NegativeLight`]). posP ignores it.
     #[serde(default)]
     pub negative_light: NegativeLight,
+    /// Which values getIndex's ten bins cover: `full`, `[0, p_max]` (MODEL.md
+    /// §5), or `reachable`, from the closest two robot centres can be (beyond
+    /// the paper). Unwritten when `full`, so that the configs of the paper's
+    /// binning keep their YAML and config hash.
+    #[serde(default, skip_serializing_if = "IndexBins::is_full")]
+    pub index_bins: IndexBins,
     /// heterogeneous (paper) or clonal (MODEL.md §10).
     #[serde(default)]
     pub evaluation: EvaluationMode,
@@ -234,6 +240,21 @@ impl ExperimentConfig {
         if let Some(v) = o.sim.physics {
             self.sim.physics.backend = v;
         }
+        if let Some(v) = o.sim.light_height_m {
+            self.sim.light.height_m = v;
+        }
+        if let Some(v) = o.sim.light_intensity {
+            self.sim.light.intensity = v;
+        }
+        if let Some(v) = o.sim.light_noise_probability {
+            self.sim.noise.light_probability = v;
+        }
+        if let Some(v) = o.sim.distance_sigma_mm {
+            self.sim.noise.distance_sigma_mm = v;
+        }
+        if let Some(v) = o.distance_aggregate {
+            self.distance_aggregate = v;
+        }
         if let Some(v) = o.optimizer {
             self.optimizer = v;
         }
@@ -242,6 +263,9 @@ impl ExperimentConfig {
         }
         if let Some(v) = o.negative_light {
             self.negative_light = v;
+        }
+        if let Some(v) = o.index_bins {
+            self.index_bins = v;
         }
         if let Some(v) = o.evaluation {
             self.evaluation = v;
@@ -289,6 +313,13 @@ impl ExperimentConfig {
         self.sim.validate().map_err(|e| e.within("sim"))?;
         check(self.sim.robots.count >= 2, "sim.robots.count", || {
             "must be at least 2: the GA population is one individual per robot".into()
+        })?;
+        check(self.index(&self.settings[0]).lowest_value < self.sim.comm.range_mm, "index_bins", || {
+            format!(
+                "reachable bins start at two robot radii ({} mm), which must be below the communication range ({} mm)",
+                self.contact_mm(),
+                self.sim.comm.range_mm
+            )
         })?;
         self.metrics.validate().map_err(|e| e.within("metrics"))?;
         self.fitness.validate().map_err(|e| e.within("fitness"))?;
@@ -360,7 +391,16 @@ impl ExperimentConfig {
             range_mm: self.sim.comm.range_mm,
             alone: self.alone,
             negative_light: self.negative_light,
+            lowest_value: match self.index_bins {
+                IndexBins::Full => 0.0,
+                IndexBins::Reachable => self.contact_mm(),
+            },
         }
+    }
+
+    /// The closest two robot centres can be, in mm: two radii.
+    fn contact_mm(&self) -> f64 {
+        2.0 * self.sim.robots.radius_m * 1000.0
     }
 
     /// A simulation of this experiment whose fitness scores `setting`.

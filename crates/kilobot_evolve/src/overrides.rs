@@ -18,6 +18,19 @@ pub struct SimOverrides {
     /// Physics backend: kinematic or rapier2d.
     #[arg(long)]
     pub physics: Option<PhysicsBackend>,
+    /// Height of every light above the floor, in m (`sim.light.height_m`).
+    #[arg(long)]
+    pub light_height_m: Option<f64>,
+    /// The light model's intensity I (`sim.light.intensity`).
+    #[arg(long)]
+    pub light_intensity: Option<f64>,
+    /// Probability that a light reading gets uniform noise (`sim.noise.light_probability`).
+    #[arg(long)]
+    pub light_noise_probability: Option<f64>,
+    /// Standard deviation of the Gaussian noise on each heard distance, in mm
+    /// (`sim.noise.distance_sigma_mm`).
+    #[arg(long)]
+    pub distance_sigma_mm: Option<f64>,
 }
 
 /// Values given on the command line that replace the file's: the flags
@@ -38,6 +51,10 @@ pub struct Overrides {
     /// Master seed.
     #[arg(long)]
     pub seed: Option<u64>,
+    /// The distance term: auto (the setting's D letter decides), sum or mean
+    /// in every setting (the paper's rule for Exp 2a and 2b).
+    #[arg(long)]
+    pub distance_aggregate: Option<crate::experiment::DistanceChoice>,
     /// How a generation is evaluated: heterogeneous (the paper) or clonal
     /// (every robot runs the individual scored).
     #[arg(long)]
@@ -68,6 +85,10 @@ pub struct Overrides {
     /// linear (the reading itself, beyond the paper).
     #[arg(long)]
     pub negative_light: Option<kilobot_controller::NegativeLight>,
+    /// Which values getIndex's ten bins cover: full ([0, p_max], MODEL.md §5)
+    /// or reachable (from two robot radii, beyond the paper).
+    #[arg(long)]
+    pub index_bins: Option<kilobot_controller::IndexBins>,
     /// Exponent of the local performance P(k) = max_k k^-alpha.
     #[arg(long)]
     pub alpha: Option<f64>,

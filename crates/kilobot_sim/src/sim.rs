@@ -467,6 +467,7 @@ mod tests {
             range_mm: cfg.comm.range_mm,
             alone: kilobot_controller::Alone::Worst,
             negative_light: kilobot_controller::NegativeLight::Inverse,
+            lowest_value: 0.0,
         }
     }
 
