@@ -154,6 +154,15 @@ fn bad_input_is_one_clear_line_and_exit_code_2() {
     refused_by_clap(&["evolve", "exp1a", "--trials=-1"], "--trials");
     refused_by_clap(&["evolve", "exp1a", "--robots", "many"], "--robots");
 
+    refused(
+        &["evolve", "exp1a", "--light-noise-probability", "2"],
+        "sim.noise.light_probability: must be a probability in [0, 1], got 2",
+    );
+    refused_by_clap(&["evolve", "exp1a", "--index-bins", "wide"], "'wide' is neither 'full' nor 'reachable'");
+    refused_by_clap(&["evolve", "exp1a", "--distance-aggregate", "median"], "--distance-aggregate");
+    let f = config_with("range_mm: 100.0", "range_mm: 30.0");
+    refused(&["evolve", f.path().to_str().unwrap(), "--index-bins", "reachable"], "index_bins: reachable bins start");
+
     let f = config_with("crossover_rate: 0.3", "crossover_rate: 1.5");
     refused(&["evolve", f.path().to_str().unwrap()], "ga.crossover_rate");
     let f = config_with("light_probability: 0.2", "light_probability: 1.2");
@@ -242,4 +251,98 @@ fn compare_draws_runs_side_by_side() {
     assert!(rows.iter().all(|r| r.contains("| Mann-Whitney U") && r.contains("| 4 + 4 |")), "{md}");
     let o = kilobots(&["compare", "--out", out.to_str().unwrap(), "no-equals-sign"]);
     assert_eq!(o.status.code(), Some(2));
+}
+
+/// A small exp1a run of a light setting and its blind control, with extra flags.
+fn run_against_blind(out: &Path, extra: &[&str]) {
+    let mut args = vec![
+        "evolve",
+        "exp1a",
+        "--setting",
+        "N,B",
+        "--trials",
+        "3",
+        "--generations",
+        "3",
+        "--ticks",
+        "200",
+        "--robots",
+        "12",
+        "--record",
+        "none",
+        "-q",
+        "--out",
+    ];
+    args.push(out.to_str().unwrap());
+    args.extend(extra);
+    let o = kilobots(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[test]
+fn sensitivity_tests_settings_against_their_blind_control_and_variants_against_the_first_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let (base, variant, md) = (dir.path().join("specified"), dir.path().join("alpha"), dir.path().join("s.md"));
+    run_against_blind(&base, &[]);
+    run_against_blind(&variant, &["--alpha", "1", "--index-bins", "reachable"]);
+    let config = std::fs::read_to_string(variant.join("config.yaml")).unwrap();
+    assert!(config.contains("index_bins: reachable") && config.contains("alpha: 1.0"), "{config}");
+    // A study commits its generations compressed: the tables read either.
+    let csv = variant.join("generations.csv");
+    let packed = zstd::encode_all(std::fs::File::open(&csv).unwrap(), 3).unwrap();
+    std::fs::write(variant.join("generations.csv.zst"), packed).unwrap();
+    std::fs::remove_file(&csv).unwrap();
+    let specs = [format!("specified={}", base.display()), format!("alpha-1={}", variant.display())];
+    let o = kilobots(&["sensitivity", "--out", md.to_str().unwrap(), &specs[0], &specs[1]]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&md).unwrap();
+    assert!(
+        text.contains("| alpha-1 | 3 | fitness.alpha: 3.0 -> 1.0; index_bins: (unset) -> \"reachable\" |"),
+        "{text}"
+    );
+    // N against B in both runs, paired by trial seed; each run's N and B against the first run's.
+    let blind: Vec<&str> = text.lines().filter(|l| l.contains("| N | ") && l.contains("| B | ")).collect();
+    assert_eq!(blind.len(), 2, "{text}");
+    assert!(blind.iter().all(|l| l.contains("Wilcoxon signed-rank")), "{text}");
+    assert_eq!(
+        text.lines().filter(|l| l.starts_with("| alpha-1 | N |") || l.starts_with("| alpha-1 | B |")).count(),
+        3
+    );
+    // The run as specified against itself: every difference zero, nothing significant.
+    let same = dir.path().join("same.md");
+    let o = kilobots(&[
+        "sensitivity",
+        "--out",
+        same.to_str().unwrap(),
+        &specs[0],
+        &specs[0].replace("specified=", "again="),
+    ]);
+    assert!(o.status.success());
+    let text = std::fs::read_to_string(&same).unwrap();
+    let rows: Vec<&str> =
+        text.lines().filter(|l| l.starts_with("| again | N |") || l.starts_with("| again | B |")).collect();
+    assert_eq!(rows.len(), 3, "{text}");
+    assert!(
+        rows.iter()
+            .filter(|l| l.contains("| +0.000 | Wilcoxon signed-rank (0 pairs, exact) | 1.0000 | 1.0000 |"))
+            .count()
+            == 2,
+        "{text}"
+    );
+    // Bad input: one line, exit code 2, nothing written.
+    for (spec, needle) in [
+        ("no-equals-sign".to_string(), "a run is LABEL=RUN_DIR"),
+        (format!("x={}", dir.path().display()), "config.yaml"),
+    ] {
+        let o = kilobots(&["sensitivity", "--out", dir.path().join("bad.md").to_str().unwrap(), &spec]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains(needle) && err.trim_end().lines().count() == 1, "{err}");
+    }
+    std::fs::remove_file(variant.join("generations.csv.zst")).unwrap();
+    let o = kilobots(&["sensitivity", "--out", dir.path().join("bad.md").to_str().unwrap(), &specs[1]]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("neither generations.csv nor generations.csv.zst"), "{err}");
+    assert!(!dir.path().join("bad.md").exists());
 }

@@ -50,6 +50,19 @@ pub enum Command {
         #[arg(required = true)]
         runs: Vec<String>,
     },
+    /// Test, from each run's generations.csv, every setting against its
+    /// blind control and every run against the first (a study that changes
+    /// one choice of the model per run); writes the tables to OUT.
+    Sensitivity {
+        /// The Markdown file to write.
+        #[arg(long, short = 'o')]
+        out: PathBuf,
+        /// Runs, each LABEL=RUN_DIR (a folder with config.yaml and
+        /// generations.csv or generations.csv.zst); the first is the model
+        /// as specified.
+        #[arg(required = true)]
+        runs: Vec<String>,
+    },
     /// Print a bag's topics, types, message counts, duration and config.
     Inspect(bag::InspectArgs),
     /// Replay a recorded bag: `--publish` plays it on ROS 2 with /clock,
@@ -74,6 +87,7 @@ pub fn main() -> ExitCode {
         Command::Inspect(args) => bag::inspect(args),
         Command::Replay(args) => bag::replay(args),
         Command::Compare { out, runs } => results::compare(&out, &runs),
+        Command::Sensitivity { out, runs } => results::sensitivity(&out, &runs),
         Command::Security(cmd) => security::security(cmd),
     })
 }

@@ -136,6 +136,24 @@ pub fn compare(out: &Path, specs: &[String]) -> Result<ExitCode, Failure> {
     Ok(ExitCode::SUCCESS)
 }
 
+pub fn sensitivity(out: &Path, specs: &[String]) -> Result<ExitCode, Failure> {
+    let mut variants = Vec::new();
+    for spec in specs {
+        let Some((label, dir)) = spec.rsplit_once('=') else {
+            return Err(Failure::usage(BadArgument::new("runs", format!("'{spec}': a run is LABEL=RUN_DIR"))));
+        };
+        let (cfg, results) = output::read_generations(Path::new(dir)).map_err(Failure::usage)?;
+        variants.push(kilobot_report::sensitivity::Variant { label: label.to_string(), cfg, results });
+    }
+    if let Some(v) = variants.iter().find(|v| v.cfg.task != variants[0].cfg.task) {
+        let why = format!("run '{}' evolves another task than run '{}'", v.label, variants[0].label);
+        return Err(Failure::usage(BadArgument::new("runs", why)));
+    }
+    write(out.to_path_buf(), kilobot_report::sensitivity::sensitivity(&variants))?;
+    eprintln!("wrote {}", out.display());
+    Ok(ExitCode::SUCCESS)
+}
+
 pub fn presets() -> Result<ExitCode, Failure> {
     println!("presets:");
     for (name, _) in PRESETS {

@@ -24,5 +24,5 @@ pub use evolve::{
 pub use experiment::{EvaluationMode, ExperimentConfig, LoadError};
 pub use generation::{EvaluationBackend, Evaluator};
 pub use overrides::{Overrides, RunOptions, SimOverrides};
-pub use results::{GenerationRecord, Individual, TrialResult, generations_csv};
+pub use results::{CsvError, GenerationRecord, Individual, TrialResult, generations_csv};
 pub use setting::Setting;

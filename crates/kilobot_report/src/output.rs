@@ -34,6 +34,10 @@ pub enum ReadError {
     Json { path: PathBuf, source: serde_json::Error },
     #[error("{} holds no trial results", .0.display())]
     Empty(PathBuf),
+    #[error("{}, line {line}: {source}", path.display())]
+    Csv { path: PathBuf, line: usize, source: kilobot_evolve::CsvError },
+    #[error("{}: neither generations.csv nor generations.csv.zst is there", .0.display())]
+    NoGenerations(PathBuf),
 }
 
 fn write(path: PathBuf, contents: impl AsRef<[u8]>) -> Result<(), WriteError> {
@@ -88,6 +92,56 @@ pub fn read_run(dir: &Path) -> Result<(ExperimentConfig, Vec<TrialResult>), Read
     results.sort_by(|a, b| {
         rank(a).cmp(&rank(b)).then(a.setting.to_string().cmp(&b.setting.to_string())).then(a.trial.cmp(&b.trial))
     });
+    Ok((cfg, results))
+}
+
+/// Reads a run's curves back from its folder: `config.yaml` and
+/// `generations.csv`, or `generations.csv.zst` (as a study commits a large
+/// one), one [`TrialResult`] per (setting, trial) in the file's order,
+/// without final populations. What needs only the generations (the
+/// sensitivity tables) reads a run this way.
+pub fn read_generations(dir: &Path) -> Result<(ExperimentConfig, Vec<TrialResult>), ReadError> {
+    let config = dir.join("config.yaml");
+    let cfg = ExperimentConfig::load(config.to_str().ok_or_else(|| ReadError::NotUtf8(dir.to_path_buf()))?)?;
+    let io = |path: &Path| {
+        let path = path.to_path_buf();
+        move |source| ReadError::Io { path, source }
+    };
+    let (plain, packed) = (dir.join("generations.csv"), dir.join("generations.csv.zst"));
+    let (path, text) = if plain.exists() {
+        (plain.clone(), std::fs::read_to_string(&plain).map_err(io(&plain))?)
+    } else if packed.exists() {
+        let file = std::fs::File::open(&packed).map_err(io(&packed))?;
+        let bytes = zstd::decode_all(file).map_err(io(&packed))?;
+        let text = String::from_utf8(bytes)
+            .map_err(|e| io(&packed)(io::Error::new(io::ErrorKind::InvalidData, e.utf8_error())))?;
+        (packed, text)
+    } else {
+        return Err(ReadError::NoGenerations(dir.to_path_buf()));
+    };
+    let mut results: Vec<TrialResult> = Vec::new();
+    for (i, row) in text.lines().enumerate().skip(1).filter(|(_, row)| !row.is_empty()) {
+        let g = kilobot_evolve::GenerationRecord::from_csv_line(row).map_err(|source| ReadError::Csv {
+            path: path.clone(),
+            line: i + 1,
+            source,
+        })?;
+        match results.last_mut() {
+            Some(r) if r.setting == g.setting && r.trial == g.trial => r.generations.push(g),
+            _ => results.push(TrialResult {
+                setting: g.setting,
+                trial: g.trial,
+                trial_seed: kilobot_evolve::trial_seed(cfg.seed, g.trial),
+                generations: vec![g],
+                final_population: Vec::new(),
+                history: Vec::new(),
+                snapshots: None,
+            }),
+        }
+    }
+    if results.is_empty() {
+        return Err(ReadError::Empty(path));
+    }
     Ok((cfg, results))
 }
 
