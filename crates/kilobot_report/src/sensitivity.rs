@@ -196,6 +196,35 @@ pub fn sensitivity(variants: &[Variant]) -> String {
     };
     against(&shares, 3, &mut md);
 
+    md.push_str("\n## Motor speeds and spin\n\nThe population's mean left and right motor speeds over the ten rows (the paper's figures of evolved motor speeds); speed their mean, spin left - right (positive: the left motor faster, a clockwise turn; negative: the right faster, anticlockwise), tested against zero (left against right in each trial).\n\n");
+    let mut rows = Vec::new();
+    for v in variants {
+        let left = values(v, |g| g.mean_left);
+        let right = values(v, |g| g.mean_right);
+        for ((s, l), (_, r)) in left.into_iter().zip(right) {
+            rows.push((v.label.as_str(), s, l, r));
+        }
+    }
+    table(
+        &mut md,
+        "| run | setting | left | right | speed |",
+        rows.iter().map(|(label, s, l, r)| {
+            let speed: Vec<(u64, f64)> = l.iter().zip(r).map(|(a, b)| (a.0, (a.1 + b.1) / 2.0)).collect();
+            (
+                *label,
+                format!(
+                    "| {label} | {s} | {} | {} | {} |",
+                    interval(l).show(3),
+                    interval(r).show(3),
+                    interval(&speed).show(3)
+                ),
+                test(l, r),
+                mean(l) - mean(r),
+            )
+        }),
+        3,
+    );
+
     md.push_str("\n## Group performance of each setting\n\nThe sum of the robots' fitness (MODEL.md §6), mean over trials with its interval; it is on another scale in every variant that changes the fitness or the index, and between D and sum settings.\n\n| run |");
     let settings: Vec<Setting> = shares[0].iter().map(|(s, _)| *s).collect();
     for s in &settings {
