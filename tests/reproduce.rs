@@ -134,3 +134,45 @@ fn a_committed_study_regenerates_its_report_and_figures_from_its_data() {
     }
     assert!(compared >= 9, "the report and the figures, PNG and SVG ({compared} files)");
 }
+
+/// The sensitivity study's tables and figures (docs/sensitivity/EXPERIMENT.md,
+/// .png, .svg) regenerate byte for byte from its committed data (each variant's config.yaml and
+/// generations.csv.zst) with `kilobots sensitivity`, the model as specified
+/// first and the other variants in byte order, as run_sensitivity.sh lists them.
+#[test]
+fn the_sensitivity_tables_regenerate_from_the_committed_data() {
+    let docs = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/sensitivity");
+    let mut tables = 0;
+    for exp in ["exp1a", "exp1b", "exp2a", "exp2b"] {
+        let committed = docs.join(format!("{exp}.md"));
+        if !committed.exists() {
+            continue;
+        }
+        let mut variants: Vec<String> = std::fs::read_dir(&docs)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .filter(|n| n.starts_with(&format!("{exp}-")) && docs.join(n).is_dir())
+            .collect();
+        variants.sort();
+        let specified = format!("{exp}-specified");
+        variants.retain(|v| *v != specified);
+        variants.insert(0, specified);
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join(format!("{exp}.md"));
+        let mut args = vec!["sensitivity".to_string(), "--out".into(), out.to_str().unwrap().into()];
+        for v in &variants {
+            args.push(format!("{}={}", &v[exp.len() + 1..], docs.join(v).display()));
+        }
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = kilobots(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        for ext in ["md", "png", "svg"] {
+            let name = format!("{exp}.{ext}");
+            let (want, got) =
+                (std::fs::read(docs.join(&name)).unwrap(), std::fs::read(dir.path().join(&name)).unwrap());
+            assert!(want == got, "docs/sensitivity/{name} differs from what its data give");
+        }
+        tables += 1;
+    }
+    assert_eq!(tables, 4, "one table per experiment");
+}

@@ -14,6 +14,7 @@
 #
 #   bash docs/sensitivity/run_sensitivity.sh        # about 1 h 45 min on 2 cores
 set -euo pipefail
+export LC_ALL=C # the variants in byte order, as the test that regenerates the tables lists them
 cd "$(dirname "$0")/../.."
 cargo build --release --quiet
 k=${KILOBOTS:-target/release/kilobots}

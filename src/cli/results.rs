@@ -149,8 +149,12 @@ pub fn sensitivity(out: &Path, specs: &[String]) -> Result<ExitCode, Failure> {
         let why = format!("run '{}' evolves another task than run '{}'", v.label, variants[0].label);
         return Err(Failure::usage(BadArgument::new("runs", why)));
     }
-    write(out.to_path_buf(), kilobot_report::sensitivity::sensitivity(&variants))?;
-    eprintln!("wrote {}", out.display());
+    let stem = out.with_extension("");
+    kilobot_report::sensitivity::draw(&stem, &variants).map_err(Failure::runtime)?;
+    let figure = stem.with_extension("png");
+    let name = figure.file_name().and_then(|n| n.to_str()).unwrap_or("figure.png");
+    write(out.to_path_buf(), kilobot_report::sensitivity::sensitivity(&variants, Some(name)))?;
+    eprintln!("wrote {}, {} and its .svg", out.display(), figure.display());
     Ok(ExitCode::SUCCESS)
 }
 

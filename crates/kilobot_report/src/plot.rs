@@ -361,6 +361,92 @@ pub fn draw_comparison(dir: &Path, title: &str, runs: &[(&str, &[TrialResult])])
     )
 }
 
+/// One series of a [`draw_intervals`] figure: a label and, per category,
+/// a mean with its interval (`None` where the category lacks it).
+pub type IntervalSeries = (String, Vec<Option<crate::stats::MeanInterval>>);
+
+/// Means with their intervals per category (a variant of a study), one
+/// colour per series, the series side by side within a category.
+struct Intervals<'a> {
+    title: String,
+    y_label: &'a str,
+    categories: &'a [String],
+    series: &'a [IntervalSeries],
+}
+
+impl Figure for Intervals<'_> {
+    fn size(&self) -> (u32, u32) {
+        (160 * self.categories.len().max(3) as u32 + 200, 460)
+    }
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+        let n = self.categories.len().max(1);
+        let mut chart = ChartBuilder::on(root)
+            .caption(&self.title, ("sans-serif", 20))
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(65)
+            .build_cartesian_2d(-0.5f64..n as f64 - 0.5, 0f64..1f64)
+            .map_err(err)?;
+        let names = self.categories;
+        chart
+            .configure_mesh()
+            .light_line_style(TRANSPARENT)
+            .disable_x_mesh()
+            .x_labels(n * 4 + 1)
+            .x_label_formatter(&|x| {
+                let i = x.round();
+                let on_category = (x - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < names.len();
+                if on_category { names[i as usize].clone() } else { String::new() }
+            })
+            .y_desc(self.y_label)
+            .y_label_formatter(&|v| readable(*v))
+            .draw()
+            .map_err(err)?;
+        let width = 0.8 / self.series.len().max(1) as f64;
+        for (j, (label, values)) in self.series.iter().enumerate() {
+            let color = setting_color(j);
+            let at = |i: usize| i as f64 - 0.4 + width * (j as f64 + 0.5);
+            let points: Vec<(f64, crate::stats::MeanInterval)> =
+                values.iter().enumerate().filter_map(|(i, v)| v.map(|v| (at(i), v))).collect();
+            chart
+                .draw_series(
+                    points
+                        .iter()
+                        .map(|(x, v)| PathElement::new(vec![(*x, v.low), (*x, v.high)], color.stroke_width(2))),
+                )
+                .map_err(err)?;
+            chart
+                .draw_series(points.iter().map(|(x, v)| Circle::new((*x, v.mean), 4, color.filled())))
+                .map_err(err)?
+                .label(label.as_str())
+                .legend(move |(x, y)| Circle::new((x + 10, y), 4, color.filled()));
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(err)?;
+        Ok(())
+    }
+}
+
+/// Draws `stem.{png,svg}`: per category, each series' mean and 95% interval
+/// of a share (on a 0-to-1 axis).
+pub fn draw_intervals(
+    stem: &Path,
+    title: &str,
+    y_label: &str,
+    categories: &[String],
+    series: &[IntervalSeries],
+) -> Result<(), PlotError> {
+    if let Some(dir) = stem.parent() {
+        std::fs::create_dir_all(dir)?;
+    }
+    save(stem, &Intervals { title: title.to_string(), y_label, categories, series })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
