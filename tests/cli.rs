@@ -300,14 +300,16 @@ fn sensitivity_tests_settings_against_their_blind_control_and_variants_against_t
         text.contains("| alpha-1 | 3 | fitness.alpha: 3.0 -> 1.0; index_bins: (unset) -> \"reachable\" |"),
         "{text}"
     );
-    // N against B in both runs, paired by trial seed; each run's N and B against the first run's.
+    // N against B in both runs, paired by trial seed; the variant's N and B
+    // against the first run's, and the spin of each (left against right).
     let blind: Vec<&str> = text.lines().filter(|l| l.contains("| N | ") && l.contains("| B | ")).collect();
     assert_eq!(blind.len(), 2, "{text}");
     assert!(blind.iter().all(|l| l.contains("Wilcoxon signed-rank")), "{text}");
     assert_eq!(
         text.lines().filter(|l| l.starts_with("| alpha-1 | N |") || l.starts_with("| alpha-1 | B |")).count(),
-        3
+        5
     );
+    assert!(text.contains("## Motor speeds and spin") && text.contains("| specified | B |"), "{text}");
     // The run as specified against itself: every difference zero, nothing significant.
     let same = dir.path().join("same.md");
     let o = kilobots(&[
@@ -321,7 +323,7 @@ fn sensitivity_tests_settings_against_their_blind_control_and_variants_against_t
     let text = std::fs::read_to_string(&same).unwrap();
     let rows: Vec<&str> =
         text.lines().filter(|l| l.starts_with("| again | N |") || l.starts_with("| again | B |")).collect();
-    assert_eq!(rows.len(), 3, "{text}");
+    assert_eq!(rows.len(), 5, "{text}");
     assert!(
         rows.iter()
             .filter(|l| l.contains("| +0.000 | Wilcoxon signed-rank (0 pairs, exact) | 1.0000 | 1.0000 |"))
