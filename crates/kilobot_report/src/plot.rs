@@ -421,9 +421,12 @@ impl Figure for Intervals<'_> {
                 .label(label.as_str())
                 .legend(move |(x, y)| Circle::new((x + 10, y), 4, color.filled()));
         }
+        // The legend where the points are not: below them when most are high.
+        let means: Vec<f64> = self.series.iter().flat_map(|(_, v)| v.iter().flatten().map(|m| m.mean)).collect();
+        let high = means.iter().sum::<f64>() > 0.5 * means.len() as f64;
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
+            .position(if high { SeriesLabelPosition::LowerRight } else { SeriesLabelPosition::UpperRight })
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
             .draw()
