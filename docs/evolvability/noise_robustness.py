@@ -76,6 +76,8 @@ def main():
     for label, setting, run in RUNS:
         for t in range(TRIALS):
             pop = os.path.join(run, "populations", f"{setting}_trial{t:02}.json")
+            if not os.path.exists(pop):
+                pop += ".zst"  # as run_held_out.sh commits them
             for level, flags in LEVELS:
                 rows.append((label, t, level, share(setting, pop, flags)))
     with open(os.path.join(OUT, "shares.csv"), "w", newline="") as f:

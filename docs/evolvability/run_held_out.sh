@@ -5,7 +5,8 @@
 # exp1b-evolved (the same with negP's linear light term). Each run is
 # written into the repository with its data (docs/evolvability/evolved-EXP-seed11
 # and ...-seed11-blind: config.yaml, generations.csv, final populations,
-# report and figures, from which `kilobots plot` regenerates them), then
+# report and figures, from which `kilobots plot` regenerates them; the
+# populations zstd-compressed), then
 # `kilobots compare` tests them against each other in
 # docs/evolvability/held-out-EXP. A stopped run goes on where it stopped
 # (--resume).
@@ -35,6 +36,7 @@ for exp in "$@"; do
     rm -rf "$dest"
     mkdir -p "$dest"
     cp -r "$run"/{config.yaml,generations.csv,report.md,figures,populations} "$dest/"
+    zstd -q -19 --rm "$dest"/populations/*.json # read as they are by plot, compare and evaluate
   done
   "$k" compare --out "$docs/held-out-$exp" \
     "CMA-ES clonal (NDM)=$docs/evolved-$exp-seed11" "blind control (BDM)=$docs/evolved-$exp-seed11-blind"

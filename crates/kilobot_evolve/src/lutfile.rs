@@ -89,7 +89,15 @@ pub fn hand_made_phototaxis() -> Vec<f64> {
 
 /// Reads and parses a LUT file.
 pub fn read(path: &str) -> Result<LutSource, LutFileError> {
-    let text = std::fs::read_to_string(path).map_err(|source| LutFileError::Read { path: path.to_string(), source })?;
+    let failed = |source| LutFileError::Read { path: path.to_string(), source };
+    let text = if path.ends_with(".zst") {
+        // A population a study commits compressed (populations/*.json.zst).
+        let bytes = zstd::decode_all(std::fs::File::open(path).map_err(failed)?).map_err(failed)?;
+        String::from_utf8(bytes)
+            .map_err(|e| failed(std::io::Error::new(std::io::ErrorKind::InvalidData, e.utf8_error())))?
+    } else {
+        std::fs::read_to_string(path).map_err(failed)?
+    };
     parse(&text, path)
 }
 
@@ -111,5 +119,17 @@ mod tests {
             parse(&format!("{:?}", vec![1.5; 20]), "f").unwrap_err().to_string().contains("must be a number in [0, 1]")
         );
         assert!(parse("hello: 1", "f").unwrap_err().to_string().contains("not a LUT file"));
+    }
+
+    #[test]
+    fn a_compressed_population_reads_as_the_plain_one() {
+        let dir = tempfile::tempdir().unwrap();
+        let pop = r#"{"final_population": [{"genes": [0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1], "fitness": 3.0}]}"#;
+        let (plain, packed) = (dir.path().join("p.json"), dir.path().join("p.json.zst"));
+        std::fs::write(&plain, pop).unwrap();
+        std::fs::write(&packed, zstd::encode_all(pop.as_bytes(), 3).unwrap()).unwrap();
+        assert_eq!(read(plain.to_str().unwrap()).unwrap(), read(packed.to_str().unwrap()).unwrap());
+        std::fs::write(&packed, b"not zstd").unwrap();
+        assert!(read(packed.to_str().unwrap()).unwrap_err().to_string().contains("p.json.zst"));
     }
 }

@@ -66,7 +66,8 @@ pub fn write_all(dir: &Path, cfg: &ExperimentConfig, results: &[TrialResult]) ->
 }
 
 /// Reads a run back from its folder: `config.yaml` and `populations/*.json`
-/// (which hold every generation's record), in (setting, trial) order.
+/// or `*.json.zst` (which hold every generation's record), in (setting,
+/// trial) order.
 pub fn read_run(dir: &Path) -> Result<(ExperimentConfig, Vec<TrialResult>), ReadError> {
     let config = dir.join("config.yaml");
     let cfg = ExperimentConfig::load(config.to_str().ok_or_else(|| ReadError::NotUtf8(dir.to_path_buf()))?)?;
@@ -78,12 +79,18 @@ pub fn read_run(dir: &Path) -> Result<(ExperimentConfig, Vec<TrialResult>), Read
     let mut results = Vec::new();
     for entry in std::fs::read_dir(&pops).map_err(io(&pops))? {
         let path = entry.map_err(io(&pops))?.path();
-        if path.extension().is_some_and(|e| e == "json") {
-            let text = std::fs::read_to_string(&path).map_err(io(&path))?;
-            let r: TrialResult =
-                serde_json::from_str(&text).map_err(|source| ReadError::Json { path: path.clone(), source })?;
-            results.push(r);
-        }
+        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        let bytes = if name.ends_with(".json") {
+            std::fs::read(&path).map_err(io(&path))?
+        } else if name.ends_with(".json.zst") {
+            // A study commits its populations compressed.
+            zstd::decode_all(std::fs::File::open(&path).map_err(io(&path))?).map_err(io(&path))?
+        } else {
+            continue;
+        };
+        let r: TrialResult =
+            serde_json::from_slice(&bytes).map_err(|source| ReadError::Json { path: path.clone(), source })?;
+        results.push(r);
     }
     if results.is_empty() {
         return Err(ReadError::Empty(pops));
