@@ -104,18 +104,15 @@ fn plot_and_reproduce_refuse_bad_input() {
     assert!(!std::path::Path::new("/tmp/never-written").exists());
 }
 
-/// A study committed with its data (docs/evolvability/evolved-exp1a-seed11:
-/// config.yaml, generations.csv, populations/) regenerates its report and
-/// every figure byte for byte with `kilobots plot`, without evolving again.
-#[test]
-fn a_committed_study_regenerates_its_report_and_figures_from_its_data() {
-    let study = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/evolvability/evolved-exp1a-seed11");
+/// Copies a committed run's config.yaml and populations/ (plain or
+/// compressed) into a fresh folder, runs `kilobots plot` on it, and checks
+/// that the report and every committed figure come out byte for byte;
+/// returns how many files it compared.
+fn regenerates_from_its_data(study: &std::path::Path) -> usize {
     let dir = tempfile::tempdir().unwrap();
     let copy = dir.path().join("study");
     std::fs::create_dir_all(copy.join("populations")).unwrap();
-    for f in ["config.yaml", "generations.csv"] {
-        std::fs::copy(study.join(f), copy.join(f)).unwrap();
-    }
+    std::fs::copy(study.join("config.yaml"), copy.join("config.yaml")).unwrap();
     for p in std::fs::read_dir(study.join("populations")).unwrap() {
         let p = p.unwrap().path();
         std::fs::copy(&p, copy.join("populations").join(p.file_name().unwrap())).unwrap();
@@ -129,10 +126,32 @@ fn a_committed_study_regenerates_its_report_and_figures_from_its_data() {
             .map(|e| format!("figures/{}", e.unwrap().file_name().to_str().unwrap())),
     ) {
         let (want, got) = (std::fs::read(study.join(&f)).unwrap(), std::fs::read(copy.join(&f)).unwrap());
-        assert!(want == got, "{f} differs from the committed one");
+        assert!(want == got, "{}: {f} differs from the committed one", study.display());
         compared += 1;
     }
+    compared
+}
+
+/// A study committed with its data (docs/evolvability/evolved-exp1a-seed11:
+/// config.yaml, populations/, which hold every generation's record)
+/// regenerates its report and every figure byte for byte with `kilobots
+/// plot`, without evolving again.
+#[test]
+fn a_committed_study_regenerates_its_report_and_figures_from_its_data() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let compared = regenerates_from_its_data(&root.join("docs/evolvability/evolved-exp1a-seed11"));
     assert!(compared >= 9, "the report and the figures, PNG and SVG ({compared} files)");
+}
+
+/// The reproduction's four experiments regenerate their reports and
+/// figures from their committed populations (zstd), as the study above.
+#[test]
+fn the_committed_reproduction_regenerates_its_reports_and_figures() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    for exp in ["exp1a", "exp1b", "exp2a", "exp2b"] {
+        let compared = regenerates_from_its_data(&root.join("docs/reproduction").join(exp));
+        assert!(compared >= 10, "{exp}: the report and the figures ({compared} files)");
+    }
 }
 
 /// The sensitivity study's tables and figures (docs/sensitivity/EXPERIMENT.md,

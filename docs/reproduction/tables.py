@@ -5,8 +5,10 @@ setting, the mean behaviour share over all trials of the first 10 and of
 the last 10 generations, and the ratio of their mean group performances.
 
     python3 docs/reproduction/tables.py results/repro
+    python3 docs/reproduction/tables.py docs/reproduction     # from the committed data
 """
 import csv
+import subprocess
 import sys
 from collections import defaultdict
 from pathlib import Path
@@ -20,14 +22,24 @@ ROWS = [
 ]
 
 
+def rows(folder):
+    """The rows of folder's generations.csv, or of generations.csv.zst (as
+    docs/reproduction commits them), through the zstd command."""
+    plain = folder / "generations.csv"
+    if plain.exists():
+        return plain.read_text().splitlines()
+    packed = subprocess.run(["zstd", "-dc", str(folder / "generations.csv.zst")], check=True,
+                            capture_output=True, text=True)
+    return packed.stdout.splitlines()
+
+
 def load(folder):
     """{setting: {generation: [(phototaxis, group performance) per trial]}}"""
     data = defaultdict(lambda: defaultdict(list))
-    with open(folder / "generations.csv") as f:
-        for row in csv.DictReader(f):
-            data[row["setting"]][int(row["generation"])].append(
-                (float(row["phototaxis_fraction"]), float(row["group_performance"]))
-            )
+    for row in csv.DictReader(rows(folder)):
+        data[row["setting"]][int(row["generation"])].append(
+            (float(row["phototaxis_fraction"]), float(row["group_performance"]))
+        )
     return data
 
 
