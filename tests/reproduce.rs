@@ -132,15 +132,20 @@ fn regenerates_from_its_data(study: &std::path::Path) -> usize {
     compared
 }
 
-/// A study committed with its data (docs/evolvability/evolved-exp1a-seed11:
-/// config.yaml, populations/, which hold every generation's record)
-/// regenerates its report and every figure byte for byte with `kilobots
+/// The held-out studies committed with their data
+/// (docs/evolvability/evolved-EXP-seed11 and its blind control: config.yaml,
+/// populations/, which hold every generation's record, plain or zstd)
+/// regenerate their reports and every figure byte for byte with `kilobots
 /// plot`, without evolving again.
 #[test]
 fn a_committed_study_regenerates_its_report_and_figures_from_its_data() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let compared = regenerates_from_its_data(&root.join("docs/evolvability/evolved-exp1a-seed11"));
-    assert!(compared >= 9, "the report and the figures, PNG and SVG ({compared} files)");
+    for study in
+        ["evolved-exp1a-seed11", "evolved-exp1a-seed11-blind", "evolved-exp1b-seed11", "evolved-exp1b-seed11-blind"]
+    {
+        let compared = regenerates_from_its_data(&root.join("docs/evolvability").join(study));
+        assert!(compared >= 9, "{study}: the report and the figures, PNG and SVG ({compared} files)");
+    }
 }
 
 /// The reproduction's four experiments regenerate their reports and
