@@ -12,7 +12,7 @@
 # model as specified (docs/sensitivity/EXPERIMENT.md). A stopped run goes on
 # where it stopped (--resume); a finished one is kept.
 #
-#   bash docs/sensitivity/run_sensitivity.sh        # about 1 h 45 min on 2 cores
+#   bash docs/sensitivity/run_sensitivity.sh        # about 1 hour on 2 cores
 set -euo pipefail
 export LC_ALL=C # the variants in byte order, as the test that regenerates the tables lists them
 cd "$(dirname "$0")/../.."
