@@ -199,6 +199,10 @@ fn evaluate_runs_a_lut_file_and_a_population_and_renders_a_gif() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = String::from_utf8_lossy(&o.stdout);
     assert_eq!(text.lines().count(), 1 + 2 + 1, "header, two evaluations, the mean: {text}");
+    // The share over the evaluation and over its last half, per evaluation and in the mean.
+    assert!(text.lines().next().unwrap().ends_with("phototaxis_over_time  over_last_half"), "{text}");
+    let mean = text.lines().last().unwrap();
+    assert!(mean.contains("(over time: ") && mean.contains(", over the last half: "), "{text}");
     let bytes = std::fs::read(&gif).unwrap();
     assert_eq!(&bytes[..6], b"GIF89a");
 

@@ -2,8 +2,9 @@
 //! fresh placements, its fitness and behaviour printed, and optionally the
 //! first evaluation rendered as a GIF. Besides the end metrics it prints
 //! the phototaxis share averaged over the evaluation (every
-//! [`SHARE_EVERY`]th tick and the end), which is what a moving light asks
-//! about (exp2b: near the light throughout, not only at the end).
+//! [`SHARE_EVERY`]th tick and the end) and over its last half, which is
+//! what a moving light asks about (exp2b: near the light throughout, not
+//! only at the end).
 
 use kilobot_evolve::exit::{BadArgument, Failure};
 use kilobot_evolve::lutfile::{self, LutSource};
@@ -92,9 +93,9 @@ pub fn evaluate(args: EvaluateArgs) -> Result<ExitCode, Failure> {
     let (cfg, swarm, setting) = prepare(&args)?;
     let mut evaluator = Evaluator::new(&cfg, &setting).map_err(Failure::usage)?;
     println!(
-        "evaluation  group_performance  mean_fitness  phototaxis  largest_cluster  clusters  light_distance_m  phototaxis_over_time"
+        "evaluation  group_performance  mean_fitness  phototaxis  largest_cluster  clusters  light_distance_m  phototaxis_over_time  over_last_half"
     );
-    let (mut photo, mut over_time) = (Vec::new(), Vec::new());
+    let (mut photo, mut over_time, mut last_half) = (Vec::new(), Vec::new(), Vec::new());
     for k in 0..args.evaluations {
         let seed = EvaluationSeed { trial_seed: args.seed, index: k };
         let mut frames = Vec::new();
@@ -109,15 +110,19 @@ pub fn evaluate(args: EvaluateArgs) -> Result<ExitCode, Failure> {
                     frames.push(Frame::of(sim, link));
                 }
                 if sim.tick() % SHARE_EVERY == 0 || end {
-                    shares.push(sim.metrics().phototaxis_fraction);
+                    shares.push((sim.tick(), sim.metrics().phototaxis_fraction));
                 }
             })
             .map_err(Failure::usage)?;
-        let share = shares.iter().sum::<f64>() / shares.len() as f64;
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+        let share = mean(&shares.iter().map(|s| s.1).collect::<Vec<_>>());
+        // The samples from the middle tick on: whether a swarm stays with a
+        // moving light, not only where it ends.
+        let half = mean(&shares.iter().filter(|s| 2 * s.0 >= cfg.sim.ticks).map(|s| s.1).collect::<Vec<_>>());
         let m = outcome.metrics;
         let g = outcome.group_performance();
         println!(
-            "{k:10}  {g:17.1}  {:12.2}  {:10.3}  {:15.3}  {:8}  {:16.3}  {share:20.3}",
+            "{k:10}  {g:17.1}  {:12.2}  {:10.3}  {:15.3}  {:8}  {:16.3}  {share:20.3}  {half:14.3}",
             g / swarm.len() as f64,
             m.phototaxis_fraction,
             m.largest_cluster_fraction,
@@ -126,6 +131,7 @@ pub fn evaluate(args: EvaluateArgs) -> Result<ExitCode, Failure> {
         );
         photo.push(m.phototaxis_fraction);
         over_time.push(share);
+        last_half.push(half);
         if let Some(path) = args.render.as_ref().filter(|_| want) {
             kilobot_report::plot::render_gif(path, &frames, cfg.sim.arena.size_m, cfg.sim.robots.radius_m, 80)
                 .map_err(|e| Failure::runtime(format!("writing {}: {e}", path.display())))?;
@@ -135,10 +141,11 @@ pub fn evaluate(args: EvaluateArgs) -> Result<ExitCode, Failure> {
     if photo.len() > 1 {
         let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
         println!(
-            "mean phototaxis fraction over {} evaluations: {:.3} (over time: {:.3})",
+            "mean phototaxis fraction over {} evaluations: {:.3} (over time: {:.3}, over the last half: {:.3})",
             photo.len(),
             mean(&photo),
-            mean(&over_time)
+            mean(&over_time),
+            mean(&last_half)
         );
     }
     Ok(ExitCode::SUCCESS)
