@@ -4,7 +4,8 @@
 The preset exp2b-evolved (CMA-ES, clonal evaluation scored over the last
 fifth, NDM, 3 trials x 300 generations, seed 1; evolved with the light moving
 from the bottom-right corner to the top-left one) is evolved unless its
-folder holds a finished run, then each trial's fittest individual is put on
+folder holds a finished run (the run is committed, compressed, to
+docs/evolvability/exp2b-paths/evolved), then each trial's fittest individual is put on
 all 50 robots and evaluated with `kilobots evaluate` on 5 fresh placements
 (trial seed 77) with the light moving along four paths: the one it evolved
 on, the same diagonal reversed, and the other diagonal both ways. Beside it
@@ -28,6 +29,7 @@ ROOT = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)),
 KILOBOTS = os.environ.get("KILOBOTS", os.path.join(ROOT, "target", "release", "kilobots"))
 RUN = os.path.join(ROOT, "results", "exp2b-paths", "evolved")
 OUT = os.path.join(ROOT, "docs", "evolvability", "exp2b-paths")
+DATA = os.path.join(OUT, "evolved")  # the run as committed: config, report, figures, populations (zstd)
 PRESET = os.path.join(ROOT, "presets", "exp2b-evolved.yaml")
 EVOLVED_FROM, EVOLVED_TO = "[0.45, -0.45]", "[-0.45, 0.45]"
 PATHS = [
@@ -42,13 +44,29 @@ SEED = 77
 
 
 def evolve():
+    """Evolves the preset into RUN (or goes on with it) unless DATA holds it, then commits it to DATA."""
+    if os.path.isdir(os.path.join(DATA, "populations")):
+        return
     if os.path.exists(os.path.join(RUN, "report.md")):
+        commit()
         return
     if os.path.isdir(os.path.join(RUN, "checkpoints")):
         cmd = [KILOBOTS, "evolve", "--resume", RUN, "--jobs", "2", "-q"]
     else:
         cmd = [KILOBOTS, "evolve", "exp2b-evolved", "--jobs", "2", "-q", "--record", "none", "--out", RUN]
     subprocess.run(cmd, cwd=ROOT, check=True)
+    commit()
+
+
+def commit():
+    os.makedirs(os.path.join(DATA, "populations"), exist_ok=True)
+    subprocess.run(["cp", "-r"] + [os.path.join(RUN, f) for f in ("config.yaml", "report.md", "figures")] + [DATA],
+                   check=True)
+    subprocess.run(["zstd", "-q", "-19", "-f", os.path.join(RUN, "generations.csv"), "-o",
+                    os.path.join(DATA, "generations.csv.zst")], check=True)
+    for name in sorted(os.listdir(os.path.join(RUN, "populations"))):
+        subprocess.run(["zstd", "-q", "-19", "-f", os.path.join(RUN, "populations", name), "-o",
+                        os.path.join(DATA, "populations", name + ".zst")], check=True)
 
 
 def config(start, end):
@@ -84,7 +102,7 @@ def main():
         cfg = config(start, end)
         try:
             for t in range(TRIALS):
-                pop = os.path.join(RUN, "populations", f"NDM_trial{t:02}.json")
+                pop = os.path.join(DATA, "populations", f"NDM_trial{t:02}.json.zst")
                 for setting, label in (("NDM", "evolved"), ("BDM", "the same LUTs blinded")):
                     rows.append((name, label, t) + shares(cfg, setting, pop))
         finally:
