@@ -120,12 +120,20 @@ pub fn plot(dir: &Path) -> Result<ExitCode, Failure> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// The (label, folder) of each LABEL=RUN_DIR argument of `compare` and `sensitivity`.
+fn labelled(specs: &[String]) -> Result<Vec<(&str, &str)>, Failure> {
+    specs
+        .iter()
+        .map(|spec| {
+            spec.rsplit_once('=')
+                .ok_or_else(|| Failure::usage(BadArgument::new("runs", format!("'{spec}': a run is LABEL=RUN_DIR"))))
+        })
+        .collect()
+}
+
 pub fn compare(out: &Path, specs: &[String]) -> Result<ExitCode, Failure> {
     let mut runs = Vec::new();
-    for spec in specs {
-        let Some((label, dir)) = spec.rsplit_once('=') else {
-            return Err(Failure::usage(BadArgument::new("runs", format!("'{spec}': a run is LABEL=RUN_DIR"))));
-        };
+    for (label, dir) in labelled(specs)? {
         let (cfg, results) = output::read_run(Path::new(dir)).map_err(Failure::usage)?;
         runs.push(cmp::Run { label: label.to_string(), cfg, results });
     }
@@ -138,10 +146,7 @@ pub fn compare(out: &Path, specs: &[String]) -> Result<ExitCode, Failure> {
 
 pub fn sensitivity(out: &Path, specs: &[String]) -> Result<ExitCode, Failure> {
     let mut variants = Vec::new();
-    for spec in specs {
-        let Some((label, dir)) = spec.rsplit_once('=') else {
-            return Err(Failure::usage(BadArgument::new("runs", format!("'{spec}': a run is LABEL=RUN_DIR"))));
-        };
+    for (label, dir) in labelled(specs)? {
         let (cfg, results) = output::read_generations(Path::new(dir)).map_err(Failure::usage)?;
         variants.push(kilobot_report::sensitivity::Variant { label: label.to_string(), cfg, results });
     }

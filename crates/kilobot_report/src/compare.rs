@@ -91,22 +91,13 @@ fn measure_run(r: &Run) -> Result<Measured, CompareError> {
 /// seed in every setting), else by (setting, trial seed) when both ran the
 /// same of those; `None` when the trials do not pair up.
 fn paired(a: &Measured, b: &Measured, k: usize) -> Option<(Vec<f64>, Vec<f64>)> {
-    fn by<K: Ord + Clone>(m: &Measured, k: usize, key: impl Fn(&(String, u64)) -> K) -> Option<Vec<(K, f64)>> {
-        let mut v: Vec<(K, f64)> = m.trials.iter().map(&key).zip(m.values[k].iter().copied()).collect();
-        v.sort_by(|x, y| x.0.cmp(&y.0));
-        v.windows(2).all(|w| w[0].0 != w[1].0).then_some(v)
-    }
-    fn matched<K: Ord>(a: Option<Vec<(K, f64)>>, b: Option<Vec<(K, f64)>>) -> Option<(Vec<f64>, Vec<f64>)> {
-        let (a, b) = (a?, b?);
-        let same = a.len() == b.len() && a.iter().zip(&b).all(|(x, y)| x.0 == y.0);
-        same.then(|| (a.into_iter().map(|p| p.1).collect(), b.into_iter().map(|p| p.1).collect()))
-    }
-    matched(by(a, k, |t| t.1), by(b, k, |t| t.1)).or_else(|| matched(by(a, k, |t| t.clone()), by(b, k, |t| t.clone())))
-}
-
-/// A p-value as the tables show it.
-fn p_value(p: f64) -> String {
-    if p < 1e-4 { format!("{p:.1e}") } else { format!("{p:.4}") }
+    /// A trial's key: (setting, trial seed), or the seed alone with an empty setting.
+    type Key = (String, u64);
+    let by = |m: &Measured, by_setting: bool| -> Vec<(Key, f64)> {
+        let key = |t: &Key| if by_setting { t.clone() } else { (String::new(), t.1) };
+        m.trials.iter().map(key).zip(m.values[k].iter().copied()).collect()
+    };
+    stats::paired_by_key(&by(a, false), &by(b, false)).or_else(|| stats::paired_by_key(&by(a, true), &by(b, true)))
 }
 
 /// The statistics section of `compare.md`: every measure's mean with its
@@ -164,8 +155,8 @@ fn statistics(runs: &[Run], measured: &[Measured]) -> String {
             md,
             "| {pair} | {short} | {name} | {n} | {:.1} | {} | {} | {:+.2} | {difference:+.3} |",
             t.statistic,
-            p_value(t.p),
-            p_value(holm),
+            stats::show_p(t.p),
+            stats::show_p(holm),
             t.effect
         );
     }

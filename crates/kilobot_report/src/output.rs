@@ -65,26 +65,33 @@ pub fn write_all(dir: &Path, cfg: &ExperimentConfig, results: &[TrialResult]) ->
     write(dir.join("report.md"), crate::report::experiment_report(cfg, results, "figures"))
 }
 
+/// The run folder's `config.yaml`.
+fn read_config(dir: &Path) -> Result<ExperimentConfig, ReadError> {
+    let config = dir.join("config.yaml");
+    Ok(ExperimentConfig::load(config.to_str().ok_or_else(|| ReadError::NotUtf8(dir.to_path_buf()))?)?)
+}
+
+/// A reading error at `path`, for `map_err`.
+fn unreadable(path: &Path) -> impl FnOnce(io::Error) -> ReadError + use<> {
+    let path = path.to_path_buf();
+    move |source| ReadError::Io { path, source }
+}
+
 /// Reads a run back from its folder: `config.yaml` and `populations/*.json`
 /// or `*.json.zst` (which hold every generation's record), in (setting,
 /// trial) order.
 pub fn read_run(dir: &Path) -> Result<(ExperimentConfig, Vec<TrialResult>), ReadError> {
-    let config = dir.join("config.yaml");
-    let cfg = ExperimentConfig::load(config.to_str().ok_or_else(|| ReadError::NotUtf8(dir.to_path_buf()))?)?;
+    let cfg = read_config(dir)?;
     let pops = dir.join("populations");
-    let io = |path: &Path| {
-        let path = path.to_path_buf();
-        move |source| ReadError::Io { path, source }
-    };
     let mut results = Vec::new();
-    for entry in std::fs::read_dir(&pops).map_err(io(&pops))? {
-        let path = entry.map_err(io(&pops))?.path();
+    for entry in std::fs::read_dir(&pops).map_err(unreadable(&pops))? {
+        let path = entry.map_err(unreadable(&pops))?.path();
         let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
         let bytes = if name.ends_with(".json") {
-            std::fs::read(&path).map_err(io(&path))?
+            std::fs::read(&path).map_err(unreadable(&path))?
         } else if name.ends_with(".json.zst") {
             // A study commits its populations compressed.
-            zstd::decode_all(std::fs::File::open(&path).map_err(io(&path))?).map_err(io(&path))?
+            zstd::decode_all(std::fs::File::open(&path).map_err(unreadable(&path))?).map_err(unreadable(&path))?
         } else {
             continue;
         };
@@ -108,20 +115,15 @@ pub fn read_run(dir: &Path) -> Result<(ExperimentConfig, Vec<TrialResult>), Read
 /// without final populations. What needs only the generations (the
 /// sensitivity tables) reads a run this way.
 pub fn read_generations(dir: &Path) -> Result<(ExperimentConfig, Vec<TrialResult>), ReadError> {
-    let config = dir.join("config.yaml");
-    let cfg = ExperimentConfig::load(config.to_str().ok_or_else(|| ReadError::NotUtf8(dir.to_path_buf()))?)?;
-    let io = |path: &Path| {
-        let path = path.to_path_buf();
-        move |source| ReadError::Io { path, source }
-    };
+    let cfg = read_config(dir)?;
     let (plain, packed) = (dir.join("generations.csv"), dir.join("generations.csv.zst"));
     let (path, text) = if plain.exists() {
-        (plain.clone(), std::fs::read_to_string(&plain).map_err(io(&plain))?)
+        (plain.clone(), std::fs::read_to_string(&plain).map_err(unreadable(&plain))?)
     } else if packed.exists() {
-        let file = std::fs::File::open(&packed).map_err(io(&packed))?;
-        let bytes = zstd::decode_all(file).map_err(io(&packed))?;
+        let file = std::fs::File::open(&packed).map_err(unreadable(&packed))?;
+        let bytes = zstd::decode_all(file).map_err(unreadable(&packed))?;
         let text = String::from_utf8(bytes)
-            .map_err(|e| io(&packed)(io::Error::new(io::ErrorKind::InvalidData, e.utf8_error())))?;
+            .map_err(|e| unreadable(&packed)(io::Error::new(io::ErrorKind::InvalidData, e.utf8_error())))?;
         (packed, text)
     } else {
         return Err(ReadError::NoGenerations(dir.to_path_buf()));

@@ -68,22 +68,10 @@ fn plain(v: &[(u64, f64)]) -> Vec<f64> {
 /// Wilcoxon signed-rank on the pairs of equal trial seed when both sides
 /// ran the same seeds, Mann-Whitney U otherwise.
 fn test(a: &[(u64, f64)], b: &[(u64, f64)]) -> TestOutcome {
-    let sorted = |v: &[(u64, f64)]| {
-        let mut v = v.to_vec();
-        v.sort_by_key(|p| p.0);
-        v
-    };
-    let (sa, sb) = (sorted(a), sorted(b));
-    let distinct = sa.windows(2).all(|w| w[0].0 != w[1].0);
-    if distinct && sa.len() == sb.len() && sa.iter().zip(&sb).all(|(x, y)| x.0 == y.0) {
-        stats::wilcoxon_signed_rank(&plain(&sa), &plain(&sb))
-    } else {
-        stats::mann_whitney_u(&plain(a), &plain(b))
+    match stats::paired_by_key(a, b) {
+        Some((x, y)) => stats::wilcoxon_signed_rank(&x, &y),
+        None => stats::mann_whitney_u(&plain(a), &plain(b)),
     }
-}
-
-fn p_value(p: f64) -> String {
-    if p < 1e-4 { format!("{p:.1e}") } else { format!("{p:.4}") }
 }
 
 fn test_name(t: &TestOutcome) -> String {
@@ -324,8 +312,8 @@ fn table<'a>(
             md,
             "{cells} {difference:+.digits$} | {} | {} | {} | {:+.2} |",
             test_name(t),
-            p_value(t.p),
-            p_value(adjusted),
+            stats::show_p(t.p),
+            stats::show_p(adjusted),
             t.effect
         );
     }

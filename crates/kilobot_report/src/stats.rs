@@ -65,6 +65,25 @@ fn quantile(v: &[f64], q: f64) -> f64 {
     if i + 1 < v.len() { v[i] + frac * (v[i + 1] - v[i]) } else { v[i] }
 }
 
+/// Two samples' values as pairs, in key order, when each side has every
+/// key once and both have the same keys (the trials of two setups paired by
+/// their seeds); `None` when they do not pair up.
+pub fn paired_by_key<K: Ord + Clone>(a: &[(K, f64)], b: &[(K, f64)]) -> Option<(Vec<f64>, Vec<f64>)> {
+    let sorted = |v: &[(K, f64)]| {
+        let mut v = v.to_vec();
+        v.sort_by(|x, y| x.0.cmp(&y.0));
+        v.windows(2).all(|w| w[0].0 != w[1].0).then_some(v)
+    };
+    let (a, b) = (sorted(a)?, sorted(b)?);
+    let same = a.len() == b.len() && a.iter().zip(&b).all(|(x, y)| x.0 == y.0);
+    same.then(|| (a.into_iter().map(|p| p.1).collect(), b.into_iter().map(|p| p.1).collect()))
+}
+
+/// A p-value as the tables show it.
+pub fn show_p(p: f64) -> String {
+    if p < 1e-4 { format!("{p:.1e}") } else { format!("{p:.4}") }
+}
+
 /// Which test a comparison ran.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Test {
@@ -292,6 +311,15 @@ mod tests {
         close(t.statistic, SCIPY_MWU_TIES.0, "U with ties");
         close(t.p, SCIPY_MWU_TIES.1, "approximate p");
         close(t.effect, 2.0 * SCIPY_MWU_TIES.0 / 100.0 - 1.0, "rank-biserial");
+    }
+
+    #[test]
+    fn samples_pair_by_key_only_when_both_have_the_same_keys_once() {
+        let a = [(2, 0.2), (1, 0.1)];
+        assert_eq!(paired_by_key(&a, &[(1, 1.0), (2, 2.0)]), Some((vec![0.1, 0.2], vec![1.0, 2.0])));
+        assert_eq!(paired_by_key(&a, &[(1, 1.0), (3, 3.0)]), None);
+        assert_eq!(paired_by_key(&a, &[(1, 1.0)]), None);
+        assert_eq!(paired_by_key(&[(1, 0.1), (1, 0.2)], &[(1, 1.0), (1, 2.0)]), None);
     }
 
     #[test]
