@@ -155,7 +155,8 @@ pub fn sensitivity(out: &Path, specs: &[String]) -> Result<ExitCode, Failure> {
         return Err(Failure::usage(BadArgument::new("runs", why)));
     }
     let stem = out.with_extension("");
-    kilobot_report::sensitivity::draw(&stem, &variants).map_err(Failure::runtime)?;
+    kilobot_report::sensitivity::draw(&stem, &variants)
+        .map_err(|e| Failure::runtime(format!("drawing {}.png: {e}", stem.display())))?;
     let figure = stem.with_extension("png");
     let name = figure.file_name().and_then(|n| n.to_str()).unwrap_or("figure.png");
     write(out.to_path_buf(), kilobot_report::sensitivity::sensitivity(&variants, Some(name)))?;
