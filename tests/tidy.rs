@@ -1,7 +1,7 @@
 //! Tidy: the layering of the workspace, checked (as rust-analyzer's tidy
 //! test does). Each layer may depend only on what its allow-list names
 //! (DDS only in `kilobot_ros`, the nodes and `kilobot_msgs`; MCAP only in
-//! `kilobot_bag`; no threads, I/O or middleware in the core); the core's
+//! `kilobot_bag`; the Foxglove SDK only in `kilobot_live`; no threads, I/O or middleware in the core); the core's
 //! sources use no files, sockets, threads, clocks, environment or printing
 //! (a scan of tokens that sees grouped `use std::{...}` and skips only
 //! `#[cfg(test)] mod` bodies); every Rust file opens with a `//!` line; and
@@ -53,6 +53,7 @@ fn allowed_users(dep: &str) -> Option<&'static [&'static str]> {
         "ros2-client" | "rustdds" => Some(DDS),
         "mcap" => Some(&["kilobot_bag"]),
         "plotters" => Some(&["kilobot_report"]),
+        "foxglove" => Some(&["kilobot_live"]),
         _ => None,
     }
 }

@@ -35,6 +35,9 @@ struct Args {
     worker: WorkerArgs,
     #[command(flatten)]
     run: RunOptions,
+    /// Every tick the node steps, shown live to Foxglove too.
+    #[command(flatten)]
+    live: kilobot_live::ServeArgs,
 }
 
 fn run(mut args: Args) -> Result<ExitCode, Failure> {
@@ -53,6 +56,9 @@ fn run(mut args: Args) -> Result<ExitCode, Failure> {
         .map_err(Failure::usage)?;
     let ctx = kilobot_ros::net::secure_context(args.graph.reach(), enclave.as_ref()).map_err(Failure::runtime)?;
     let mut node = SimNode::new(&ctx, sim, opts).map_err(Failure::runtime)?;
+    if let Some(server) = kilobot_live::server::serve(&args.live, "kilobot_sim_node", &cfg).map_err(Failure::runtime)? {
+        node.set_tap(Box::new(kilobot_live::stream::LiveTap::new(server, &cfg).map_err(Failure::runtime)?));
+    }
     let stop = Arc::new(AtomicBool::new(false));
     let mode = if args.realtime { "real time" } else { "serving /kilobots/evaluate" };
     if !args.run.quiet {

@@ -1,7 +1,8 @@
 //! The commands about bags: `inspect` (what a bag holds, or what a killed
 //! run's bag still holds) and `replay` (publish it on ROS 2, or draw it).
 
-use kilobot_evolve::exit::{BadArgument, Failure};
+use kilobot_evolve::exit::{BadArgument, Failure, StopSignals};
+use kilobot_live::play::{PlayError, PlayOptions, play_bag};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
@@ -23,14 +24,29 @@ pub struct ReplayArgs {
     /// A bag folder (OUT/bag) or its .mcap file.
     pub bag: PathBuf,
     /// Write an animated GIF of the recorded poses.
-    #[arg(long, required_unless_present = "publish")]
+    #[arg(long, required_unless_present_any = ["publish", "foxglove"])]
     pub render: Option<PathBuf>,
     /// Publish the bag's topics on ROS 2, with /clock.
     #[arg(long)]
     pub publish: bool,
-    /// Playback speed for --publish: 1 is real time (sim time), 0 as fast as possible.
+    /// Playback speed for --publish and --foxglove: 1 is real time (sim
+    /// time), 0 as fast as possible (a Foxglove client's speed control
+    /// changes it).
     #[arg(long, default_value_t = 1.0)]
     pub rate: f64,
+    /// Serve the bag to Foxglove or Lichtblick on a Foxglove WebSocket
+    /// server at ADDR (default 127.0.0.1:8765; port 0 takes a free port),
+    /// as a player: paused at the start until the client's playback bar
+    /// plays it (or --autoplay), seekable, served until Ctrl-C (or
+    /// --exit-at-end).
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = kilobot_live::server::DEFAULT_ADDR)]
+    pub foxglove: Option<std::net::SocketAddr>,
+    /// With --foxglove: play at once rather than wait for the client's play.
+    #[arg(long, requires = "foxglove")]
+    pub autoplay: bool,
+    /// With --foxglove: return once the bag has played, rather than serve on.
+    #[arg(long, requires = "foxglove")]
+    pub exit_at_end: bool,
     /// Milliseconds to wait after creating the publishers, so that subscribers match.
     #[arg(long, default_value_t = 1500)]
     pub settle_ms: u64,
@@ -91,6 +107,20 @@ pub fn replay(args: ReplayArgs) -> Result<ExitCode, Failure> {
         let n = kilobot_ros::replay::publish_bag(&args.bag, args.rate, settle, args.reach.reach(), &security)
             .map_err(Failure::usage)?;
         eprintln!("published {n} messages");
+    }
+    if let Some(addr) = args.foxglove {
+        let signals = StopSignals::install();
+        let opts = PlayOptions { rate: args.rate, paused: !args.autoplay, linger: !args.exit_at_end };
+        let said = |server: &kilobot_live::LiveServer| {
+            let how = if args.autoplay { "playing" } else { "paused: press play in the client" };
+            eprintln!("Foxglove: open a Foxglove WebSocket connection to {} ({how}; Ctrl-C to stop)", server.url());
+        };
+        let cancel = signals.cancel();
+        let n = play_bag(&args.bag, addr, &opts, said, || cancel.is_cancelled()).map_err(|e| match e {
+            PlayError::Bag(e) => Failure::usage(e),
+            live => Failure::runtime(live),
+        })?;
+        eprintln!("played {n} messages");
     }
     Ok(ExitCode::SUCCESS)
 }

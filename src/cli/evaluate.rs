@@ -6,10 +6,16 @@
 //! what a moving light asks about (exp2b: near the light throughout, not
 //! only at the end).
 
-use kilobot_evolve::exit::{BadArgument, Failure};
+use super::evolve::{serve_live, wait_for_watcher};
+use kilobot_evolve::exit::{BadArgument, Failure, StopSignals};
+use kilobot_evolve::generation::ShownEvaluation;
 use kilobot_evolve::lutfile::{self, LutSource};
 use kilobot_evolve::{Evaluator, ExperimentConfig, Overrides, Setting, SimOverrides};
+use kilobot_live::FoxgloveArgs;
+use kilobot_live::stream::{Pace, Stop, TickTopics, advertise_all, stream_evaluation};
+use kilobot_msgs::topics::Topic;
 use kilobot_report::snapshot::Frame;
+use kilobot_ros::traffic;
 use kilobot_sim::EvaluationSeed;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -44,6 +50,11 @@ pub struct EvaluateArgs {
     /// Ticks between two frames of the GIF.
     #[arg(long, default_value_t = 50)]
     pub render_every: u64,
+    /// Each evaluation streamed live to Foxglove, one after the other, as
+    /// it is printed (with --foxglove-wait: once a client subscribes to
+    /// /kilobots/markers).
+    #[command(flatten)]
+    pub live: FoxgloveArgs,
 }
 
 /// Ticks between two samples of the phototaxis share over time.
@@ -92,6 +103,17 @@ fn prepare(args: &EvaluateArgs) -> Result<(ExperimentConfig, Vec<Vec<f64>>, Sett
 pub fn evaluate(args: EvaluateArgs) -> Result<ExitCode, Failure> {
     let (cfg, swarm, setting) = prepare(&args)?;
     let mut evaluator = Evaluator::new(&cfg, &setting).map_err(Failure::usage)?;
+    let signals = StopSignals::install();
+    let live = serve_live(&args.live, "kilobots evaluate", &cfg)?;
+    let topics = TickTopics::of(swarm.len());
+    if let Some(server) = &live {
+        let sent = advertise_all(server, swarm.len())
+            .and_then(|()| server.publish_latched(&Topic::Arena.name(), 0, &traffic::arena(cfg.sim.arena.size_m)));
+        sent.map_err(Failure::runtime)?;
+        if !wait_for_watcher(server, &args.live, Topic::Markers, signals.cancel()) {
+            return Ok(signals.exit_code().unwrap_or(ExitCode::FAILURE));
+        }
+    }
     println!(
         "evaluation  group_performance  mean_fitness  phototaxis  largest_cluster  clusters  light_distance_m  phototaxis_over_time  over_last_half"
     );
@@ -132,6 +154,17 @@ pub fn evaluate(args: EvaluateArgs) -> Result<ExitCode, Failure> {
         photo.push(m.phototaxis_fraction);
         over_time.push(share);
         last_half.push(half);
+        if let Some(server) = &live {
+            let shown = ShownEvaluation { position: k as usize, swarm: swarm.clone(), seed };
+            let pace = Pace { rate: args.live.pace(), cancel: signals.cancel() };
+            let start = k * cfg.sim.ticks;
+            match stream_evaluation(server, &topics, &cfg, setting, &shown, start, &pace, || Ok(())) {
+                Ok(()) => {}
+                Err(Stop::Cancelled) => return Ok(signals.exit_code().unwrap_or(ExitCode::FAILURE)),
+                Err(Stop::Live(e)) => return Err(Failure::runtime(e)),
+                Err(Stop::Evaluation(e)) => return Err(Failure::runtime(e)),
+            }
+        }
         if let Some(path) = args.render.as_ref().filter(|_| want) {
             kilobot_report::plot::render_gif(path, &frames, cfg.sim.arena.size_m, cfg.sim.robots.radius_m, 80)
                 .map_err(|e| Failure::runtime(format!("writing {}: {e}", path.display())))?;

@@ -6,8 +6,10 @@ use super::{RunArgs, check_out};
 use kilobot_bag::RecordMode;
 use kilobot_evolve::exit::{BadArgument, Failure, StopSignals};
 use kilobot_evolve::{
-    Cancel, EvolveError, ExperimentConfig, GenerationRecord, Hooks, Progress, Setting, TrialResult, run_experiment,
+    Cancel, EvolveError, ExperimentConfig, Hooks, Progress, Setting, Tee, TrialResult, run_experiment,
 };
+use kilobot_live::{FoxgloveArgs, LiveServer, Show, Watch};
+use kilobot_msgs::topics::Topic;
 use kilobot_report::checkpoint::{FileJournal, FolderArgs, RunFolder};
 use kilobot_report::output;
 use kilobot_report::progress::{Bars, summary};
@@ -18,6 +20,8 @@ use kilobot_ros::record::BagWriter;
 use kilobot_ros::recorder::LiveRecording;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::Arc;
+use std::time::Duration;
 use std::time::Instant;
 
 #[derive(clap::Args, Debug)]
@@ -44,6 +48,14 @@ pub struct EvolveArgs {
     pub run: RunArgs,
     #[command(flatten)]
     pub folder: FolderArgs,
+    #[command(flatten)]
+    pub live: FoxgloveArgs,
+    /// With --foxglove, which evaluations are streamed: latest (the newest
+    /// generation finished, each time the one before has played), final
+    /// (each trial's final generation, as --record final records it),
+    /// stats (none: every generation's statistics and population only).
+    #[arg(long, value_enum, value_name = "WHAT", default_value_t = Show::Latest, requires = "foxglove")]
+    pub foxglove_show: Show,
 }
 
 /// Where a run's evaluations go: `--transport` and the graph's flags.
@@ -179,6 +191,7 @@ pub fn evolve(mut args: EvolveArgs) -> Result<ExitCode, Failure> {
     let jobs = args.run.jobs().map_err(Failure::usage)?;
     let transport = args.transport.choose(&cfg, jobs, args.run.quiet, &args.record)?;
     warn_unused_options(&cfg, &args.run.overrides);
+    let live = serve_live(&args.live, "kilobots evolve", &cfg)?;
     // Last of the checks, first of the writes: nothing is written before it.
     let folder = RunFolder::open(&out, &cfg, args.folder.mode()).map_err(Failure::usage)?;
     let journal = folder.journal(args.folder.checkpoint_every as usize).map_err(Failure::runtime)?;
@@ -190,10 +203,35 @@ pub fn evolve(mut args: EvolveArgs) -> Result<ExitCode, Failure> {
         true => None,
         false => BagWriter::start(&out, &cfg, &args.record).map_err(bag_failed)?,
     };
-    let recording = Recording { mode: &args.record, beside: bag.as_ref() };
+    let watch = match live {
+        Some(server) => Some(
+            Watch::start(server, &cfg, &args.live, args.foxglove_show, signals.cancel()).map_err(Failure::runtime)?,
+        ),
+        None => None,
+    };
+    if let Some(w) = &watch
+        && args.live.foxglove_wait
+    {
+        eprintln!("waiting for a Foxglove client to subscribe to {} (Ctrl-C to give up)", Topic::Generation.name());
+        let cancel = signals.cancel();
+        if !w
+            .server()
+            .wait_for_subscriber(&Topic::Generation.name(), Duration::from_millis(100), || cancel.is_cancelled())
+        {
+            return Ok(signals.exit_code().unwrap_or(ExitCode::FAILURE));
+        }
+    }
+    let recording =
+        Recording { mode: &args.record, beside: bag.as_ref(), live: watch.as_ref().map(|w| w as &dyn Progress) };
     let results = run_and_write(&cfg, &transport, recording, args.run.quiet, &out, &journal, signals.cancel())?;
     if let Some(bag) = bag {
         bag.finish(&results).map_err(bag_failed)?;
+    }
+    if let Some(w) = watch {
+        if !signals.cancel().is_cancelled() && !args.run.quiet && args.foxglove_show != Show::Stats {
+            eprintln!("Foxglove: playing the evaluation being shown to its end (Ctrl-C to stop)");
+        }
+        w.finish().map_err(|e| Failure::runtime(e.to_string()))?;
     }
     if let Some(code) = signals.exit_code() {
         eprintln!("stopped; wrote what had run into {} (continue with --resume {})", out.display(), out.display());
@@ -241,35 +279,35 @@ fn ros_with_recording(
 }
 
 /// What a run records: `mode`, and the bag written beside the run, if any
-/// (trials go to it as they finish).
+/// (trials go to it as they finish); and who else watches it as it runs
+/// (a live view).
 #[derive(Clone, Copy)]
 pub struct Recording<'a> {
     pub mode: &'a RecordMode,
     pub beside: Option<&'a BagWriter>,
+    pub live: Option<&'a dyn Progress>,
 }
 
 impl Recording<'_> {
     /// No bag.
-    pub const NONE: Recording<'static> = Recording { mode: &RecordMode::None, beside: None };
+    pub const NONE: Recording<'static> = Recording { mode: &RecordMode::None, beside: None, live: None };
 }
 
-/// Progress that also hands each finished trial to the bag written beside the run.
-struct WithBag<'a> {
-    progress: &'a dyn Progress,
-    bag: Option<&'a BagWriter>,
+/// With --foxglove-wait: waits until a client subscribes to `topic`;
+/// false if the run was stopped first.
+pub fn wait_for_watcher(server: &LiveServer, args: &FoxgloveArgs, topic: Topic, cancel: &Cancel) -> bool {
+    if !args.foxglove_wait {
+        return true;
+    }
+    eprintln!("waiting for a Foxglove client to subscribe to {} (Ctrl-C to give up)", topic.name());
+    server.wait_for_subscriber(&topic.name(), Duration::from_millis(100), || cancel.is_cancelled())
 }
 
-impl Progress for WithBag<'_> {
-    fn generation_done(&self, record: &GenerationRecord) {
-        self.progress.generation_done(record);
-    }
-
-    fn trial_done(&self, result: &TrialResult) {
-        self.progress.trial_done(result);
-        if let Some(bag) = self.bag {
-            bag.trial_done(result);
-        }
-    }
+/// The Foxglove server `args` ask for (checked), started before anything
+/// is written, so that a port in use fails the run first; None without --foxglove.
+pub fn serve_live(args: &FoxgloveArgs, name: &str, cfg: &ExperimentConfig) -> Result<Option<Arc<LiveServer>>, Failure> {
+    args.check().map_err(|(flag, why)| Failure::usage(BadArgument::new(flag, why)))?;
+    kilobot_live::server::serve(&args.serve, name, cfg).map_err(Failure::runtime)
 }
 
 /// Runs every setting and trial of `cfg` and writes the results into `out`.
@@ -310,8 +348,11 @@ pub fn run_and_write(
     if resumed > 0 && !quiet {
         eprintln!("resuming: {resumed} generations already done in {}/checkpoints", out.display());
     }
-    let progress_and_bag = WithBag { progress: &progress, bag: recording.beside };
-    let hooks = Hooks { progress: &progress_and_bag, journal, cancel };
+    let mut watchers: Vec<&dyn Progress> = vec![&progress];
+    watchers.extend(recording.beside.map(|b| b as &dyn Progress));
+    watchers.extend(recording.live);
+    let watchers = Tee(watchers);
+    let hooks = Hooks { progress: &watchers, journal, cancel };
     let results = match transport {
         Transport::Embedded { jobs } => run_experiment(cfg, *jobs, hooks),
         Transport::Ros2(graph) => ros_with_recording(cfg, graph, hooks, recording.mode, out),

@@ -202,6 +202,7 @@ pub fn run_trial_scored(
         hooks.progress.generation_done(&record);
         history
             .push(population.iter().zip(&fitness).map(|(g, &f)| Individual { genes: g.clone(), fitness: f }).collect());
+        hooks.progress.population_done(&record, history.last().map_or(&[][..], Vec::as_slice));
         generations.push(record);
         last_fitness = fitness;
     }
@@ -241,7 +242,27 @@ impl Cancel {
 /// Hears about progress while trials run on several threads.
 pub trait Progress: Sync {
     fn generation_done(&self, _record: &GenerationRecord) {}
+    /// Generation `record.generation`'s population, each genome with the
+    /// fitness it scored (what a live viewer re-runs and shows).
+    fn population_done(&self, _record: &GenerationRecord, _population: &[Individual]) {}
     fn trial_done(&self, _result: &TrialResult) {}
+}
+
+/// Several [`Progress`] hearing the same reports, in order.
+pub struct Tee<'a>(pub Vec<&'a dyn Progress>);
+
+impl Progress for Tee<'_> {
+    fn generation_done(&self, record: &GenerationRecord) {
+        self.0.iter().for_each(|p| p.generation_done(record));
+    }
+
+    fn population_done(&self, record: &GenerationRecord, population: &[Individual]) {
+        self.0.iter().for_each(|p| p.population_done(record, population));
+    }
+
+    fn trial_done(&self, result: &TrialResult) {
+        self.0.iter().for_each(|p| p.trial_done(result));
+    }
 }
 
 /// No progress reports.

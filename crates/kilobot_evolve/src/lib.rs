@@ -18,8 +18,8 @@ pub mod results;
 pub mod setting;
 
 pub use evolve::{
-    Cancel, EvolveError, FinishedGeneration, Hooks, Journal, NoJournal, Progress, Quiet, run_experiment, run_trial,
-    trial_seed,
+    Cancel, EvolveError, FinishedGeneration, Hooks, Journal, NoJournal, Progress, Quiet, Tee, run_experiment,
+    run_trial, trial_seed,
 };
 pub use experiment::{EvaluationMode, ExperimentConfig, LoadError};
 pub use generation::{EvaluationBackend, Evaluator};

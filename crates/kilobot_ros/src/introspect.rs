@@ -10,11 +10,13 @@
 //! asleep in `mio` until a request comes, so the lockstep never pays for it.
 
 use crate::{Result, ctx};
+/// A parameter's value, as `ros2 param get` shows it.
+pub use ros2_client::ParameterValue;
 use ros2_client::log::LogLevel;
 use ros2_client::parameters::raw;
 use ros2_client::rcl_interfaces as rcl;
 use ros2_client::rosout::{NodeLoggingHandle, RosoutRaw};
-use ros2_client::{Message, Name, Node, ParameterValue, QosProfile, Server, ServiceMapping, ServiceTypeName};
+use ros2_client::{Message, Name, Node, QosProfile, Server, ServiceMapping, ServiceTypeName};
 use rustdds::mio1::{Events, Interest, Poll, Token};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};

@@ -15,7 +15,6 @@ use kilobot_evolve::generation::{ShownEvaluation, shown_evaluation};
 use kilobot_evolve::{Evaluator, EvolveError, ExperimentConfig, Setting, TrialResult};
 use kilobot_msgs::tick_ns;
 use kilobot_msgs::topics::{RobotTopic, Topic};
-use kilobot_sim::Simulation;
 use std::path::Path;
 
 /// Why a run's bag could not be written.
@@ -65,18 +64,15 @@ impl TrialBag {
     fn write_trial(&mut self, r: &TrialResult) -> Result<(), RecordError> {
         kilobot_bag::release_free_memory();
         let cfg = &self.cfg;
-        let tick_s = cfg.sim.tick_s;
-        let gen_ticks = cfg.sim.ticks * cfg.runs_per_generation() as u64;
-        let trial_start = self.written as u64 * cfg.generations as u64 * gen_ticks;
+        let timeline = Timeline::of(cfg);
         for (g, rec) in r.generations.iter().enumerate() {
-            let start = trial_start + g as u64 * gen_ticks;
             let pop = r.history.get(g).unwrap_or(&r.final_population);
             if self.mode.traffic_of(g, r.generations.len()) {
                 let shown = shown_evaluation(cfg, pop, r.trial_seed, g);
-                let at = start + shown.position as u64 * cfg.sim.ticks;
+                let at = timeline.shown_start(self.written, g, shown.position);
                 record_evaluation(&mut self.bag, cfg, r.setting, &shown, at)?;
             }
-            let end = tick_ns(start + gen_ticks, tick_s);
+            let end = timeline.generation_end_ns(self.written, g);
             self.bag.write(&Topic::Generation.name(), end, &generation_stats(rec))?;
             self.bag.write(&Topic::Population.name(), end, &population_msg(r.setting, r.trial, g, pop))?;
         }
@@ -157,6 +153,102 @@ impl BagWriter {
     }
 }
 
+/// Each finished trial goes into the bag as the run reports it.
+impl kilobot_evolve::Progress for BagWriter {
+    fn trial_done(&self, result: &TrialResult) {
+        BagWriter::trial_done(self, result);
+    }
+}
+
+/// Where a run's messages lie on its one simulated timeline: trial after
+/// trial in the run's order, generation after generation, each taking the
+/// simulated time of all its evaluations, recorded or not.
+#[derive(Clone, Copy, Debug)]
+pub struct Timeline {
+    ticks: u64,
+    generation_ticks: u64,
+    generations: u64,
+    tick_s: f64,
+}
+
+impl Timeline {
+    pub fn of(cfg: &ExperimentConfig) -> Timeline {
+        Timeline {
+            ticks: cfg.sim.ticks,
+            generation_ticks: cfg.sim.ticks * cfg.runs_per_generation() as u64,
+            generations: cfg.generations as u64,
+            tick_s: cfg.sim.tick_s,
+        }
+    }
+
+    /// The global tick at which generation `g` of the trial at `position`
+    /// in the run's order (`ExperimentConfig::trial_order`) starts.
+    pub fn generation_start(&self, position: usize, g: usize) -> u64 {
+        (position as u64 * self.generations + g as u64) * self.generation_ticks
+    }
+
+    /// The global tick at which evaluation `evaluation` of that generation starts.
+    pub fn shown_start(&self, position: usize, g: usize, evaluation: usize) -> u64 {
+        self.generation_start(position, g) + evaluation as u64 * self.ticks
+    }
+
+    /// The log time of that generation's statistics and population: its end.
+    pub fn generation_end_ns(&self, position: usize, g: usize) -> u64 {
+        tick_ns(self.generation_start(position, g) + self.generation_ticks, self.tick_s)
+    }
+}
+
+/// One tick of an evaluation run again for its messages.
+pub struct TickTraffic<'a> {
+    /// The global tick (the simulator's clock).
+    pub tick: u64,
+    /// Its log time.
+    pub time_ns: u64,
+    /// The world's messages.
+    pub state: traffic::TickState,
+    /// Robot i's readings and command at index i.
+    pub sensors: &'a [Sensors],
+    pub commands: &'a [MotorCommand],
+}
+
+/// The shown evaluation `shown` of `setting` run again from its seed, at
+/// global ticks from `start`, each tick's messages handed to `each` in
+/// publishing order; the first error `each` gives ends it.
+pub fn evaluation_traffic<E: From<EvolveError>>(
+    cfg: &ExperimentConfig,
+    setting: Setting,
+    shown: &ShownEvaluation,
+    start: u64,
+    mut each: impl FnMut(&TickTraffic<'_>) -> Result<(), E>,
+) -> Result<(), E> {
+    let mut ev = Evaluator::new(cfg, &setting).map_err(|e| E::from(EvolveError::from(e)))?;
+    let tick_s = cfg.sim.tick_s;
+    let mut failure: Option<E> = None;
+    ev.evaluate_traced(
+        &shown.swarm,
+        shown.seed,
+        |sim, sensors, commands| {
+            if failure.is_some() {
+                return;
+            }
+            let tick = start + sim.tick();
+            let t = TickTraffic {
+                tick,
+                time_ns: tick_ns(tick, tick_s),
+                state: traffic::tick_state(sim, tick),
+                sensors,
+                commands,
+            };
+            if let Err(e) = each(&t) {
+                failure = Some(e);
+            }
+        },
+        |_| {},
+    )
+    .map_err(E::from)?;
+    failure.map_or(Ok(()), Err)
+}
+
 /// Every message one evaluation produces, at global ticks from `start`.
 fn record_evaluation(
     bag: &mut Bag,
@@ -165,8 +257,6 @@ fn record_evaluation(
     shown: &ShownEvaluation,
     start: u64,
 ) -> Result<(), RecordError> {
-    let mut ev = Evaluator::new(cfg, &setting).map_err(EvolveError::from)?;
-    let tick_s = cfg.sim.tick_s;
     let clock = bag.channel(&Topic::Clock.name());
     let poses = bag.channel(&Topic::Poses.name());
     let lights = bag.channel(&Topic::Lights.name());
@@ -176,40 +266,21 @@ fn record_evaluation(
         let [light, neighbours, motor_cmd] = RobotTopic::ALL.map(|r| Topic::Robot(i, r).name());
         robots.push((bag.channel(&light), bag.channel(&neighbours), bag.channel(&motor_cmd)));
     }
-    let mut emit = |sim: &Simulation, sensors: &[Sensors], commands: &[MotorCommand]| -> Result<(), BagError> {
-        let tick = start + sim.tick();
-        let t = tick_ns(tick, tick_s);
-        let state = traffic::tick_state(sim, tick);
-        bag.write_to(clock, t, &state.clock)?;
-        bag.write_to(poses, t, &state.poses)?;
-        bag.write_to(lights, t, &state.lights)?;
-        if let Some(m) = &state.markers {
-            bag.write_to(markers, t, m)?;
+    evaluation_traffic(cfg, setting, shown, start, |m: &TickTraffic<'_>| -> Result<(), RecordError> {
+        let (t, tick) = (m.time_ns, m.tick);
+        bag.write_to(clock, t, &m.state.clock)?;
+        bag.write_to(poses, t, &m.state.poses)?;
+        bag.write_to(lights, t, &m.state.lights)?;
+        if let Some(markers_now) = &m.state.markers {
+            bag.write_to(markers, t, markers_now)?;
         }
-        for ((s, c), &(light, neighbours, motor_cmd)) in sensors.iter().zip(commands).zip(&robots) {
+        for ((s, c), &(light, neighbours, motor_cmd)) in m.sensors.iter().zip(m.commands).zip(&robots) {
             bag.write_to(light, t, &traffic::light_reading(tick, s))?;
             bag.write_to(neighbours, t, &traffic::neighbours(tick, s))?;
             bag.write_to(motor_cmd, t, &traffic::motor_command(tick, c))?;
         }
         Ok(())
-    };
-    let mut failure: Option<BagError> = None;
-    ev.evaluate_traced(
-        &shown.swarm,
-        shown.seed,
-        |sim, s, c| {
-            if failure.is_none()
-                && let Err(e) = emit(sim, s, c)
-            {
-                failure = Some(e);
-            }
-        },
-        |_| {},
-    )?;
-    match failure {
-        Some(e) => Err(e.into()),
-        None => Ok(()),
-    }
+    })
 }
 
 #[cfg(test)]

@@ -116,9 +116,34 @@ pub struct SimNode {
     evaluation_drops: DropMark,
     /// What DDS Security had refused at the last report.
     security_reported: rustdds::SecurityRejections,
+    /// Who else sees each tick (a live view beside DDS), if anyone.
+    tap: Option<Box<dyn TickTap>>,
+}
+
+/// Sees what the simulator node publishes, as it publishes it, beside DDS:
+/// a live view (a Foxglove server) that must never slow the lockstep for
+/// long nor change what is stepped.
+pub trait TickTap: Send {
+    /// The tick `tick` (the node's clock) about to be stepped: the world
+    /// before the step, the readings the robots got, the commands it steps with.
+    fn tick(&mut self, tick: u64, sim: &mut Simulation, commands: &[MotorCommand]);
+    /// What the node sent on /kilobots/diagnostics.
+    fn diagnostics(&mut self, _msg: &wire::Diagnostics) {}
 }
 
 impl SimNode {
+    /// Shows every tick to `tap` too, from the next tick on.
+    pub fn set_tap(&mut self, tap: Box<dyn TickTap>) {
+        self.tap = Some(tap);
+    }
+
+    /// Hands the tick about to be stepped to the tap, if any.
+    pub(super) fn tap_tick(&mut self) {
+        if let Some(tap) = self.tap.as_mut() {
+            tap.tick(self.tick, &mut self.sim, &self.commands);
+        }
+    }
+
     pub fn new(context: &Context, sim: Simulation, opts: SimNodeOptions) -> Result<SimNode> {
         let ns = opts.namespace.clone();
         let mut node = endpoint::node_seen_by_tools(context, &endpoint::node_namespace(&ns, "/"), "kilobot_sim")?;
@@ -196,6 +221,7 @@ impl SimNode {
             drops: Drops::default(),
             evaluation_drops: DropMark::default(),
             security_reported: rustdds::SecurityRejections::default(),
+            tap: None,
         })
     }
 

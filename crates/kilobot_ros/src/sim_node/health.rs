@@ -59,7 +59,11 @@ impl SimNode {
         if !success {
             self.tools.warn(&format!("evaluation failed: {message}"));
         }
-        let _ = self.diagnostics.publish(self.diagnostics());
+        let diagnostics = self.diagnostics();
+        if let Some(tap) = self.tap.as_mut() {
+            tap.diagnostics(&diagnostics);
+        }
+        let _ = self.diagnostics.publish(diagnostics);
         // The answer counts this evaluation's drops; /kilobots/diagnostics all since start.
         let counts = self.drops.counts_since(&self.evaluation_drops);
         wire::EvaluateResponse {

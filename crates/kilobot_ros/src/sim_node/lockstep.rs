@@ -154,6 +154,7 @@ impl SimNode {
             }
         }
         self.woken = woken;
+        self.tap_tick();
         let commands = std::mem::take(&mut self.commands);
         self.sim.step(&commands);
         self.commands = commands;

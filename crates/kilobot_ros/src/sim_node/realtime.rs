@@ -39,6 +39,7 @@ impl SimNode {
                 crate::endpoint::poll_retrying(&mut self.poll, &mut self.events, next - now)
                     .map_err(ctx("waiting for commands"))?;
             }
+            self.tap_tick();
             let commands = std::mem::take(&mut self.commands);
             self.sim.step(&commands);
             self.commands = commands;
