@@ -196,10 +196,10 @@ fn a_live_evolution_sends_a_foxglove_client_the_messages_of_its_bag() {
             assert!(got == messages, "{topic}: {} received against {} in the bag", got.len(), messages.len());
         }
     }
-    // Beyond the bag: the server's own diagnostics, one per streamed evaluation.
+    // Beyond the bag: the server's own diagnostics, after each streamed evaluation (and every second).
     let extra: Vec<&String> = w.by_topic.keys().filter(|t| !bag.contains_key(*t)).collect();
     assert_eq!(extra, ["/kilobots/diagnostics"]);
-    assert_eq!(w.by_topic["/kilobots/diagnostics"].len(), 2);
+    assert!(w.by_topic["/kilobots/diagnostics"].len() >= 2);
     // Decoded by Foxglove's reader: the statistics generations.csv holds.
     assert_eq!(w.decoded_generations.len(), 6);
     assert_eq!(w.decoded_generations[5]["generation"], 2);
@@ -328,32 +328,21 @@ fn frame_body(s: &mut TcpStream, h: [u8; 2]) -> Option<(u8, Vec<u8>)> {
     Some((h[0] & 0x0f, payload))
 }
 
-/// Reads the server's advertisements until /ga/generation's (advertised
-/// last) and subscribes to every channel, /ga/generation last; returns
-/// how many.
+/// Subscribes to every channel, /ga/generation last (our runs wait for
+/// its subscriber), each with its channel id as the subscription id;
+/// returns how many.
 fn subscribe_all(s: &mut TcpStream) -> usize {
-    s.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
-    let mut ids = Vec::new();
-    let mut generation = None;
-    while generation.is_none() {
-        let (op, payload) = read_frame(s).expect("the server advertises its channels");
-        if op != 1 {
-            continue;
-        }
-        let v: serde_json::Value = serde_json::from_slice(&payload).unwrap();
-        for c in v["channels"].as_array().into_iter().flatten() {
-            let id = c["id"].as_u64().unwrap();
-            match c["topic"].as_str() {
-                Some("/ga/generation") => generation = Some(id),
-                _ => ids.push(id),
-            }
-        }
-    }
-    ids.extend(generation);
+    let channels = channel_ids(s);
+    subscribe_to(s, &channels)
+}
+
+/// Subscribes to `channels` (topic -> channel id), /ga/generation last.
+fn subscribe_to(s: &mut TcpStream, channels: &BTreeMap<String, u64>) -> usize {
+    let mut ids: Vec<u64> = channels.iter().filter(|(t, _)| *t != "/ga/generation").map(|(_, &i)| i).collect();
+    ids.extend(channels.get("/ga/generation"));
     let subs: Vec<String> = ids.iter().map(|i| format!("{{\"id\":{i},\"channelId\":{i}}}")).collect();
     let msg = format!("{{\"op\":\"subscribe\",\"subscriptions\":[{}]}}", subs.join(","));
     s.write_all(&frame(1, msg.as_bytes())).unwrap();
-    s.set_read_timeout(None).unwrap();
     ids.len()
 }
 
@@ -381,12 +370,19 @@ fn clients_that_never_read_or_come_ten_at_once_change_nothing_and_stop_nothing()
     args.extend(["--out", out.to_str().unwrap(), "--foxglove", "127.0.0.1:0", "--foxglove-wait"]);
     args.extend(["--foxglove-rate", "0", "--foxglove-show", "latest"]);
     let (mut run, url) = start_serving(&args);
+    // All ten connected first: the first subscription to /ga/generation starts the run.
     let mut idle = connect(&url);
-    assert_eq!(subscribe_all(&mut idle), 26, "6 robots' 3 topics and 8 others");
-    let readers: Vec<_> = (0..9)
-        .map(|_| {
-            let mut r = connect(&url);
-            subscribe_all(&mut r);
+    let mut readers: Vec<TcpStream> = (0..9).map(|_| connect(&url)).collect();
+    let channels = channel_ids(&mut idle);
+    assert_eq!(channels.len(), 26, "6 robots' 3 topics and 8 others");
+    for r in &mut readers {
+        channel_ids(r);
+    }
+    subscribe_to(&mut idle, &channels);
+    let readers: Vec<_> = readers
+        .into_iter()
+        .map(|mut r| {
+            subscribe_to(&mut r, &channels);
             drain(r)
         })
         .collect();
@@ -493,4 +489,85 @@ fn a_simulator_node_shows_its_ticks_in_foxglove() {
             None => panic!("the node stopped sending after {binary} messages"),
         }
     }
+}
+
+#[test]
+fn a_client_that_stops_reading_is_disconnected_and_what_it_lost_is_counted() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("watched");
+    // 50 robots at 10x real time (the evaluation streams for 50 s): about
+    // 1 MB/s of messages, enough to fill the sockets' buffers within
+    // seconds; a backlog of 64 messages.
+    let args = ["evolve", "exp1a", "--setting", "N", "--trials", "1", "--generations", "2", "--record", "none"];
+    let mut args = args.to_vec();
+    args.extend(["--out", out.to_str().unwrap(), "--foxglove", "127.0.0.1:0", "--foxglove-wait"]);
+    args.extend(["--foxglove-rate", "10", "--foxglove-backlog", "64"]);
+    let (mut run, url) = start_serving(&args);
+    let mut reader = connect(&url);
+    let channels = channel_ids(&mut reader);
+    subscribe_to(&mut reader, &channels);
+    let diagnostics = channels["/kilobots/diagnostics"];
+    let mut idle = connect(&url);
+    subscribe_all(&mut idle);
+    // The reader keeps every /kilobots/diagnostics message.
+    let seen = std::thread::spawn(move || {
+        let mut rows: Vec<kilobot_msgs::Diagnostics> = Vec::new();
+        while let Some((op, payload)) = read_frame(&mut reader) {
+            if op == 2 && payload[0] == 1 && u32::from_le_bytes(payload[1..5].try_into().unwrap()) as u64 == diagnostics
+            {
+                rows.push(kilobot_msgs::cdr::decode(&payload[13..]).unwrap());
+            }
+        }
+        rows
+    });
+    // The idle client reads nothing for 20 s, then finds the connection closed by the server.
+    std::thread::sleep(Duration::from_secs(20));
+    idle.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+    let mut buf = vec![0u8; 1 << 20];
+    let closed = loop {
+        match idle.read(&mut buf) {
+            Ok(0) => break true,
+            Ok(_) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::ConnectionReset => break true,
+            Err(_) => break false,
+        }
+    };
+    assert!(closed, "a client that read nothing for 20 s is still served");
+    // Stopped (Ctrl-C) while it streams: what it wrote is the run's.
+    // SAFETY: a signal to the child this test started and still holds.
+    unsafe { libc::kill(run.0.id() as i32, libc::SIGINT) };
+    assert_eq!(wait(&mut run, Duration::from_secs(30)).code(), Some(130));
+    let rows = seen.join().unwrap();
+    let last = rows.last().expect("diagnostics every second while streaming");
+    let count = |what: &str| {
+        let i = last.dropped_reasons.iter().position(|r| r == what).unwrap_or_else(|| panic!("no row {what}"));
+        last.dropped_counts[i]
+    };
+    assert_eq!(count("clients disconnected for not reading"), 1, "{last:?}");
+    assert!(count("messages dropped for clients that did not keep up") > 0, "{last:?}");
+}
+
+/// Every channel the server advertises on connecting: topic -> channel id.
+/// It advertises them in several messages, in no set order, all before it
+/// answers a request, so the answer to a getParameters sent at once marks
+/// the end of them.
+fn channel_ids(s: &mut TcpStream) -> BTreeMap<String, u64> {
+    s.write_all(&frame(1, br#"{"op":"getParameters","parameterNames":[],"id":"fence"}"#)).unwrap();
+    s.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
+    let mut ids = BTreeMap::new();
+    loop {
+        let (op, payload) = read_frame(s).expect("the server advertises its channels and answers");
+        if op != 1 {
+            continue;
+        }
+        let v: serde_json::Value = serde_json::from_slice(&payload).unwrap();
+        if v["op"] == "parameterValues" && v["id"] == "fence" {
+            break;
+        }
+        for c in v["channels"].as_array().into_iter().flatten() {
+            ids.insert(c["topic"].as_str().unwrap().to_string(), c["id"].as_u64().unwrap());
+        }
+    }
+    s.set_read_timeout(None).unwrap();
+    ids
 }

@@ -11,7 +11,9 @@
 // "decoded" (for /ga/generation only)}), then {"errors": [...],
 // "status": [...], "parameters": N, "serverTime": ns}.
 //
-// Usage: node foxglove_watch.mjs URL OUT [--last TOPIC] [--play] [--pause-after N]
+// Usage: node foxglove_watch.mjs URL OUT [--last TOPIC] [--play] [--pause-after N] [--count-only]
+//   --count-only: decode every message but keep none (OUT gets the summary
+//   line, with "received": N), as a viewer that only looks does;
 //   --play: send a playback request "play" once subscribed (a replay started --paused);
 //   --pause-after N: pause after N messages, wait a second, then play again.
 import { writeFileSync } from "node:fs";
@@ -29,6 +31,7 @@ const flag = (name) => {
 const last = flag("--last") ?? "/ga/generation";
 const play = flag("--play") !== undefined;
 const pauseAfter = flag("--pause-after") === undefined ? undefined : Number(flag("--pause-after"));
+const countOnly = flag("--count-only") !== undefined;
 
 // The SDK's server speaks the Foxglove WebSocket protocol under its current name.
 const ws = new WebSocket(url, ["foxglove.sdk.v1"]);
@@ -68,20 +71,27 @@ function playback(command, requestId) {
   ws.send(b);
 }
 
+// The server advertises its channels in several messages, in no set order,
+// all before it answers a request: the answer to a getParameters sent at
+// once marks the end of them. Then every channel is subscribed, the --last
+// one after all the others; a channel advertised later, on arrival.
+client.on("serverInfo", () => client.getParameters([], "fence"));
 client.on("advertise", (advertised) => {
   for (const c of advertised) {
     channels.set(c.id, c);
     lines.push(JSON.stringify({ channel: c.topic, schemaName: c.schemaName, encoding: c.encoding }));
+    if (countOnly) lines.pop();
     if (lastSubscribed) subscribe(c);
   }
-  if (!lastSubscribed && [...channels.values()].some((c) => c.topic === last)) {
-    const all = [...channels.values()];
-    for (const c of all) if (c.topic !== last) subscribe(c);
-    for (const c of all) if (c.topic === last) subscribe(c);
-    lastSubscribed = true;
-    client.getParameters([], "all");
-    if (play) playback("play", "start");
-  }
+});
+client.on("parameterValues", ({ parameters: p, id }) => {
+  parameters = p.length;
+  if (id !== "fence" || lastSubscribed) return;
+  const all = [...channels.values()];
+  for (const c of all) if (c.topic !== last) subscribe(c);
+  for (const c of all) if (c.topic === last) subscribe(c);
+  lastSubscribed = true;
+  if (play) playback("play", "start");
 });
 
 client.on("message", ({ subscriptionId, timestamp, data }) => {
@@ -91,6 +101,15 @@ client.on("message", ({ subscriptionId, timestamp, data }) => {
     return;
   }
   const bytes = Buffer.from(data.buffer, data.byteOffset, data.byteLength);
+  if (countOnly) {
+    try {
+      sub.reader?.readMessage(bytes);
+    } catch (e) {
+      if (errors.length < 20) errors.push(`${sub.channel.topic}: does not decode: ${e}`);
+    }
+    received += 1;
+    return;
+  }
   const line = { topic: sub.channel.topic, time: timestamp.toString(), data: bytes.toString("hex") };
   try {
     const value = sub.reader?.readMessage(bytes);
@@ -110,15 +129,12 @@ client.on("time", ({ timestamp }) => {
   serverTime = timestamp.toString();
 });
 client.on("status", (s) => status.push(s.message));
-client.on("parameterValues", ({ parameters: p }) => {
-  parameters = p.length;
-});
 // playbackState (binary opcode 5) is newer than this client library, which says so and reads on.
 client.on("error", (e) => {
   if (!`${e}`.includes("opcode in binary message: 5")) errors.push(`client: ${e}`);
 });
 client.on("close", () => {
-  lines.push(JSON.stringify({ errors, status, parameters, serverTime }));
+  lines.push(JSON.stringify({ errors, status, parameters, serverTime, received }));
   writeFileSync(out, lines.join("\n") + "\n");
   process.exit(0);
 });

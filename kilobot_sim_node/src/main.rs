@@ -57,7 +57,8 @@ fn run(mut args: Args) -> Result<ExitCode, Failure> {
     let ctx = kilobot_ros::net::secure_context(args.graph.reach(), enclave.as_ref()).map_err(Failure::runtime)?;
     let mut node = SimNode::new(&ctx, sim, opts).map_err(Failure::runtime)?;
     if let Some(server) = kilobot_live::server::serve(&args.live, "kilobot_sim_node", &cfg).map_err(Failure::runtime)? {
-        node.set_tap(Box::new(kilobot_live::stream::LiveTap::new(server, &cfg).map_err(Failure::runtime)?));
+        node.set_tap(Box::new(kilobot_live::stream::LiveTap::new(server.clone(), &cfg).map_err(Failure::runtime)?));
+        server.announce();
     }
     let stop = Arc::new(AtomicBool::new(false));
     let mode = if args.realtime { "real time" } else { "serving /kilobots/evaluate" };

@@ -110,6 +110,7 @@ pub fn evaluate(args: EvaluateArgs) -> Result<ExitCode, Failure> {
         let sent = advertise_all(server, swarm.len())
             .and_then(|()| server.publish_latched(&Topic::Arena.name(), 0, &traffic::arena(cfg.sim.arena.size_m)));
         sent.map_err(Failure::runtime)?;
+        server.announce();
         if !wait_for_watcher(server, &args.live, Topic::Markers, signals.cancel()) {
             return Ok(signals.exit_code().unwrap_or(ExitCode::FAILURE));
         }
@@ -158,7 +159,7 @@ pub fn evaluate(args: EvaluateArgs) -> Result<ExitCode, Failure> {
             let shown = ShownEvaluation { position: k as usize, swarm: swarm.clone(), seed };
             let pace = Pace { rate: args.live.pace(), cancel: signals.cancel() };
             let start = k * cfg.sim.ticks;
-            match stream_evaluation(server, &topics, &cfg, setting, &shown, start, &pace, || Ok(())) {
+            match stream_evaluation(server, &topics, &cfg, setting, &shown, start, &pace, |_| Ok(())) {
                 Ok(()) => {}
                 Err(Stop::Cancelled) => return Ok(signals.exit_code().unwrap_or(ExitCode::FAILURE)),
                 Err(Stop::Live(e)) => return Err(Failure::runtime(e)),

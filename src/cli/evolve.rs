@@ -204,22 +204,18 @@ pub fn evolve(mut args: EvolveArgs) -> Result<ExitCode, Failure> {
         false => BagWriter::start(&out, &cfg, &args.record).map_err(bag_failed)?,
     };
     let watch = match live {
-        Some(server) => Some(
-            Watch::start(server, &cfg, &args.live, args.foxglove_show, signals.cancel()).map_err(Failure::runtime)?,
-        ),
+        Some(server) => {
+            let watch = Watch::start(server, &cfg, &args.live, args.foxglove_show, signals.cancel());
+            let watch = watch.map_err(Failure::runtime)?;
+            watch.server().announce();
+            Some(watch)
+        }
         None => None,
     };
     if let Some(w) = &watch
-        && args.live.foxglove_wait
+        && !wait_for_watcher(w.server(), &args.live, Topic::Generation, signals.cancel())
     {
-        eprintln!("waiting for a Foxglove client to subscribe to {} (Ctrl-C to give up)", Topic::Generation.name());
-        let cancel = signals.cancel();
-        if !w
-            .server()
-            .wait_for_subscriber(&Topic::Generation.name(), Duration::from_millis(100), || cancel.is_cancelled())
-        {
-            return Ok(signals.exit_code().unwrap_or(ExitCode::FAILURE));
-        }
+        return Ok(signals.exit_code().unwrap_or(ExitCode::FAILURE));
     }
     let recording =
         Recording { mode: &args.record, beside: bag.as_ref(), live: watch.as_ref().map(|w| w as &dyn Progress) };

@@ -108,6 +108,7 @@ pub fn play_bag(
     let options = Options {
         params: Vec::new(),
         playback: Some((info.start_ns, info.end_ns.max(info.start_ns), control_of(shared.clone()))),
+        backlog: (8 * info.topics.len()).max(crate::server::BACKLOG),
     };
     let server = LiveServer::start(addr, "kilobots replay", options)?;
     let types: BTreeMap<&str, &str> = info.topics.iter().map(|(t, ty, _)| (t.as_str(), ty.as_str())).collect();

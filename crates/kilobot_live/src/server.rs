@@ -18,12 +18,18 @@ use std::collections::HashMap;
 use std::net::SocketAddr;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Condvar, Mutex};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
-/// Messages the SDK holds for one client before it drops the oldest.
+/// Messages the SDK holds for one client before it drops the oldest, at the least.
 pub const BACKLOG: usize = 4096;
 
-/// How often, at most, the server's time goes out.
+/// The backlog for a run of `robots` robots: [`BACKLOG`], or eight ticks'
+/// messages where that is more.
+pub fn backlog_for(robots: usize) -> usize {
+    (8 * (3 * robots + 4)).max(BACKLOG)
+}
+
+/// How often the server's time goes out.
 pub const TIME_EVERY: Duration = Duration::from_millis(20);
 
 /// Where the server listens unless told otherwise: loopback only.
@@ -57,6 +63,9 @@ pub struct Options {
     /// A recording's time range (log times, ns) and the handler of the
     /// client's playback bar; None for a live run.
     pub playback: Option<(u64, u64, PlaybackControl)>,
+    /// Messages held per client before the oldest are dropped (and
+    /// control messages before it is disconnected); 0 for [`BACKLOG`].
+    pub backlog: usize,
 }
 
 /// A running Foxglove WebSocket server. Dropping it stops the server.
@@ -64,14 +73,17 @@ pub struct LiveServer {
     /// The server's own runtime: two threads, whatever the machine.
     runtime: tokio::runtime::Runtime,
     context: Arc<Context>,
-    handle: Option<WebSocketServerHandle>,
+    /// Shared with the thread that sends the server's time.
+    handle: Arc<Mutex<Option<WebSocketServerHandle>>>,
+    /// The server's time (ns); `u64::MAX` before any.
+    time: Arc<AtomicU64>,
+    clock: Option<std::thread::JoinHandle<()>>,
+    stopping: Arc<std::sync::atomic::AtomicBool>,
     addr: SocketAddr,
     channels: Mutex<HashMap<String, Arc<RawChannel>>>,
     watchers: Arc<Watchers>,
     /// Messages handed to the SDK, every channel together.
     published: AtomicU64,
-    /// When the server's time last went out.
-    time_sent: Mutex<Option<Instant>>,
 }
 
 /// What the server's callbacks share with it: which topics have a
@@ -156,7 +168,7 @@ impl LiveServer {
             .context(&context)
             .capabilities([Capability::Time, Capability::Parameters])
             .parameter_handler(Arc::new(ReadOnly(params.collect())))
-            .message_backlog_size(BACKLOG)
+            .message_backlog_size(if options.backlog == 0 { BACKLOG } else { options.backlog })
             .tokio_runtime(runtime.handle());
         let control = match options.playback {
             Some((start, end, control)) => {
@@ -168,15 +180,35 @@ impl LiveServer {
         let server = server.listener(Arc::new(Listener(watchers.clone(), control)));
         let handle = runtime.block_on(server.start()).map_err(|source| LiveError::Start { addr, source })?;
         let addr = SocketAddr::new(addr.ip(), handle.port());
+        let handle = Arc::new(Mutex::new(Some(handle)));
+        let time = Arc::new(AtomicU64::new(u64::MAX));
+        let stopping = Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let clock = {
+            let (handle, time, stopping) = (handle.clone(), time.clone(), stopping.clone());
+            std::thread::Builder::new()
+                .name("foxglove time".into())
+                .spawn(move || {
+                    while !stopping.load(Ordering::Relaxed) {
+                        std::thread::sleep(TIME_EVERY);
+                        let t = time.load(Ordering::Relaxed);
+                        if let (Some(h), true) = (handle.lock().unwrap().as_ref(), t != u64::MAX) {
+                            h.broadcast_time(t);
+                        }
+                    }
+                })
+                .map_err(|e| LiveError::Start { addr, source: foxglove::FoxgloveError::IoError(e) })?
+        };
         Ok(LiveServer {
             runtime,
             context,
-            handle: Some(handle),
+            handle,
+            time,
+            clock: Some(clock),
+            stopping,
             addr,
             channels: Mutex::new(HashMap::new()),
             watchers,
             published: AtomicU64::new(0),
-            time_sent: Mutex::new(None),
         })
     }
 
@@ -188,6 +220,16 @@ impl LiveServer {
     /// The URL a Foxglove client opens.
     pub fn url(&self) -> String {
         format!("ws://{}", self.addr)
+    }
+
+    /// Says on stderr where to connect: once every channel a client should
+    /// find at once is advertised (a client that connects on reading this
+    /// line gets them all before the answer to its first request).
+    pub fn announce(&self) {
+        eprintln!(
+            "Foxglove: open a Foxglove WebSocket connection to {} (layout: docs/foxglove/kilobots.json)",
+            self.url()
+        );
     }
 
     /// Advertises `topic` carrying `ros_type` (its schema from
@@ -236,30 +278,27 @@ impl LiveServer {
     }
 
     /// The server's time (what a client's playback bar shows), in
-    /// nanoseconds; sent at most every [`TIME_EVERY`] of wall-clock time
-    /// (a client's control queue holds only [`BACKLOG`] messages, and a
-    /// client whose control queue fills is disconnected), unless `force`.
+    /// nanoseconds: sent every [`TIME_EVERY`] of wall-clock time, and at
+    /// once if `force`. The steady beat also bounds how long a client that
+    /// stopped reading stays: its control queue fills within
+    /// `backlog x TIME_EVERY`, and the SDK disconnects it.
     pub fn set_time(&self, time_ns: u64, force: bool) {
-        let mut last = self.time_sent.lock().unwrap();
-        if !force && last.is_some_and(|t| t.elapsed() < TIME_EVERY) {
-            return;
-        }
-        *last = Some(Instant::now());
-        if let Some(h) = &self.handle {
+        self.time.store(time_ns, Ordering::Relaxed);
+        if force && let Some(h) = self.handle.lock().unwrap().as_ref() {
             h.broadcast_time(time_ns);
         }
     }
 
     /// Tells every client where playback stands (a recording's player).
     pub fn playback_state(&self, state: PlaybackState) {
-        if let Some(h) = &self.handle {
+        if let Some(h) = self.handle.lock().unwrap().as_ref() {
             h.broadcast_playback_state(state);
         }
     }
 
     /// A status line every client shows (what `/rosout` carries over ROS 2).
     pub fn status(&self, level: StatusLevel, text: impl Into<String>) {
-        if let Some(h) = &self.handle {
+        if let Some(h) = self.handle.lock().unwrap().as_ref() {
             h.publish_status(Status::new(level, text));
         }
     }
@@ -267,6 +306,16 @@ impl LiveServer {
     /// How many clients are connected now.
     pub fn clients(&self) -> u64 {
         self.watchers.clients.load(Ordering::Relaxed)
+    }
+
+    /// Data messages dropped so far because a client's queue was full
+    /// (every client together), and clients disconnected because they
+    /// stopped reading.
+    pub fn losses(&self) -> (u64, u64) {
+        match self.handle.lock().unwrap().as_ref() {
+            Some(h) => (h.dropped_messages(), h.stalled_clients()),
+            None => (0, 0),
+        }
     }
 
     /// Messages handed to the SDK so far.
@@ -302,7 +351,11 @@ pub const CLOSE_WAIT: Duration = Duration::from_secs(2);
 
 impl Drop for LiveServer {
     fn drop(&mut self) {
-        if let Some(h) = self.handle.take() {
+        self.stopping.store(true, Ordering::Relaxed);
+        if let Some(clock) = self.clock.take() {
+            let _ = clock.join();
+        }
+        if let Some(h) = self.handle.lock().unwrap().take() {
             let closing = h.stop();
             // Dropping the handle when the wait times out aborts what is left.
             let _ = self.runtime.block_on(async { tokio::time::timeout(CLOSE_WAIT, closing.wait()).await });
@@ -311,8 +364,8 @@ impl Drop for LiveServer {
 }
 
 /// The server `args` ask for, named `name`, with `cfg` in its parameter
-/// panel (as config.yaml spells it), its URL said on stderr; None without
-/// --foxglove.
+/// panel (as config.yaml spells it); None without --foxglove. Say its URL
+/// ([`LiveServer::announce`]) once its channels are advertised.
 pub fn serve(
     args: &crate::ServeArgs,
     name: &str,
@@ -320,12 +373,9 @@ pub fn serve(
 ) -> Result<Option<Arc<LiveServer>>, LiveError> {
     let Some(addr) = args.foxglove else { return Ok(None) };
     let params = kilobot_ros::introspect::flatten("", cfg, "the run's config, as config.yaml spells it");
-    let server = LiveServer::start(addr, name, Options { params: params_of(&params), playback: None })?;
-    eprintln!(
-        "Foxglove: open a Foxglove WebSocket connection to {} (layout: docs/foxglove/kilobots.json)",
-        server.url()
-    );
-    Ok(Some(Arc::new(server)))
+    let backlog = args.foxglove_backlog.map_or_else(|| backlog_for(cfg.sim.robots.count), |n| n as usize);
+    let options = Options { params: params_of(&params), playback: None, backlog };
+    Ok(Some(Arc::new(LiveServer::start(addr, name, options)?)))
 }
 
 /// Our parameters in the Foxglove client's form: `ros2 param get`'s

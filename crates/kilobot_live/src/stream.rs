@@ -103,8 +103,8 @@ pub struct Pace<'a> {
 }
 
 /// Streams `shown` (of `setting`), run again from its seed, at global
-/// ticks from `start`; `between()` runs before each tick (to publish what
-/// else came meanwhile).
+/// ticks from `start`; `between(tick)` runs before each tick goes out (to
+/// publish what else came meanwhile).
 #[allow(clippy::too_many_arguments)]
 pub fn stream_evaluation(
     server: &LiveServer,
@@ -114,7 +114,7 @@ pub fn stream_evaluation(
     shown: &ShownEvaluation,
     start: u64,
     pace: &Pace<'_>,
-    mut between: impl FnMut() -> Result<(), LiveError>,
+    mut between: impl FnMut(u64) -> Result<(), LiveError>,
 ) -> Result<(), Stop> {
     let began = Instant::now();
     let tick_s = cfg.sim.tick_s;
@@ -129,7 +129,7 @@ pub fn stream_evaluation(
                 std::thread::sleep(wait);
             }
         }
-        between()?;
+        between(m.tick)?;
         publish_tick(server, topics, m, m.tick + 1 == end)?;
         Ok(())
     })

@@ -26,7 +26,10 @@ use std::net::SocketAddr;
 use std::sync::mpsc::{self, Receiver, RecvTimeoutError, Sender};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
-use std::time::Duration;
+use std::time::{Duration, Instant};
+
+/// How often the live view's counts go out on /kilobots/diagnostics while it streams.
+pub const DIAGNOSTICS_EVERY: Duration = Duration::from_secs(1);
 
 /// Which evaluations a live evolution streams.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
@@ -48,6 +51,13 @@ pub struct ServeArgs {
     /// takes a free port. Another interface than loopback only when named.
     #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = crate::server::DEFAULT_ADDR)]
     pub foxglove: Option<SocketAddr>,
+    /// Messages the server holds for each client (default: 4096, or eight
+    /// ticks' messages where that is more): a client that falls further
+    /// behind loses the oldest, and one that stops reading is
+    /// disconnected once as many control messages (the server's time, 50 a
+    /// second) wait for it.
+    #[arg(long, value_name = "N", requires = "foxglove", value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
+    pub foxglove_backlog: Option<u32>,
 }
 
 /// `--foxglove [ADDR]` and how evaluations are streamed on it.
@@ -196,6 +206,8 @@ impl Streamer {
                 Show::Final => queue.finals.pop_front(),
                 Show::Stats => None,
             };
+            // After the run, only what `final` still has to play.
+            let next = next.filter(|_| !(queue.ended && self.show == Show::Latest));
             match next {
                 Some(f) => self.stream(&f, &events, &mut queue)?,
                 None if queue.ended => return Ok(()),
@@ -257,9 +269,15 @@ impl Streamer {
             ),
         );
         let pace = Pace { rate: self.pace, cancel: &self.cancel };
-        let result = stream_evaluation(&self.server, &self.topics, &self.cfg, r.setting, &shown, start, &pace, || {
-            self.drain(events, queue)
-        });
+        let mut reported = Instant::now();
+        let result =
+            stream_evaluation(&self.server, &self.topics, &self.cfg, r.setting, &shown, start, &pace, |tick| {
+                if reported.elapsed() >= DIAGNOSTICS_EVERY {
+                    reported = Instant::now();
+                    self.diagnostics(tick)?;
+                }
+                self.drain(events, queue)
+            });
         self.streamed += 1;
         self.diagnostics(start + self.cfg.sim.ticks)?;
         match result {
@@ -272,12 +290,16 @@ impl Streamer {
         }
     }
 
-    /// The server's own counts on /kilobots/diagnostics, after each streamed evaluation.
+    /// The server's own counts on /kilobots/diagnostics, every
+    /// [`DIAGNOSTICS_EVERY`] while an evaluation streams and after it.
     fn diagnostics(&self, tick: u64) -> Result<(), LiveError> {
+        let (dropped, stalled) = self.server.losses();
         let rows = [
             ("clients connected", self.server.clients()),
             ("evaluations streamed", self.streamed),
             ("messages published", self.server.published()),
+            ("messages dropped for clients that did not keep up", dropped),
+            ("clients disconnected for not reading", stalled),
         ];
         let msg = kilobot_msgs::Diagnostics {
             tick,
