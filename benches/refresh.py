@@ -274,59 +274,62 @@ def checkpoints(a, work):
 
 
 def foxglove(a, work):
-    """The main job's own time ("done in", the evolution and its results)
-    alone and with one Foxglove client that decodes every message (Node.js,
-    tests/foxglove_watch.mjs), the run started once it subscribes
-    (--foxglove-wait), alternated; the watched run is stopped (SIGINT)
-    once its results are written, before the stream plays out."""
-    client = ROOT / "tests/foxglove_watch.mjs"
+    """The main job's own time ("done in": the evolution and its results)
+    alone, with one client that reads every message without decoding it
+    (benches/foxglove_drain.py: the server's cost), and with one that
+    decodes every message (Foxglove's client library under Node.js,
+    tests/foxglove_watch.mjs: the server's and the viewer's, on the same
+    cores); each run started once its client subscribes (--foxglove-wait)
+    and stopped (SIGINT) once its results are written, before the stream
+    plays out; alternated."""
     if not (ROOT / "tests/node_modules/@foxglove/ws-protocol").is_dir():
         sys.exit("refresh: foxglove needs node with Foxglove's client library: npm ci --prefix tests")
     done = re.compile(r"done in ([0-9.]+) s")
+    clients = {
+        "alone": None,
+        "drain": lambda url: [sys.executable, str(ROOT / "benches/foxglove_drain.py"), url],
+        "decoding": lambda url: ["node", str(ROOT / "tests/foxglove_watch.mjs"), url, str(work / "seen.jsonl"),
+                                 "--count-only"],
+    }
 
-    def run(watched: bool):
+    def run(kind):
         cmd = [f"{a.bin}/kilobots", "evolve", "exp1a", "--setting", "N", "--force", "--out", str(work / "out")]
-        if watched:
+        if clients[kind]:
             cmd += ["--foxglove", "127.0.0.1:0", "--foxglove-wait"]
         p = subprocess.Popen(cmd, cwd=ROOT, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
-        node = None
+        client = None
         secs = None
         for line in p.stderr:
-            if watched and node is None and "ws://" in line:
+            if clients[kind] and client is None and "ws://" in line:
                 url = line[line.index("ws://"):].split()[0]
-                node = subprocess.Popen(["node", str(client), url, str(work / "seen.jsonl"), "--count-only"],
-                                        cwd=ROOT / "tests")
+                client = subprocess.Popen(clients[kind](url), cwd=ROOT / "tests", stdout=subprocess.DEVNULL)
             m = done.search(line)
             if m:
                 secs = float(m.group(1))
-                if watched:
+                if clients[kind]:
                     p.send_signal(2)
         p.wait()
-        if node is not None:
-            node.wait()
-            seen = (work / "seen.jsonl").read_text().splitlines()[-1]
-            received = int(re.search(r'"received":(\d+)', seen).group(1))
-        else:
-            received = 0
+        if client is not None:
+            client.wait()
         if secs is None:
-            sys.exit("refresh: foxglove: a run printed no 'done in' line")
-        return secs, received
+            sys.exit(f"refresh: foxglove: a run ({kind}) printed no 'done in' line")
+        return secs
 
-    runs = {False: [], True: []}
+    runs = {kind: [] for kind in clients}
     for _ in range(a.runs):
-        for watched in runs:
-            runs[watched].append(run(watched))
+        for kind in clients:
+            runs[kind].append(run(kind))
+    labels = {"alone": "alone", "drain": "one client reading every message (foxglove_drain.py)",
+              "decoding": "one client decoding every message (foxglove_watch.mjs)"}
     rows = []
-    for watched, label in [(False, "alone"), (True, "one client decoding every message")]:
-        t = sorted(s for s, _ in runs[watched])
-        got = statistics.median(r for _, r in runs[watched])
-        rows.append((label, f"{statistics.median(t):.2f} s ({t[0]:.2f} to {t[-1]:.2f})", f"{got:.0f}"))
-    ratio = statistics.median(w[0] / u[0] for w, u in zip(runs[True], runs[False]))
-    return (f"`kilobots evolve exp1a --setting N [--foxglove 127.0.0.1:0 --foxglove-wait]` and "
-            f"`node tests/foxglove_watch.mjs URL OUT --count-only`, {a.runs} runs each, alternated, "
-            "the run's own time (its \"done in\" line)"), table(
-        ["run", "time, median (range)", "messages the client decoded"], rows
-    ) + f"\n\nWatched / alone, median of the paired runs: {ratio:.3f}."
+    for kind, t in runs.items():
+        t = sorted(t)
+        ratio = "" if kind == "alone" else f"{statistics.median(w / u for w, u in zip(runs[kind], runs['alone'])):.3f}"
+        rows.append((labels[kind], f"{statistics.median(t):.2f} s ({t[0]:.2f} to {t[-1]:.2f})", ratio))
+    return (f"`kilobots evolve exp1a --setting N [--foxglove 127.0.0.1:0 --foxglove-wait]` and its client, "
+            f"{a.runs} runs each, alternated, the run's own time (its \"done in\" line)"), table(
+        ["run", "time, median (range)", "over alone, median of the paired runs"], rows
+    )
 
 
 MEASURES = {

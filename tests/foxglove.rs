@@ -571,3 +571,45 @@ fn channel_ids(s: &mut TcpStream) -> BTreeMap<String, u64> {
     s.set_read_timeout(None).unwrap();
     ids
 }
+
+/// A playbackControlRequest (binary opcode 3): play or pause, at `speed`,
+/// seeking to `seek` (log time, ns) if given.
+fn playback_request(play: bool, speed: f32, seek: Option<u64>, id: &str) -> Vec<u8> {
+    let mut p = vec![3, if play { 0 } else { 1 }];
+    p.extend(speed.to_le_bytes());
+    p.push(seek.is_some() as u8);
+    p.extend(seek.unwrap_or(0).to_le_bytes());
+    p.extend((id.len() as u32).to_le_bytes());
+    p.extend(id.as_bytes());
+    frame(2, &p)
+}
+
+#[test]
+fn a_replay_seeks_where_the_client_asks() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    graph::run(Command::new(env!("CARGO_BIN_EXE_kilobots")).args(RUN).args(["-q", "--out", out.to_str().unwrap()]));
+    let bag = out.join("bag");
+    let (_, order) = bag_messages(&bag);
+    // The second trial's final generation: its last 20 s of recorded time.
+    let end = order.iter().map(|m| m.1).max().unwrap();
+    let seek = end - 20_000_000_000;
+    let expected = order.iter().filter(|m| m.1 >= seek).count();
+    let args = ["replay", bag.to_str().unwrap(), "--foxglove", "127.0.0.1:0", "--rate", "20", "--exit-at-end"];
+    let (mut replay, url) = start_serving(&args);
+    let mut client = connect(&url);
+    subscribe_all(&mut client);
+    // Paused at the start: seek, then play.
+    client.write_all(&playback_request(false, 1.0, Some(seek), "seek")).unwrap();
+    client.write_all(&playback_request(true, 1.0, None, "play")).unwrap();
+    let mut times = Vec::new();
+    while let Some((op, payload)) = read_frame(&mut client) {
+        if op == 2 && payload[0] == 1 {
+            times.push(u64::from_le_bytes(payload[5..13].try_into().unwrap()));
+        }
+    }
+    assert!(wait(&mut replay, Duration::from_secs(60)).success());
+    assert!(times.iter().all(|&t| t >= seek), "a message from before the seek");
+    assert_eq!(times.len(), expected, "every message from the seek on, once");
+    assert!(times.windows(2).all(|w| w[0] <= w[1]), "in order");
+}
