@@ -27,7 +27,7 @@ fn tracked() -> Vec<PathBuf> {
         .split('\0')
         .filter(|p| {
             !p.is_empty()
-                && !["vendor/rustdds/", "vendor/ros2-client/", "vendor/mcap/", "vendor/kilombo/src/"]
+                && !["vendor/rustdds/", "vendor/ros2-client/", "vendor/mcap/", "vendor/foxglove/", "vendor/kilombo/src/"]
                     .iter()
                     .any(|v| p.starts_with(v))
         })
