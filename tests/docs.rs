@@ -27,9 +27,15 @@ fn tracked() -> Vec<PathBuf> {
         .split('\0')
         .filter(|p| {
             !p.is_empty()
-                && !["vendor/rustdds/", "vendor/ros2-client/", "vendor/mcap/", "vendor/foxglove/", "vendor/kilombo/src/"]
-                    .iter()
-                    .any(|v| p.starts_with(v))
+                && ![
+                    "vendor/rustdds/",
+                    "vendor/ros2-client/",
+                    "vendor/mcap/",
+                    "vendor/foxglove/",
+                    "vendor/kilombo/src/",
+                ]
+                .iter()
+                .any(|v| p.starts_with(v))
         })
         .map(PathBuf::from)
         .filter(|p| root().join(p).is_file())
