@@ -251,11 +251,18 @@ impl LiveServer {
         Ok(ch)
     }
 
-    /// `msg` on `topic`, stamped `time_ns`.
+    /// `msg` on `topic`, stamped `time_ns`; encoded only if some client
+    /// subscribes to `topic` (Foxglove subscribes to what its panels show).
     pub fn publish<T: WireType>(&self, topic: &str, time_ns: u64, msg: &T) -> Result<(), LiveError> {
+        let ch = self.advertise(topic, T::ROS_TYPE)?;
+        if !ch.has_sinks() {
+            return Ok(());
+        }
         let data =
             kilobot_msgs::cdr::encode(msg).map_err(|source| LiveError::Encode { topic: topic.into(), source })?;
-        self.publish_cdr(topic, T::ROS_TYPE, time_ns, &data)
+        ch.log_with_meta(&data, PartialMetadata { log_time: Some(time_ns) });
+        self.published.fetch_add(1, Ordering::Relaxed);
+        Ok(())
     }
 
     /// CDR bytes `data` of `ros_type` on `topic`, stamped `time_ns`.
@@ -318,7 +325,7 @@ impl LiveServer {
         }
     }
 
-    /// Messages handed to the SDK so far.
+    /// Messages handed to the SDK so far (for topics some client subscribes to).
     pub fn published(&self) -> u64 {
         self.published.load(Ordering::Relaxed)
     }
