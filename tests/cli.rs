@@ -163,7 +163,10 @@ fn bad_input_is_one_clear_line_and_exit_code_2() {
     refused(&["evolve", "exp1a", "--foxglove", "--foxglove-rate=-1"], "--foxglove-rate: -1 is not a rate >= 0");
     refused(&["evolve", "exp1a", "--foxglove", "--foxglove-rate", "NaN"], "--foxglove-rate: NaN is not a rate >= 0");
     refused(&["evolve", "exp1a", "--foxglove-wait"], "--foxglove: --foxglove-wait needs --foxglove [ADDR]");
-    refused_by_clap(&["evolve", "exp1a", "--foxglove-show", "final"], "the following required arguments were not provided");
+    refused_by_clap(
+        &["evolve", "exp1a", "--foxglove-show", "final"],
+        "the following required arguments were not provided",
+    );
     refused_by_clap(&["evolve", "exp1a", "--foxglove", "localhost"], "--foxglove");
     let f = config_with("range_mm: 100.0", "range_mm: 30.0");
     refused(&["evolve", f.path().to_str().unwrap(), "--index-bins", "reachable"], "index_bins: reachable bins start");
