@@ -118,6 +118,8 @@ pub fn play_bag(
     started(&server);
     let as_fast = opts.rate == 0.0;
     let (lock, changed) = &*shared;
+    // A seek the client asked for, taken once.
+    let take_seek = || lock.lock().unwrap().seek.take();
     let mut sent = 0u64;
     let mut from = info.start_ns;
     'play: loop {
@@ -133,11 +135,11 @@ pub fn play_bag(
                 if stop() {
                     break 'play;
                 }
-                let mut c = lock.lock().unwrap();
-                if let Some(t) = c.seek.take() {
+                if let Some(t) = take_seek() {
                     from = t;
                     continue 'play;
                 }
+                let c = lock.lock().unwrap();
                 if !c.playing {
                     anchor = None;
                     let _ = changed.wait_timeout(c, Duration::from_millis(100)).unwrap();
@@ -179,12 +181,11 @@ pub fn play_bag(
             if stop() {
                 break 'play;
             }
-            let mut c = lock.lock().unwrap();
-            if let Some(t) = c.seek.take() {
+            if let Some(t) = take_seek() {
                 from = t;
                 continue 'play;
             }
-            let _ = changed.wait_timeout(c, Duration::from_millis(100)).unwrap();
+            let _ = changed.wait_timeout(lock.lock().unwrap(), Duration::from_millis(100)).unwrap();
         }
     }
     // Give clients a moment to read the last messages before the server goes.

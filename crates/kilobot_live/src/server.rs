@@ -254,22 +254,29 @@ impl LiveServer {
     /// `msg` on `topic`, stamped `time_ns`; encoded only if some client
     /// subscribes to `topic` (Foxglove subscribes to what its panels show).
     pub fn publish<T: WireType>(&self, topic: &str, time_ns: u64, msg: &T) -> Result<(), LiveError> {
-        let ch = self.advertise(topic, T::ROS_TYPE)?;
-        if !ch.has_sinks() {
-            return Ok(());
-        }
+        let Some(ch) = self.watched_channel(topic, T::ROS_TYPE)? else { return Ok(()) };
         let data =
             kilobot_msgs::cdr::encode(msg).map_err(|source| LiveError::Encode { topic: topic.into(), source })?;
-        ch.log_with_meta(&data, PartialMetadata { log_time: Some(time_ns) });
-        self.published.fetch_add(1, Ordering::Relaxed);
+        self.send(&ch, time_ns, &data);
         Ok(())
     }
 
-    /// CDR bytes `data` of `ros_type` on `topic`, stamped `time_ns`.
-    pub fn publish_cdr(&self, topic: &str, ros_type: &str, time_ns: u64, data: &[u8]) -> Result<(), LiveError> {
+    /// `topic`'s channel (advertised if need be), if some client subscribes to it.
+    fn watched_channel(&self, topic: &str, ros_type: &str) -> Result<Option<Arc<RawChannel>>, LiveError> {
         let ch = self.advertise(topic, ros_type)?;
+        Ok(ch.has_sinks().then_some(ch))
+    }
+
+    fn send(&self, ch: &RawChannel, time_ns: u64, data: &[u8]) {
         ch.log_with_meta(data, PartialMetadata { log_time: Some(time_ns) });
         self.published.fetch_add(1, Ordering::Relaxed);
+    }
+
+    /// CDR bytes `data` of `ros_type` on `topic`, stamped `time_ns`, if some client subscribes to `topic`.
+    pub fn publish_cdr(&self, topic: &str, ros_type: &str, time_ns: u64, data: &[u8]) -> Result<(), LiveError> {
+        if let Some(ch) = self.watched_channel(topic, ros_type)? {
+            self.send(&ch, time_ns, data);
+        }
         Ok(())
     }
 
