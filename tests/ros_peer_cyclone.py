@@ -17,6 +17,7 @@ import os
 import sys
 import time
 from dataclasses import dataclass
+from types import new_class
 
 os.environ["CYCLONEDDS_URI"] = (
     "<CycloneDDS><Domain id='any'><General><Interfaces>"
@@ -143,6 +144,77 @@ class Log(IdlStruct, typename="rcl_interfaces::msg::dds_::Log_"):
     line: types.uint32
 
 
+# kilobot_msgs: the simulator's services.
+@dataclass
+class ResetRequest(IdlStruct, typename="kilobot_msgs::srv::dds_::Reset_Request_"):
+    trial_seed: types.uint64
+    evaluation_index: types.uint64
+    scenario: str
+
+
+@dataclass
+class ResetResponse(IdlStruct, typename="kilobot_msgs::srv::dds_::Reset_Response_"):
+    success: bool
+    message: str
+
+
+@dataclass
+class EvaluateRequest(IdlStruct, typename="kilobot_msgs::srv::dds_::Evaluate_Request_"):
+    trial_seed: types.uint64
+    evaluation_index: types.uint64
+    fingerprint: str
+    call_id: types.uint64
+
+
+@dataclass
+class EvaluateResponse(IdlStruct, typename="kilobot_msgs::srv::dds_::Evaluate_Response_"):
+    success: bool
+    message: str
+    fitness: types.sequence[types.float64]
+    mean_light_distance_m: types.float64
+    phototaxis_fraction: types.float64
+    clusters: types.uint32
+    largest_cluster_fraction: types.float64
+    silent_robots: types.sequence[types.uint32]
+    silent_since_tick: types.uint64
+    dropped_topics: types.sequence[str]
+    dropped_reasons: types.sequence[str]
+    dropped_counts: types.sequence[types.uint64]
+
+
+def cyclone_layout(cls):
+    """Request or reply type `cls` as rmw_cyclonedds lays it out
+    (rmw_cyclonedds_cpp/src/serdata.hpp, `cdds_request_header_t`, written
+    before the message by serdata.cpp): the client's request-writer
+    instance handle (uint64) and the request's number (int64), then the
+    message's own fields. The server sends both back unchanged."""
+    fields = {"client": types.uint64, "number": types.int64, **cls.__annotations__}
+    struct = new_class(
+        f"Cyclone{cls.__name__}",
+        (IdlStruct,),
+        {"typename": cls.__idl_typename__},
+        lambda ns: ns["__annotations__"].update(fields),
+    )
+    return dataclass(struct)
+
+
+class CycloneLayoutServer:
+    """One service served in rmw_cyclonedds's layout: each request read
+    with its header (`client`, `number`, then the request's fields), each
+    reply written with the header of the request it answers."""
+
+    def __init__(self, dp, service, req_type, resp_type, qos):
+        self.req_t, self.resp_t = cyclone_layout(req_type), cyclone_layout(resp_type)
+        self.reader = DataReader(dp, Topic(dp, f"rq{service}Request", self.req_t), qos=qos)
+        self.writer = DataWriter(dp, Topic(dp, f"rr{service}Reply", self.resp_t), qos=qos)
+
+    def requests(self):
+        return self.reader.take(N=100)
+
+    def reply(self, request, response):
+        self.writer.write(self.resp_t(request.client, request.number, **vars(response)))
+
+
 # A request too short for the simulator's evaluate service: it must be
 # dropped, counted, and said on /rosout.
 @dataclass
@@ -171,7 +243,7 @@ def user_data(qos):
 
 
 def call(dp, service, req_type, resp_type, request, deadline):
-    """A ROS 2 service call in the Enhanced mapping (no header in the
+    """A ROS 2 service call in Fast DDS's layout (no header in the
     payload), repeated until an answer comes: Cyclone matches later than
     the Rust side."""
     req_topic = Topic(dp, f"rq{service}Request", req_type)
@@ -186,6 +258,30 @@ def call(dp, service, req_type, resp_type, request, deadline):
                 return got[0]
             time.sleep(0.05)
     return None
+
+
+# The client id this peer writes in rmw_cyclonedds's header (an instance
+# handle: any 64-bit value).
+CYCLONE_CLIENT = 0x8877665544332211
+
+
+def call_cyclone(dp, service, req_type, resp_type, request, deadline):
+    """A ROS 2 service call in rmw_cyclonedds's layout: the request with
+    the header in front; the reply's message, and whether its header is
+    the request's, or None when no reply came."""
+    req_t, resp_t = cyclone_layout(req_type), cyclone_layout(resp_type)
+    writer = DataWriter(dp, Topic(dp, f"rq{service}Request", req_t), qos=RELIABLE)
+    reader = DataReader(dp, Topic(dp, f"rr{service}Reply", resp_t), qos=RELIABLE)
+    number = 0
+    while time.time() < deadline:
+        number += 1
+        writer.write(req_t(CYCLONE_CLIENT, number, **vars(request)))
+        for _ in range(10):
+            for got in reader.take(N=1):
+                fields = {k: getattr(got, k) for k in resp_type.__annotations__}
+                return resp_type(**fields), got.client == CYCLONE_CLIENT and 1 <= got.number <= number
+            time.sleep(0.05)
+    return None, False
 
 
 def main():
@@ -241,6 +337,26 @@ def main():
     value = ParameterValue(2, False, 7, 0.0, "", [], [], [], [], [])
     setr = call(dp, "/kilobot_sim/set_parameters", SetRequest, SetResponse, SetRequest([Parameter("sim.robots.count", value)]), deadline)
     out["set"] = [{"successful": r.successful, "reason": r.reason} for r in setr.results] if setr else None
+
+    # The simulator's services in Fast DDS's layout.
+    reset = call(dp, "/kilobots/reset", ResetRequest, ResetResponse, ResetRequest(7, 0, ""), deadline)
+    out["reset"] = {"success": reset.success, "message": reset.message} if reset else None
+
+    # The same services and parameters in rmw_cyclonedds's layout, from a
+    # participant of their own (the types differ from the ones above under
+    # the same names, as they do between the two RMWs).
+    cdp = DomainParticipant(int(os.environ.get("ROS_DOMAIN_ID", "0")))
+    cyclone = {}
+    got, echoed = call_cyclone(cdp, "/kilobot_sim/list_parameters", ListRequest, ListResponse, ListRequest([], 0), deadline)
+    cyclone["list"] = {"names": list(got.result.names), "echoed": echoed} if got else None
+    got, echoed = call_cyclone(cdp, "/kilobot_sim/get_parameters", GetRequest, GetResponse, GetRequest(["sim.robots.count"]), deadline)
+    cyclone["get"] = {"integer": got.values[0].integer_value, "echoed": echoed} if got else None
+    got, echoed = call_cyclone(cdp, "/kilobots/reset", ResetRequest, ResetResponse, ResetRequest(7, 0, ""), deadline)
+    cyclone["reset"] = {"success": got.success, "message": got.message, "echoed": echoed} if got else None
+    request = EvaluateRequest(7, 0, "not-this-config", 0)
+    got, echoed = call_cyclone(cdp, "/kilobots/evaluate", EvaluateRequest, EvaluateResponse, request, deadline)
+    cyclone["evaluate"] = {"success": got.success, "message": got.message, "echoed": echoed} if got else None
+    out["cyclone_layout"] = cyclone
 
     # A malformed evaluate request: the simulator says so on /rosout.
     garbage = DataWriter(dp, Topic(dp, "rq/kilobots/evaluateRequest", Garbage), qos=RELIABLE)

@@ -6,8 +6,12 @@
 //! would show: our node names in `ros_discovery_info` (each writer under
 //! its own node only), the participants' and publications' user data as
 //! Jazzy's RMWs write it (`enclave=/;`, `typehash=RIHS01_...;`), the simulator's parameters through the
-//! `rcl_interfaces` services (read-only: a set is refused by name), and a
-//! warning on `/rosout` when a peer sends a malformed request.
+//! `rcl_interfaces` services (read-only: a set is refused by name), the
+//! simulator's services and parameters called in Fast DDS's layout and in
+//! rmw_cyclonedds's (a header before each request and reply), and a
+//! warning on `/rosout` when a peer sends a malformed request. And the
+//! other way round: our GA calling a simulator and controllers that serve
+//! in rmw_cyclonedds's layout.
 
 mod graph;
 
@@ -107,6 +111,23 @@ fn a_cyclone_peer_sees_our_nodes_hashes_parameters_and_warnings() {
     assert_eq!(set["successful"], false);
     assert!(set["reason"].as_str().unwrap().contains("'sim.robots.count' is read-only"), "{set}");
 
+    // The simulator's services in Fast DDS's layout.
+    assert_eq!(seen["reset"]["success"], true, "{}", seen["reset"]);
+
+    // The same services and parameters in rmw_cyclonedds's layout: each
+    // reply in that layout, its header the request's.
+    let cyclone = &seen["cyclone_layout"];
+    for call in ["list", "get", "reset", "evaluate"] {
+        assert_eq!(cyclone[call]["echoed"], true, "{call}: {cyclone}");
+    }
+    let listed = cyclone["list"]["names"].as_array().unwrap();
+    assert!(listed.iter().any(|n| n == "sim.robots.count"), "{listed:?}");
+    assert_eq!(cyclone["get"]["integer"], 50);
+    assert_eq!(cyclone["reset"]["success"], true, "{cyclone}");
+    let evaluate = &cyclone["evaluate"];
+    assert_eq!(evaluate["success"], false, "another config's fingerprint is refused: {evaluate}");
+    assert!(evaluate["message"].as_str().unwrap().contains("not-this-config"), "{evaluate}");
+
     // The malformed request, said on /rosout by the simulator.
     let rosout = seen["rosout"].as_array().unwrap();
     assert!(
@@ -115,4 +136,51 @@ fn a_cyclone_peer_sees_our_nodes_hashes_parameters_and_warnings() {
             && m["msg"].as_str().unwrap().contains("malformed evaluate request")),
         "{rosout:?}"
     );
+}
+
+/// Our GA's clients call servers of rmw_cyclonedds's layout: `ga_node`
+/// runs two generations against a Cyclone DDS peer that serves every
+/// robot's `set_lut` and the simulator's services that way
+/// (tests/ros_peer_cyclone_server.py), and what the peer answered is what
+/// generations.csv says.
+#[test]
+fn the_ga_runs_against_a_simulator_and_controllers_on_rmw_cyclonedds() {
+    if !have_namespaces() || !have_cyclonedds() {
+        return;
+    }
+    let _one = one_graph_at_a_time();
+    let out = tempfile::tempdir().unwrap();
+    let peer = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/ros_peer_cyclone_server.py");
+    let script = format!(
+        "python3 {peer} 90 4 2 & P=$!; sleep 1; \
+         timeout 90 {ga} exp1a --setting N --robots 4 --generations 2 --trials 1 --ticks 100 --record none -q -o {out}; \
+         rc=$?; wait $P; p=$?; [ $rc = 0 ] && [ $p = 0 ]",
+        ga = bin_dir().join("ga_node").display(),
+        out = out.path().display(),
+    );
+    let o = in_namespace(&script).stdout(Stdio::piped()).stderr(Stdio::piped()).output().unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "the GA or the peer failed:\n{stdout}\n{}", String::from_utf8_lossy(&o.stderr));
+
+    // The peer's answers, one line per evaluation.
+    let answers: Vec<serde_json::Value> = stdout.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(answers.len(), 2, "{stdout}");
+    let csv = std::fs::read_to_string(out.path().join("generations.csv")).unwrap();
+    let mut rows = csv.lines();
+    let header: Vec<&str> = rows.next().unwrap().split(',').collect();
+    let col =
+        |row: &[&str], name: &str| -> f64 { row[header.iter().position(|h| *h == name).unwrap()].parse().unwrap() };
+    let rows: Vec<Vec<&str>> = rows.map(|r| r.split(',').collect()).collect();
+    assert_eq!(rows.len(), 2, "{csv}");
+    for (row, answer) in rows.iter().zip(&answers) {
+        let fitness: Vec<f64> = answer["fitness"].as_array().unwrap().iter().map(|f| f.as_f64().unwrap()).collect();
+        let sum: f64 = fitness.iter().sum();
+        assert_eq!(col(row, "group_performance"), sum, "{csv}");
+        assert_eq!(col(row, "best_fitness"), fitness.iter().copied().fold(f64::MIN, f64::max));
+        assert_eq!(col(row, "mean_light_distance_m"), answer["mean_light_distance_m"].as_f64().unwrap());
+        // The peer's fitness is the sum of each robot's 20 genes: the LUTs
+        // it was sent are the ones whose mean the GA reports.
+        let mean_gene = (col(row, "mean_left") + col(row, "mean_right")) / 2.0;
+        assert!((sum - 20.0 * 4.0 * mean_gene).abs() < 1e-9, "{sum} vs {mean_gene}: {csv}");
+    }
 }

@@ -87,6 +87,14 @@ fn service<S: Service>(namespace: &str, name: &str) -> Result<(Name, ServiceType
     Ok((full, ServiceTypeName::new(pkg, ty), format!("{namespace}/{name}")))
 }
 
+/// How our services lay out requests and replies: whichever way each peer
+/// does. A server answers each request in the layout it came in (Fast
+/// DDS's, where the request's identity travels in inline QoS, or
+/// rmw_cyclonedds's 16-byte header at the start of the payload); a client
+/// writes in rmw_cyclonedds's layout to a server on Cyclone DDS and in Fast
+/// DDS's to any other (vendored ros2-client, `ServiceMapping::Auto`).
+pub const SERVICE_LAYOUT: ServiceMapping = ServiceMapping::Auto;
+
 /// A server of service `S` at `namespace/name`.
 pub fn server<S: Service>(
     node: &mut Node,
@@ -99,8 +107,7 @@ where
     S::Response: ros2_client::Message,
 {
     let (full, ty, what) = service::<S>(namespace, name)?;
-    node.create_server(ServiceMapping::Enhanced, &full, &ty, qos.clone(), qos.clone())
-        .map_err(ctx(&format!("{what} service")))
+    node.create_server(SERVICE_LAYOUT, &full, &ty, qos.clone(), qos.clone()).map_err(ctx(&format!("{what} service")))
 }
 
 /// A client of service `S` at `namespace/name`.
@@ -115,8 +122,7 @@ where
     S::Response: ros2_client::Message,
 {
     let (full, ty, what) = service::<S>(namespace, name)?;
-    node.create_client(ServiceMapping::Enhanced, &full, &ty, qos.clone(), qos.clone())
-        .map_err(ctx(&format!("{what} client")))
+    node.create_client(SERVICE_LAYOUT, &full, &ty, qos.clone(), qos.clone()).map_err(ctx(&format!("{what} client")))
 }
 
 /// Waits up to `timeout` for events on `poll`. A signal that interrupts the

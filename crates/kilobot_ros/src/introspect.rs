@@ -16,7 +16,7 @@ use ros2_client::log::LogLevel;
 use ros2_client::parameters::raw;
 use ros2_client::rcl_interfaces as rcl;
 use ros2_client::rosout::{NodeLoggingHandle, RosoutRaw};
-use ros2_client::{Message, Name, Node, QosProfile, Server, ServiceMapping, ServiceTypeName};
+use ros2_client::{Message, Name, Node, QosProfile, Server, ServiceTypeName};
 use rustdds::mio1::{Events, Interest, Poll, Token};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -213,7 +213,7 @@ fn server<Req: Message + Clone + 'static, Resp: Message + 'static>(
 ) -> Result<Server<Req, Resp>> {
     let full = Name::new(fqn, name).map_err(ctx("parameter service name"))?;
     node.create_server(
-        ServiceMapping::Enhanced,
+        crate::endpoint::SERVICE_LAYOUT,
         &full,
         &ServiceTypeName::new("rcl_interfaces", ty),
         qos.clone(),
