@@ -168,6 +168,10 @@ fn bad_input_is_one_clear_line_and_exit_code_2() {
         "the following required arguments were not provided",
     );
     refused_by_clap(&["evolve", "exp1a", "--foxglove", "localhost"], "--foxglove");
+    refused_by_clap(
+        &["evolve", "exp1a", "--transport", "ros2", "--ros-distro", "hubmle"],
+        "'hubmle' is not a ROS 2 distribution: one of foxy, galactic, humble",
+    );
     let f = config_with("range_mm: 100.0", "range_mm: 30.0");
     refused(&["evolve", f.path().to_str().unwrap(), "--index-bins", "reachable"], "index_bins: reachable bins start");
 

@@ -3,10 +3,13 @@
 `ros2 param` and rqt_console see it. Used by tests/ros_tools.rs, which
 starts the graph and checks the JSON this prints.
 
-    python3 ros_peer_cyclone.py SECONDS NODES TOPICS
+    python3 ros_peer_cyclone.py SECONDS NODES TOPICS [DISTRO]
 
 It waits (at most SECONDS in all) until every node of the comma-separated
 NODES is in ros_discovery_info and every DDS topic of TOPICS is published.
+DISTRO humble reads ros_discovery_info as Humble lays it out (24-byte
+ids) and reports only what it saw there; default: Jazzy's (16 bytes) and
+every check.
 
 Loopback only: Cyclone is told to use 127.0.0.1 and unicast discovery
 (CYCLONEDDS_URI below), as our participants do.
@@ -43,24 +46,34 @@ from cyclonedds.topic import Topic  # noqa: E402
 from cyclonedds.util import duration  # noqa: E402
 
 
-# rmw_dds_common (Jazzy): the ros_discovery_info topic.
-@dataclass
-class Gid(IdlStruct, typename="rmw_dds_common::msg::dds_::Gid_"):
-    data: types.array[types.uint8, 16]
+def idl_struct(name, typename, fields):
+    """A dataclass IDL struct of DDS type `typename` with `fields` (name:
+    type, in order), made at run time."""
+    struct = new_class(name, (IdlStruct,), {"typename": typename}, lambda ns: ns["__annotations__"].update(fields))
+    return dataclass(struct)
 
 
-@dataclass
-class NodeEntitiesInfo(IdlStruct, typename="rmw_dds_common::msg::dds_::NodeEntitiesInfo_"):
-    node_namespace: str
-    node_name: str
-    reader_gid_seq: types.sequence[Gid]
-    writer_gid_seq: types.sequence[Gid]
-
-
-@dataclass
-class ParticipantEntitiesInfo(IdlStruct, typename="rmw_dds_common::msg::dds_::ParticipantEntitiesInfo_"):
-    gid: Gid
-    node_entities_info_seq: types.sequence[NodeEntitiesInfo]
+def discovery_info_type(gid_bytes):
+    """rmw_dds_common's ParticipantEntitiesInfo, the type of the
+    ros_discovery_info topic, with entity ids (Gid) of `gid_bytes` bytes:
+    16 from Iron on, 24 in Humble."""
+    dds = "rmw_dds_common::msg::dds_::"
+    gid = idl_struct("Gid", f"{dds}Gid_", {"data": types.array[types.uint8, gid_bytes]})
+    node = idl_struct(
+        "NodeEntitiesInfo",
+        f"{dds}NodeEntitiesInfo_",
+        {
+            "node_namespace": str,
+            "node_name": str,
+            "reader_gid_seq": types.sequence[gid],
+            "writer_gid_seq": types.sequence[gid],
+        },
+    )
+    return idl_struct(
+        "ParticipantEntitiesInfo",
+        f"{dds}ParticipantEntitiesInfo_",
+        {"gid": gid, "node_entities_info_seq": types.sequence[node]},
+    )
 
 
 # rcl_interfaces: parameters and the log.
@@ -189,13 +202,7 @@ def cyclone_layout(cls):
     instance handle (uint64) and the request's number (int64), then the
     message's own fields. The server sends both back unchanged."""
     fields = {"client": types.uint64, "number": types.int64, **cls.__annotations__}
-    struct = new_class(
-        f"Cyclone{cls.__name__}",
-        (IdlStruct,),
-        {"typename": cls.__idl_typename__},
-        lambda ns: ns["__annotations__"].update(fields),
-    )
-    return dataclass(struct)
+    return idl_struct(f"Cyclone{cls.__name__}", cls.__idl_typename__, fields)
 
 
 class CycloneLayoutServer:
@@ -288,11 +295,13 @@ def main():
     seconds = float(sys.argv[1])
     want_nodes = set(sys.argv[2].split(","))
     want_topics = set(sys.argv[3].split(","))
+    distro = sys.argv[4] if len(sys.argv) > 4 else "jazzy"
     deadline = time.time() + seconds
     dp = DomainParticipant(int(os.environ.get("ROS_DOMAIN_ID", "0")))
     participants = BuiltinDataReader(dp, BuiltinTopicDcpsParticipant)
     publications = BuiltinDataReader(dp, BuiltinTopicDcpsPublication)
-    discovery = DataReader(dp, Topic(dp, "ros_discovery_info", ParticipantEntitiesInfo), qos=LATCHED)
+    discovery_type = discovery_info_type(24 if distro == "humble" else 16)
+    discovery = DataReader(dp, Topic(dp, "ros_discovery_info", discovery_type), qos=LATCHED)
     rosout = DataReader(dp, Topic(dp, "rt/rosout", Log), qos=LATCHED)
 
     out = {"participant_user_data": [], "publications": {}, "nodes": [], "rosout": []}
@@ -320,6 +329,10 @@ def main():
         time.sleep(0.1)
     out["nodes"] = sorted({n for ns in nodes.values() for n in ns})
     out["node_writers"] = list(writers.values())
+    if distro == "humble":
+        # Humble's tools see the nodes; the rest is Jazzy's.
+        print(json.dumps(out))
+        return
 
     # Parameters, as `ros2 param list / get / set` ask for them.
     listed = call(dp, "/kilobot_sim/list_parameters", ListRequest, ListResponse, ListRequest([], 0), deadline)

@@ -5,7 +5,8 @@
 //! `ros2 node list`, `ros2 topic info -v`, `ros2 param` and rqt_console
 //! would show: our node names in `ros_discovery_info` (each writer under
 //! its own node only), the participants' and publications' user data as
-//! Jazzy's RMWs write it (`enclave=/;`, `typehash=RIHS01_...;`), the simulator's parameters through the
+//! Jazzy's RMWs write it (`enclave=/;`, `typehash=RIHS01_...;` of a topic's
+//! message type or a service's type), the simulator's parameters through the
 //! `rcl_interfaces` services (read-only: a set is refused by name), the
 //! simulator's services and parameters called in Fast DDS's layout and in
 //! rmw_cyclonedds's (a header before each request and reply), and a
@@ -35,19 +36,21 @@ fn have_cyclonedds() -> bool {
 
 /// The nodes and DDS topics the peer waits for (and the test checks).
 const NODES: &str = "/kilobot_sim,/kilobot_controllers_0,/kilobot_3/controller";
-const TOPICS: &str = "rt/kilobot_3/light,rt/kilobots/swarm_commands,rt/kilobots/arena,rt/rosout";
+const TOPICS: &str = "rt/kilobot_3/light,rt/kilobots/swarm_commands,rt/kilobots/arena,rt/rosout,\
+                      rr/kilobots/evaluateReply,rr/kilobot_sim/get_parametersReply";
 
-/// Starts the simulator and a controller for robots 0-9, then the Cyclone
-/// peer; the peer's JSON report.
-fn what_a_cyclone_peer_sees() -> serde_json::Value {
+/// Starts the simulator and a controller for robots 0-9 (`sim` and `ctl`
+/// before their commands: environment variables; `ctl_flags` after), then
+/// the Cyclone peer reading as `distro` does; the peer's JSON report.
+fn what_a_cyclone_peer_sees(sim: &str, ctl: &str, ctl_flags: &str, distro: &str) -> serde_json::Value {
     let bin = bin_dir();
     let peer = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/ros_peer_cyclone.py");
     let script = format!(
-        "{sim} exp1a --setting N 2>/dev/null & S=$!; sleep 0.3; \
-         {ctl} exp1a --setting N --robots 0-9 2>/dev/null & C=$!; sleep 1; \
-         timeout 90 python3 {peer} 60 {NODES} {TOPICS}; rc=$?; kill $S $C; exit $rc",
-        sim = bin.join("kilobot_sim_node").display(),
-        ctl = bin.join("kilobot_controller_node").display(),
+        "{sim} {sim_bin} exp1a --setting N 2>/dev/null & S=$!; sleep 0.3; \
+         {ctl} {ctl_bin} exp1a --setting N --robots 0-9 {ctl_flags} 2>/dev/null & C=$!; sleep 1; \
+         timeout 90 python3 {peer} 60 {NODES} {TOPICS} {distro}; rc=$?; kill $S $C; exit $rc",
+        sim_bin = bin.join("kilobot_sim_node").display(),
+        ctl_bin = bin.join("kilobot_controller_node").display(),
     );
     let o = in_namespace(&script).stdout(Stdio::piped()).stderr(Stdio::piped()).output().unwrap();
     let stdout = String::from_utf8_lossy(&o.stdout);
@@ -61,7 +64,7 @@ fn a_cyclone_peer_sees_our_nodes_hashes_parameters_and_warnings() {
         return;
     }
     let _one = one_graph_at_a_time();
-    let seen = what_a_cyclone_peer_sees();
+    let seen = what_a_cyclone_peer_sees("", "", "", "jazzy");
 
     // Nodes, by the names ROS 2 tools list.
     let nodes: Vec<&str> = seen["nodes"].as_array().unwrap().iter().map(|n| n.as_str().unwrap()).collect();
@@ -94,6 +97,16 @@ fn a_cyclone_peer_sees_our_nodes_hashes_parameters_and_warnings() {
     }
     let log = kilobot_msgs::type_hash::rihs01(kilobot_msgs::definitions::ROSOUT_LOG).unwrap();
     assert_eq!(publications["rt/rosout"]["user_data"], format!("typehash={log};"));
+    // A service's reply writer: the service type's hash.
+    let get_parameters =
+        kilobot_msgs::definitions::SERVICES.iter().map(|s| s.0).find(|s| s.ends_with("/GetParameters"));
+    for (dds, srv) in [
+        ("rr/kilobots/evaluateReply", <kilobot_msgs::Evaluate as kilobot_msgs::Service>::ROS_TYPE),
+        ("rr/kilobot_sim/get_parametersReply", get_parameters.unwrap()),
+    ] {
+        let hash = kilobot_msgs::type_hash::rihs01_service(srv).unwrap();
+        assert_eq!(publications[dds]["user_data"], format!("typehash={hash};"), "{dds}");
+    }
 
     // Parameters, as `ros2 param list / get / set` ask for them.
     let listed: Vec<&str> =
@@ -136,6 +149,35 @@ fn a_cyclone_peer_sees_our_nodes_hashes_parameters_and_warnings() {
             && m["msg"].as_str().unwrap().contains("malformed evaluate request")),
         "{rosout:?}"
     );
+}
+
+/// Under Humble (`ROS_DISTRO=humble`, as Humble's setup.bash sets it, or
+/// `--ros-distro humble`, which wins over it) our nodes write
+/// ros_discovery_info in Humble's layout: a peer reading it with Humble's
+/// type (24-byte ids) lists every node, each id a GUID's 16 bytes and 8
+/// zeros.
+#[test]
+fn humble_tools_list_our_nodes_when_ros_distro_is_humble() {
+    if !have_namespaces() || !have_cyclonedds() {
+        return;
+    }
+    let _one = one_graph_at_a_time();
+    let seen = what_a_cyclone_peer_sees("ROS_DISTRO=humble", "ROS_DISTRO=jazzy", "--ros-distro humble", "humble");
+    let nodes: Vec<&str> = seen["nodes"].as_array().unwrap().iter().map(|n| n.as_str().unwrap()).collect();
+    for n in NODES.split(',') {
+        assert!(nodes.contains(&n), "{n} is not in Humble's ros_discovery_info: {nodes:?}");
+    }
+    let mut ids = 0;
+    for participant in seen["node_writers"].as_array().unwrap() {
+        for gids in participant.as_object().unwrap().values() {
+            for g in gids.as_array().unwrap() {
+                let g = g.as_str().unwrap();
+                assert!(g.len() == 48 && g.ends_with(&"0".repeat(16)) && !g.starts_with(&"0".repeat(32)), "{g}");
+                ids += 1;
+            }
+        }
+    }
+    assert!(ids > 0, "no writer ids: {seen}");
 }
 
 /// Our GA's clients call servers of rmw_cyclonedds's layout: `ga_node`

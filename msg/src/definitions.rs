@@ -50,15 +50,65 @@ pub const OURS: &[(&str, &str)] = &[
     ("kilobot_msgs/msg/Worker", include_str!("../msg/Worker.msg")),
 ];
 
+/// The services we serve and call (ROS type `pkg/srv/Type`, the `.srv`
+/// text: request, a line `---`, response): ours from this package's `srv/`
+/// folder, the parameter services as rcl_interfaces defines them.
+pub const SERVICES: &[(&str, &str)] = &[
+    (<crate::Evaluate as crate::Service>::ROS_TYPE, include_str!("../srv/Evaluate.srv")),
+    (<crate::Reset as crate::Service>::ROS_TYPE, include_str!("../srv/Reset.srv")),
+    (<crate::SetLut as crate::Service>::ROS_TYPE, include_str!("../srv/SetLut.srv")),
+    (
+        "rcl_interfaces/srv/ListParameters",
+        "uint64 DEPTH_RECURSIVE=0\nstring[] prefixes\nuint64 depth\n---\nListParametersResult result\n",
+    ),
+    ("rcl_interfaces/srv/GetParameters", "string[] names\n---\nParameterValue[] values\n"),
+    ("rcl_interfaces/srv/SetParameters", "Parameter[] parameters\n---\nSetParametersResult[] results\n"),
+    ("rcl_interfaces/srv/SetParametersAtomically", "Parameter[] parameters\n---\nSetParametersResult result\n"),
+    ("rcl_interfaces/srv/DescribeParameters", "string[] names\n---\nParameterDescriptor[] descriptors\n"),
+    ("rcl_interfaces/srv/GetParameterTypes", "string[] names\n---\nuint8[] types\n"),
+];
+
+/// The messages the parameter services refer to, as rcl_interfaces
+/// defines them, and `service_msgs/msg/ServiceEventInfo`, which every
+/// service's event message holds (its `char[16]` as rosidl reads `char`:
+/// `uint8`).
+pub const SERVICE_MESSAGES: &[(&str, &str)] = &[
+    (
+        "rcl_interfaces/msg/ParameterValue",
+        "uint8 type\nbool bool_value\nint64 integer_value\nfloat64 double_value\nstring string_value\nbyte[] byte_array_value\nbool[] bool_array_value\nint64[] integer_array_value\nfloat64[] double_array_value\nstring[] string_array_value\n",
+    ),
+    ("rcl_interfaces/msg/Parameter", "string name\nParameterValue value\n"),
+    (
+        "rcl_interfaces/msg/ParameterDescriptor",
+        "string name\nuint8 type\nstring description\nstring additional_constraints\nbool read_only false\nbool dynamic_typing false\nFloatingPointRange[<=1] floating_point_range\nIntegerRange[<=1] integer_range\n",
+    ),
+    ("rcl_interfaces/msg/FloatingPointRange", "float64 from_value\nfloat64 to_value\nfloat64 step\n"),
+    ("rcl_interfaces/msg/IntegerRange", "int64 from_value\nint64 to_value\nuint64 step\n"),
+    ("rcl_interfaces/msg/SetParametersResult", "bool successful\nstring reason\n"),
+    ("rcl_interfaces/msg/ListParametersResult", "string[] names\nstring[] prefixes\n"),
+    (
+        "service_msgs/msg/ServiceEventInfo",
+        "uint8 event_type\nbuiltin_interfaces/Time stamp\nuint8[16] client_gid\nint64 sequence_number\n",
+    ),
+];
+
+/// The `.srv` text of `srv_type` (`pkg/srv/Type`) split into its request
+/// and response definitions.
+pub fn service_text(srv_type: &str) -> Option<(&'static str, &'static str)> {
+    let text = SERVICES.iter().find(|(n, _)| *n == srv_type)?.1;
+    let (request, response) = text.split_once("\n---")?;
+    Some((request, response.strip_prefix('\n').unwrap_or(response)))
+}
+
 const PRIMITIVES: [&str; 17] = [
     "bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16", "int32", "uint32", "int64",
     "uint64", "string", "wstring", "time", "duration",
 ];
 
 /// The definition text of `ros_type` (`pkg/msg/Type`), ours or standard
-/// (recorded or for tools).
+/// (recorded, for tools, or held by a service's messages).
 pub fn text(ros_type: &str) -> Option<&'static str> {
-    OURS.iter().chain(STANDARD).chain(TOOLS).find(|(n, _)| *n == ros_type).map(|(_, t)| *t)
+    OURS.iter().chain(STANDARD).chain(TOOLS).chain(SERVICE_MESSAGES).find(|(n, _)| *n == ros_type).map(|(_, t)| *t)
 }
 
 /// The type a field refers to, as rosbag2 names a dependency: as written
@@ -116,11 +166,13 @@ pub fn ros2msg_schema(ros_type: &str) -> Option<String> {
 pub fn fields(text: &str) -> Vec<(String, String)> {
     text.lines()
         .map(|l| l.split('#').next().unwrap_or("").trim())
-        .filter(|l| !l.is_empty() && !l.contains('='))
         .filter_map(|l| {
-            let mut parts = l.split_whitespace();
-            let ty = parts.next()?;
-            let name = parts.next()?;
+            let (ty, rest) = l.split_once(char::is_whitespace)?;
+            // A constant's `=` follows its name (a bounded type's `<=` is in the type).
+            if rest.contains('=') {
+                return None;
+            }
+            let name = rest.split_whitespace().next()?;
             Some((name.to_string(), ty.to_string()))
         })
         .collect()

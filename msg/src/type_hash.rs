@@ -20,7 +20,8 @@ fn primitive_id(base: &str) -> Option<u8> {
         "uint64" => 9,
         "float32" => 10,
         "float64" => 11,
-        "char" => 13,
+        // rosidl reads a .msg `char` as IDL `uint8`.
+        "char" => 3,
         "bool" => 15,
         "byte" => 16,
         "string" => 17,
@@ -50,6 +51,8 @@ fn field_type(ty: &str, pkg: &str) -> Option<(u8, u64, u64, String)> {
             Some(id) => (id, 0, String::new()),
             None => {
                 let nested = match base.split_once('/') {
+                    // A service's own parts are named in full (`pkg/srv/Type_Request`).
+                    Some((_, t)) if t.starts_with("srv/") => base.to_string(),
                     Some((p, t)) => format!("{p}/msg/{}", t.trim_start_matches("msg/")),
                     None => format!("{pkg}/msg/{base}"),
                 };
@@ -142,6 +145,41 @@ pub fn rihs01(ros_type: &str) -> Option<String> {
     rihs01_with(ros_type, &|t| text(t).map(str::to_string))
 }
 
+/// The RIHS01 hash of service `srv_type` (`pkg/srv/Type`), as Jazzy
+/// computes it and its RMWs announce on a service's endpoints: of a type
+/// `pkg/srv/Type` whose fields `request_message`, `response_message` and
+/// `event_message` are the request, the response and the service's event
+/// message (`service_msgs/ServiceEventInfo info`, at most one request and
+/// one response), definitions from `lookup` (the `.srv` text by name).
+pub fn rihs01_service_with(
+    srv_type: &str,
+    lookup: &dyn Fn(&str) -> Option<(String, String)>,
+    messages: &dyn Fn(&str) -> Option<String>,
+) -> Option<String> {
+    let (request, response) = lookup(srv_type)?;
+    let parts = |t: &str| -> Option<String> {
+        Some(match t.strip_prefix(srv_type) {
+            Some("") => format!(
+                "{srv_type}_Request request_message\n{srv_type}_Response response_message\n{srv_type}_Event event_message\n"
+            ),
+            Some("_Request") => request.clone(),
+            Some("_Response") => response.clone(),
+            Some("_Event") => format!(
+                "service_msgs/ServiceEventInfo info\n{srv_type}_Request[<=1] request\n{srv_type}_Response[<=1] response\n"
+            ),
+            _ => return messages(t),
+        })
+    };
+    rihs01_with(srv_type, &parts)
+}
+
+/// The RIHS01 hash of one of the services we serve or call
+/// ([`crate::definitions::SERVICES`]).
+pub fn rihs01_service(srv_type: &str) -> Option<String> {
+    let lookup = |t: &str| crate::definitions::service_text(t).map(|(q, r)| (q.to_string(), r.to_string()));
+    rihs01_service_with(srv_type, &lookup, &|t| text(t).map(str::to_string))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -170,6 +208,26 @@ mod tests {
             rihs01(crate::definitions::ROSOUT_LOG).unwrap(),
             "RIHS01_e28ce254ca8abc06abf92773b74602cdbf116ed34fbaf294fb9f81da9f318eac"
         );
+    }
+
+    #[test]
+    fn a_service_hash_equals_the_published_jazzy_value() {
+        // example_interfaces/srv/AddTwoInts, from an installed Jazzy.
+        let srv = |t: &str| {
+            (t == "example_interfaces/srv/AddTwoInts").then(|| ("int64 a\nint64 b\n".into(), "int64 sum\n".into()))
+        };
+        let messages = |t: &str| match t {
+            "builtin_interfaces/msg/Time" => jazzy(t),
+            _ => text(t).map(str::to_string),
+        };
+        assert_eq!(
+            rihs01_service_with("example_interfaces/srv/AddTwoInts", &srv, &messages).unwrap(),
+            "RIHS01_e118de6bf5eeb66a2491b5bda11202e7b68f198d6f67922cf30364858239c81a"
+        );
+        for (t, _) in crate::definitions::SERVICES {
+            let h = rihs01_service(t).unwrap_or_else(|| panic!("{t}: no hash"));
+            assert!(h.starts_with("RIHS01_") && h.len() == 7 + 64, "{t}: {h}");
+        }
     }
 
     #[test]

@@ -38,11 +38,23 @@ pub struct ReachArgs {
     /// ROS_SECURITY_ENCLAVE_OVERRIDE wins over it, as in ROS 2.
     #[arg(long, value_name = "NAME")]
     pub enclave: Option<String>,
+    /// The ROS 2 distribution of the graph's other nodes, in whose layout
+    /// `ros_discovery_info` is written (humble: 24-byte ids, so that
+    /// `ros2 node list` on Humble lists ours; jazzy and later: 16).
+    /// Default: ROS_DISTRO, as every ROS 2 setup.bash sets it, else jazzy.
+    #[arg(long, value_name = "DISTRO", value_parser = crate::net::parse_ros_distro)]
+    pub ros_distro: Option<crate::net::RosDistro>,
 }
 
 impl ReachArgs {
-    /// Where DDS may talk: the flags, then the environment.
+    /// Where DDS may talk: the flags, then the environment. Also makes the
+    /// process speak `--ros-distro`'s layout, when given
+    /// ([`crate::net::speak_ros_distro`]): every binary asks where before
+    /// it makes a participant.
     pub fn reach(&self) -> Reach {
+        if let Some(d) = self.ros_distro {
+            crate::net::speak_ros_distro(d);
+        }
         match self.lan_address {
             Some(a) => Reach::Address(a),
             None => Reach::from_env(self.lan),

@@ -4,6 +4,7 @@
 use crate::security::Enclave;
 use crate::{Result, RosError, ctx};
 use ros2_client::Context;
+pub use ros2_client::distributions::RosDistro;
 use rustdds::DomainParticipantBuilder;
 use std::net::{IpAddr, Ipv4Addr};
 
@@ -30,6 +31,52 @@ impl Reach {
         }
         if lan || env("ROS_AUTOMATIC_DISCOVERY_RANGE") == "SUBNET" { Reach::Lan } else { Reach::Localhost }
     }
+}
+
+/// The ROS 2 distribution the graph's other nodes run, named on the
+/// command line (`--ros-distro`); None: `ROS_DISTRO`'s.
+static DISTRO_FLAG: std::sync::Mutex<Option<RosDistro>> = std::sync::Mutex::new(None);
+
+/// The distribution a name stands for (`ROS_DISTRO`'s values): what
+/// matters is the layout of `ros_discovery_info`'s ids, 24 bytes up to
+/// Humble (foxy and galactic included), 16 from Iron on (rolling is the
+/// newest). None for a name we do not know.
+pub fn ros_distro_named(name: &str) -> Option<RosDistro> {
+    Some(match name.trim().to_ascii_lowercase().as_str() {
+        "foxy" | "galactic" => RosDistro::Galactic,
+        "humble" => RosDistro::Humble,
+        "iron" => RosDistro::Iron,
+        "jazzy" => RosDistro::Jazzy,
+        "kilted" => RosDistro::Kilted,
+        "lyrical" | "rolling" => RosDistro::Lyrical,
+        _ => return None,
+    })
+}
+
+/// `--ros-distro`'s parser: a distribution's name, or an error listing them.
+pub fn parse_ros_distro(name: &str) -> std::result::Result<RosDistro, String> {
+    ros_distro_named(name).ok_or_else(|| {
+        format!(
+            "'{name}' is not a ROS 2 distribution: one of foxy, galactic, humble, iron, jazzy, kilted, lyrical, rolling"
+        )
+    })
+}
+
+/// Speaks `distro`'s layout from now on, whatever `ROS_DISTRO` says (the
+/// `--ros-distro` flag).
+pub fn speak_ros_distro(distro: RosDistro) {
+    *DISTRO_FLAG.lock().unwrap_or_else(|e| e.into_inner()) = Some(distro);
+}
+
+/// The distribution whose layout our participants speak: `--ros-distro`,
+/// else `ROS_DISTRO` (which every ROS 2 `setup.bash` sets), else Jazzy; a
+/// `ROS_DISTRO` we do not know is a distribution newer than we do, with
+/// Jazzy's layout.
+pub fn ros_distro() -> RosDistro {
+    if let Some(d) = *DISTRO_FLAG.lock().unwrap_or_else(|e| e.into_inner()) {
+        return d;
+    }
+    std::env::var("ROS_DISTRO").ok().and_then(|name| ros_distro_named(&name)).unwrap_or(RosDistro::Jazzy)
 }
 
 /// The domain of `ROS_DOMAIN_ID` (0 when unset).
@@ -99,6 +146,8 @@ pub fn secure_context_on(reach: Reach, domain: u16, enclave: Option<&Enclave>) -
         Reach::Address(a) => b = b.with_only_networks([IpAddr::V4(a)]),
         Reach::Lan => {}
     }
+    // ros_discovery_info's ids in the layout of the graph's distribution.
+    ros2_client::gid::set_wire_distro(ros_distro());
     let dp = b.build().map_err(ctx("creating the DDS participant"))?;
     announce_type_hashes(&dp);
     Context::from_domain_participant(dp).map_err(ctx("creating the ROS 2 context"))
@@ -106,10 +155,13 @@ pub fn secure_context_on(reach: Reach, domain: u16, enclave: Option<&Enclave>) -
 
 /// Every endpoint of a type we know announces its RIHS01 hash in its
 /// USER_DATA, `typehash=RIHS01_...;`, as Jazzy's RMWs do (`ros2 topic info
-/// -v` shows it; a Jazzy peer compares it). Service endpoints and
-/// ros2-client's own ParameterEvent and discovery topics announce none.
+/// -v` shows it; a Jazzy peer compares it): a topic's the hash of its
+/// message type, a service's request and reply endpoints both the hash of
+/// the service type. ros2-client's own ParameterEvent and discovery topics
+/// announce none.
 fn announce_type_hashes(dp: &rustdds::DomainParticipant) {
-    use kilobot_msgs::definitions::{OURS, STANDARD, TOOLS};
+    use kilobot_msgs::definitions::{OURS, SERVICES, STANDARD, TOOLS};
+    let user_data = |hash: String| format!("typehash={hash};").into_bytes();
     for (ros_type, _) in OURS.iter().chain(STANDARD).chain(TOOLS) {
         let (Some(hash), Some((pkg, name))) =
             (kilobot_msgs::type_hash::rihs01(ros_type), kilobot_msgs::package_and_name(ros_type))
@@ -117,6 +169,16 @@ fn announce_type_hashes(dp: &rustdds::DomainParticipant) {
             continue;
         };
         let dds = ros2_client::MessageTypeName::new(pkg, name).dds_msg_type();
-        dp.set_type_user_data(&dds, format!("typehash={hash};").into_bytes());
+        dp.set_type_user_data(&dds, user_data(hash));
+    }
+    for (srv_type, _) in SERVICES {
+        let (Some(hash), Some((pkg, name))) =
+            (kilobot_msgs::type_hash::rihs01_service(srv_type), kilobot_msgs::package_and_name(srv_type))
+        else {
+            continue;
+        };
+        let service = ros2_client::ServiceTypeName::new(pkg, name);
+        dp.set_type_user_data(&service.dds_request_type(), user_data(hash.clone()));
+        dp.set_type_user_data(&service.dds_response_type(), user_data(hash));
     }
 }
