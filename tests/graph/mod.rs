@@ -20,20 +20,7 @@ pub fn bin_dir() -> PathBuf {
             if dir.ends_with("debug") { "dev".to_string() } else { dir.file_name().unwrap().to_string_lossy().into() };
         let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
         let mut build = Command::new(cargo);
-        // The variables cargo set for this test (CARGO_MANIFEST_DIR, CARGO_PKG_*,
-        // ...) are not the outer build's: ring's build script reruns when
-        // CARGO_MANIFEST_DIR changes, and with it everything above ring
-        // (rustdds, ...), two minutes each time the outer and inner builds take turns.
-        for (name, _) in std::env::vars_os() {
-            let name = name.to_string_lossy();
-            let set_for_this_test = ["CARGO_PKG_", "CARGO_MANIFEST_", "CARGO_CRATE_", "CARGO_BIN_", "CARGO_PRIMARY_"]
-                .iter()
-                .any(|p| name.starts_with(p))
-                || ["CARGO_TARGET_TMPDIR", "CARGO_RUSTC_CURRENT_DIR", "OUT_DIR"].contains(&&*name);
-            if set_for_this_test {
-                build.env_remove(&*name);
-            }
-        }
+        without_this_tests_cargo_variables(&mut build);
         let status = build
             .args(["build", "--profile", &profile, "--workspace", "--lib", "--bins", "--tests", "--examples"])
             .current_dir(env!("CARGO_MANIFEST_DIR"))
@@ -42,6 +29,24 @@ pub fn bin_dir() -> PathBuf {
         assert!(status.success(), "building the node binaries failed");
     });
     dir
+}
+
+/// Leaves out of `cmd`'s environment the variables cargo set for this test
+/// (CARGO_MANIFEST_DIR, CARGO_PKG_*, ...), which are not those of a build
+/// `cmd` runs: ring's build script reruns when CARGO_MANIFEST_DIR changes,
+/// and with it everything above ring (rustdds, ...), two minutes each time
+/// an outer and an inner build take turns.
+pub fn without_this_tests_cargo_variables(cmd: &mut Command) {
+    for (name, _) in std::env::vars_os() {
+        let name = name.to_string_lossy();
+        let set_for_this_test = ["CARGO_PKG_", "CARGO_MANIFEST_", "CARGO_CRATE_", "CARGO_BIN_", "CARGO_PRIMARY_"]
+            .iter()
+            .any(|p| name.starts_with(p))
+            || ["CARGO_TARGET_TMPDIR", "CARGO_RUSTC_CURRENT_DIR", "OUT_DIR"].contains(&&*name);
+        if set_for_this_test {
+            cmd.env_remove(&*name);
+        }
+    }
 }
 
 pub fn run(mut cmd: impl std::borrow::BorrowMut<Command>) -> Output {
