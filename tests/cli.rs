@@ -147,6 +147,10 @@ fn bad_input_is_one_clear_line_and_exit_code_2() {
         "unknown physics backend 'rapier': kinematic or rapier2d",
     );
     refused_by_clap(&["evolve", "exp1a", "--transport", "dds"], "--transport");
+    refused_by_clap(
+        &["evolve", "exp1a", "--motion", "wheels"],
+        "unknown motion model 'wheels': differential or kilobot",
+    );
     refused(&["evolve", "exp1a", "--robots", "5000"], "sim.robots.count: must be between 1 and");
     refused(&["evolve", "exp1a", "--ticks", "0"], "sim.ticks: must be between 1 and 100000000, got 0");
     refused(&["evolve", "exp1a", "--generations", "0"], "generations: must be between 1 and 100000, got 0");

@@ -82,6 +82,10 @@ fn colcon_builds_the_node_packages_and_the_installed_nodes_give_the_embedded_byt
     let ws = ws.path();
     copy_repository(&ws.join("src/kilobots"));
 
+    // The interface package's name, as its types spell it.
+    let interfaces =
+        kilobot_msgs::package_and_name(<kilobot_msgs::Evaluate as kilobot_msgs::Service>::ROS_TYPE).unwrap().0;
+
     // What colcon finds: the interface package, the three nodes, the
     // command line; no library crate (each carries a COLCON_IGNORE).
     let listed = colcon(ws, &["list"]);
@@ -98,14 +102,14 @@ fn colcon_builds_the_node_packages_and_the_installed_nodes_give_the_embedded_byt
         [
             ("ga_node", "(ament_cargo)"),
             ("kilobot_controller_node", "(ament_cargo)"),
-            ("kilobot_msgs", "(ros.ament_cmake)"),
+            (interfaces, "(ros.ament_cmake)"),
             ("kilobot_sim_node", "(ament_cargo)"),
             ("kilobots", "(cargo)"),
         ],
         "{listed}"
     );
 
-    colcon(ws, &["build", "--packages-ignore", "kilobot_msgs", "kilobots", "--event-handlers", "console_direct-"]);
+    colcon(ws, &["build", "--packages-ignore", interfaces, "kilobots", "--event-handlers", "console_direct-"]);
 
     // Where ros2 run, ros2 launch and the ament index look.
     let install = ws.join("install");

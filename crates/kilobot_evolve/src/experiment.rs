@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 pub const PAPER_EXPERIMENTS: [&str; 4] = ["exp1a", "exp1b", "exp2a", "exp2b"];
 
 /// The shipped presets: (name, YAML text). The paper's four first.
-pub const PRESETS: [(&str, &str); 9] = [
+pub const PRESETS: [(&str, &str); 10] = [
     ("exp1a", include_str!("../../../presets/exp1a.yaml")),
     ("exp1b", include_str!("../../../presets/exp1b.yaml")),
     ("exp2a", include_str!("../../../presets/exp2a.yaml")),
@@ -22,6 +22,7 @@ pub const PRESETS: [(&str, &str); 9] = [
     ("exp1a-evolved", include_str!("../../../presets/exp1a-evolved.yaml")),
     ("exp1b-evolved", include_str!("../../../presets/exp1b-evolved.yaml")),
     ("exp2b-evolved", include_str!("../../../presets/exp2b-evolved.yaml")),
+    ("exp1a-kilobot", include_str!("../../../presets/exp1a-kilobot.yaml")),
 ];
 
 /// Whether the D letter of a setting decides the distance aggregate, or the
@@ -240,6 +241,9 @@ impl ExperimentConfig {
         if let Some(v) = o.sim.physics {
             self.sim.physics.backend = v;
         }
+        if let Some(v) = o.sim.motion {
+            self.sim.robots.motion = v;
+        }
         if let Some(v) = o.sim.light_height_m {
             self.sim.light.height_m = v;
         }
@@ -452,5 +456,28 @@ mod tests {
             let again = ExperimentConfig::from_yaml(&cfg.to_yaml(), "round trip").unwrap();
             assert_eq!(again, cfg, "{name} survives a YAML round trip");
         }
+    }
+
+    /// The motion model (MODEL.md §10) is a key a config may leave out: the
+    /// paper's drive then, written as before (so the configs and
+    /// fingerprints of runs made before it existed stay what they were);
+    /// `exp1a-kilobot` and `--motion kilobot` ask for Kilobot motion, and a
+    /// graph node started without it is told apart by the fingerprint.
+    #[test]
+    fn the_motion_model_defaults_to_the_differential_drive_and_is_written_only_when_kilobot() {
+        let paper = ExperimentConfig::load("exp1a").unwrap();
+        assert_eq!(paper.sim.robots.motion, kilobot_sim::Motion::Differential);
+        assert!(!paper.to_yaml().contains("motion") && !paper.to_yaml().contains("kilobot_"));
+        let preset = ExperimentConfig::load("exp1a-kilobot").unwrap();
+        assert_eq!(preset.sim.robots.motion, kilobot_sim::Motion::Kilobot);
+        let mut overrides = Overrides::default();
+        overrides.sim.motion = Some(kilobot_sim::Motion::Kilobot);
+        let flagged = ExperimentConfig::resolve("exp1a", &overrides).unwrap();
+        assert!(flagged.to_yaml().contains("motion: kilobot"));
+        let n: Setting = "N".parse().unwrap();
+        assert_ne!(flagged.fingerprint(&n), paper.fingerprint(&n));
+        let mut slow = preset.clone();
+        slow.sim.robots.kilobot_turn_deg_s = 0.0;
+        assert!(slow.validate().unwrap_err().to_string().contains("robots.kilobot_turn_deg_s"));
     }
 }

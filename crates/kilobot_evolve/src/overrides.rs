@@ -18,6 +18,10 @@ pub struct SimOverrides {
     /// Physics backend: kinematic or rapier2d.
     #[arg(long)]
     pub physics: Option<PhysicsBackend>,
+    /// How a motor command moves a robot: differential (the paper's wheels
+    /// at any speed) or kilobot (each motor on or off, MODEL.md §10).
+    #[arg(long)]
+    pub motion: Option<kilobot_sim::Motion>,
     /// Height of every light above the floor, in m (`sim.light.height_m`).
     #[arg(long)]
     pub light_height_m: Option<f64>,

@@ -77,6 +77,85 @@ pub struct RobotConfig {
     pub wheelbase_m: f64,
     /// Wheel speed at motor value 1, in m/s (0.01).
     pub max_speed_m_s: f64,
+    /// How a motor command moves the body: `differential` (MODEL.md §2, the
+    /// default) or `kilobot` (§10: each motor on or off).
+    #[serde(default, skip_serializing_if = "Motion::is_differential")]
+    pub motion: Motion,
+    /// Kilobot motion: the forward speed when both motors run, in m/s (0.01).
+    #[serde(default = "default_kilobot_forward", skip_serializing_if = "is_default_kilobot_forward")]
+    pub kilobot_forward_m_s: f64,
+    /// Kilobot motion: the turn rate when one motor runs, in degrees a second (45).
+    #[serde(default = "default_kilobot_turn", skip_serializing_if = "is_default_kilobot_turn")]
+    pub kilobot_turn_deg_s: f64,
+}
+
+/// How a motor command moves a robot's body (MODEL.md §2 and §10).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Motion {
+    /// Wheels at any speed in [0, 1] of the maximum: the paper's drive.
+    #[default]
+    Differential,
+    /// Two motors, each on (a LUT value of at least 0.5) or off: forward,
+    /// a turn about one leg, or standing still, as a real Kilobot moves.
+    Kilobot,
+}
+
+impl Motion {
+    /// Every motion model, the default first.
+    pub const ALL: [Motion; 2] = [Motion::Differential, Motion::Kilobot];
+
+    /// The name a config file and the command line use (serde's name of the variant).
+    pub fn name(self) -> &'static str {
+        match self {
+            Motion::Differential => "differential",
+            Motion::Kilobot => "kilobot",
+        }
+    }
+
+    fn is_differential(&self) -> bool {
+        *self == Motion::Differential
+    }
+}
+
+impl std::fmt::Display for Motion {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A motion model name that is none of [`Motion::ALL`].
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown motion model '{0}': {names}", names = Motion::ALL.map(Motion::name).join(" or "))]
+pub struct UnknownMotion(pub String);
+
+impl std::str::FromStr for Motion {
+    type Err = UnknownMotion;
+
+    fn from_str(s: &str) -> Result<Motion, UnknownMotion> {
+        Motion::ALL.into_iter().find(|m| m.name() == s).ok_or_else(|| UnknownMotion(s.to_string()))
+    }
+}
+
+/// A Kilobot's forward speed, about 1 cm/s.
+const KILOBOT_FORWARD_M_S: f64 = 0.01;
+/// A Kilobot's turn rate, about 45 degrees a second.
+const KILOBOT_TURN_DEG_S: f64 = 45.0;
+
+fn default_kilobot_forward() -> f64 {
+    KILOBOT_FORWARD_M_S
+}
+
+fn default_kilobot_turn() -> f64 {
+    KILOBOT_TURN_DEG_S
+}
+
+fn is_default_kilobot_forward(v: &f64) -> bool {
+    *v == KILOBOT_FORWARD_M_S
+}
+
+fn is_default_kilobot_turn(v: &f64) -> bool {
+    *v == KILOBOT_TURN_DEG_S
 }
 
 /// The light sensor model (MODEL.md §3).
@@ -240,6 +319,8 @@ impl SimConfig {
         positive(r.mass_kg, "robots.mass_kg")?;
         positive(r.wheelbase_m, "robots.wheelbase_m")?;
         positive(r.max_speed_m_s, "robots.max_speed_m_s")?;
+        positive(r.kilobot_forward_m_s, "robots.kilobot_forward_m_s")?;
+        positive(r.kilobot_turn_deg_s, "robots.kilobot_turn_deg_s")?;
         let max = self.max_robots();
         check(r.count <= MAX_ROBOTS, "robots.count", || format!("must be at most {MAX_ROBOTS}, got {}", r.count))?;
         check((1..=max).contains(&r.count), "robots.count", || {
@@ -291,6 +372,9 @@ impl SimConfig {
                 mass_kg: 0.01,
                 wheelbase_m: 0.025,
                 max_speed_m_s: 0.01,
+                motion: Motion::Differential,
+                kilobot_forward_m_s: KILOBOT_FORWARD_M_S,
+                kilobot_turn_deg_s: KILOBOT_TURN_DEG_S,
             },
             tick_s: 0.1,
             ticks: 5000,
@@ -337,5 +421,16 @@ mod tests {
             assert_eq!(b.name().parse::<PhysicsBackend>().unwrap(), b);
         }
         assert!("rapier".parse::<PhysicsBackend>().unwrap_err().to_string().contains("kinematic or rapier2d"));
+    }
+
+    #[test]
+    fn motion_names_are_serde_names() {
+        use serde::Deserialize;
+        for m in Motion::ALL {
+            let de = serde::de::value::StrDeserializer::<serde::de::value::Error>::new(m.name());
+            assert_eq!(Motion::deserialize(de).unwrap(), m);
+            assert_eq!(m.name().parse::<Motion>().unwrap(), m);
+        }
+        assert!("wheels".parse::<Motion>().unwrap_err().to_string().contains("differential or kilobot"));
     }
 }

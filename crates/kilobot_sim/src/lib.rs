@@ -25,8 +25,8 @@ mod scenario;
 mod sim;
 
 pub use config::{
-    ArenaConfig, CommConfig, ConfigError, FitnessConfig, LightConfig, MAX_ARENA_M, MAX_ROBOTS, MAX_TICKS, NoiseConfig,
-    PhysicsBackend, PhysicsConfig, RobotConfig, SimConfig, UnknownBackend,
+    ArenaConfig, CommConfig, ConfigError, FitnessConfig, LightConfig, MAX_ARENA_M, MAX_ROBOTS, MAX_TICKS, Motion,
+    NoiseConfig, PhysicsBackend, PhysicsConfig, RobotConfig, SimConfig, UnknownBackend, UnknownMotion,
 };
 pub use frame::Frame;
 pub use light::{Light, light_reading};

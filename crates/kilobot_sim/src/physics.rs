@@ -4,7 +4,7 @@
 //! above it (sensors, noise, radio, controllers, fitness) is shared by every
 //! backend.
 
-use crate::config::{PhysicsBackend, SimConfig};
+use crate::config::{Motion, PhysicsBackend, SimConfig};
 use crate::isa;
 use crate::kernels::{cos_sin_series, separation};
 use crate::neighbours::NeighbourList;
@@ -36,23 +36,53 @@ pub fn backend(cfg: &SimConfig) -> Box<dyn Physics> {
     }
 }
 
-/// Body velocity from wheel speeds: v along the heading, w counter-clockwise.
+/// Body velocity from a motor command: v along the heading, w
+/// counter-clockwise, by the config's motion model (MODEL.md §2, §10).
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Drive {
+    motion: Motion,
     max_speed: f64,
     /// 1 / wheelbase: a multiplication per robot instead of a division.
     inv_wheelbase: f64,
+    /// Kilobot motion: the forward speed, the turn rate (rad/s), and the
+    /// speed of the centre while turning about a leg (rate x wheelbase / 2).
+    forward: f64,
+    turn: f64,
+    turn_speed: f64,
 }
 
 impl Drive {
     pub(crate) fn new(cfg: &SimConfig) -> Drive {
-        Drive { max_speed: cfg.robots.max_speed_m_s, inv_wheelbase: 1.0 / cfg.robots.wheelbase_m }
+        let r = &cfg.robots;
+        let turn = r.kilobot_turn_deg_s.to_radians();
+        Drive {
+            motion: r.motion,
+            max_speed: r.max_speed_m_s,
+            inv_wheelbase: 1.0 / r.wheelbase_m,
+            forward: r.kilobot_forward_m_s,
+            turn,
+            turn_speed: turn * 0.5 * r.wheelbase_m,
+        }
     }
 
-    /// (v, w) of a robot whose wheels run at `cmd` of the maximum speed.
+    /// (v, w) of a robot given `cmd`.
+    #[inline(always)]
     pub(crate) fn velocities(&self, cmd: &MotorCommand) -> (f64, f64) {
-        let (vl, vr) = (cmd.left * self.max_speed, cmd.right * self.max_speed);
-        (0.5 * (vl + vr), (vr - vl) * self.inv_wheelbase)
+        match self.motion {
+            Motion::Differential => {
+                let (vl, vr) = (cmd.left * self.max_speed, cmd.right * self.max_speed);
+                (0.5 * (vl + vr), (vr - vl) * self.inv_wheelbase)
+            }
+            Motion::Kilobot => {
+                // Each motor on or off (a NaN is off); branch-free, so that
+                // the loop over robots still vectorises.
+                let l = if cmd.left >= 0.5 { 1.0 } else { 0.0 };
+                let r = if cmd.right >= 0.5 { 1.0 } else { 0.0 };
+                let both = l * r;
+                let one = l + r - 2.0 * both;
+                (self.forward * both + self.turn_speed * one, self.turn * (r - l))
+            }
+        }
     }
 }
 
@@ -424,6 +454,54 @@ mod tests {
         assert_eq!(a[..3], b[..3]);
         assert_ne!(a[3], b[3]);
         assert!(b[3].theta.abs() <= std::f64::consts::PI);
+    }
+
+    /// Kilobot motion (MODEL.md §10) on both backends: both motors on
+    /// drive straight at the forward speed, one motor turns the robot at
+    /// the turn rate about the other leg, which stays put, and values below
+    /// 0.5 (or NaN) stand still.
+    #[test]
+    fn kilobot_motion_goes_forward_turns_about_a_leg_or_stands() {
+        let mut cfg = SimConfig::paper_for_tests(4);
+        cfg.robots.motion = Motion::Kilobot;
+        let half_wheelbase = 0.5 * cfg.robots.wheelbase_m;
+        // Far apart (no contacts), all facing +x.
+        let start: Vec<Pose> = (0..4).map(|i| Pose { x: -0.3 + 0.2 * i as f64, y: 0.0, theta: 0.0 }).collect();
+        let commands = [
+            MotorCommand { left: 0.5, right: 0.9 },      // forward
+            MotorCommand { left: 1.0, right: 0.2 },      // clockwise about the right leg
+            MotorCommand { left: 0.49, right: 0.6 },     // counter-clockwise about the left leg
+            MotorCommand { left: f64::NAN, right: 0.3 }, // stands
+        ];
+        for backend in PhysicsBackend::ALL {
+            cfg.physics.backend = backend;
+            let mut physics = super::backend(&cfg);
+            physics.reset(&start);
+            let mut poses = start.clone();
+            // Two seconds: 2 cm forward, 90 degrees of turn.
+            for _ in 0..20 {
+                physics.step(&commands, &mut poses);
+            }
+            // The kinematic midpoint step follows the arc to micrometres; rapier2d integrates in f32.
+            let tol = if backend == PhysicsBackend::Kinematic { 1e-5 } else { 2e-3 };
+            let close = |a: f64, b: f64| (a - b).abs() < tol;
+            let [fwd, cw, ccw, still] = [poses[0], poses[1], poses[2], poses[3]];
+            assert!(
+                close(fwd.x - start[0].x, 0.02) && close(fwd.y, 0.0) && close(fwd.theta, 0.0),
+                "{backend}: {fwd:?}"
+            );
+            let quarter = std::f64::consts::FRAC_PI_2;
+            assert!(close(cw.theta, -quarter) && close(ccw.theta, quarter), "{backend}: {cw:?} {ccw:?}");
+            // The pivot leg, a half wheelbase to the side, stays where it was.
+            let leg = |p: Pose, side: f64| {
+                (p.x - side * half_wheelbase * p.theta.sin(), p.y + side * half_wheelbase * p.theta.cos())
+            };
+            let (x, y) = leg(cw, -1.0);
+            assert!(close(x, start[1].x) && close(y, -half_wheelbase), "{backend}: right leg moved to ({x}, {y})");
+            let (x, y) = leg(ccw, 1.0);
+            assert!(close(x, start[2].x) && close(y, half_wheelbase), "{backend}: left leg moved to ({x}, {y})");
+            assert!(close(still.x, start[3].x) && close(still.y, 0.0) && still.theta == 0.0, "{backend}: {still:?}");
+        }
     }
 
     #[test]
