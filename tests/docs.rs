@@ -336,6 +336,7 @@ fn every_flag_readme_and_controllers_show_is_in_the_commands_help() {
     for s in ["create-keystore", "create-enclave"] {
         all_help += &help(&["kilobots".into(), "security".into(), s.into()]);
     }
+    all_help += &help(&["kilobots".into(), "export".into(), "kilolib".into()]);
     for doc in ["README.md", "CONTROLLERS.md"] {
         let text = text_of(Path::new(doc)).unwrap();
         let (by_command, loose) = shown_flags(&text);

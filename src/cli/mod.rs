@@ -6,6 +6,7 @@
 mod bag;
 mod evaluate;
 mod evolve;
+mod export;
 mod results;
 mod security;
 
@@ -70,6 +71,10 @@ pub enum Command {
     Replay(bag::ReplayArgs),
     /// List the presets and the parameter settings.
     Presets,
+    /// Write an evolved controller for a real robot: `export kilolib`
+    /// writes a kilolib program for Kilobots.
+    #[command(subcommand)]
+    Export(export::ExportCommand),
     /// Secure the graph (DDS Security as SROS2 sets it up): make a keystore
     /// and its enclaves; run with `--secure KEYSTORE` or ROS_SECURITY_* set.
     #[command(subcommand)]
@@ -89,6 +94,7 @@ pub fn main() -> ExitCode {
         Command::Compare { out, runs } => results::compare(&out, &runs),
         Command::Sensitivity { out, runs } => results::sensitivity(&out, &runs),
         Command::Security(cmd) => security::security(cmd),
+        Command::Export(cmd) => export::export(cmd),
     })
 }
 

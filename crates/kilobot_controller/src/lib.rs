@@ -84,8 +84,20 @@ pub struct MotorCommand {
     pub right: f64,
 }
 
+/// Under Kilobot motion (MODEL.md §10) a motor runs when its value is at
+/// least this, and is off otherwise.
+pub const KILOBOT_MOTOR_ON: f64 = 0.5;
+
 impl MotorCommand {
     pub const STOP: MotorCommand = MotorCommand { left: 0.0, right: 0.0 };
+
+    /// Which of a Kilobot's two motors run for this command, (left, right),
+    /// under Kilobot motion (MODEL.md §10): a value of [`KILOBOT_MOTOR_ON`]
+    /// or more runs its motor; a NaN does not.
+    #[inline]
+    pub fn kilobot_motors(self) -> (bool, bool) {
+        (self.left >= KILOBOT_MOTOR_ON, self.right >= KILOBOT_MOTOR_ON)
+    }
 
     /// Clamps both speeds into `[0, 1]`; NaN becomes 0 (a robot with a broken
     /// command stands still rather than poisoning the physics).

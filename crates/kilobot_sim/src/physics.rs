@@ -8,7 +8,7 @@ use crate::config::{Motion, PhysicsBackend, SimConfig};
 use crate::isa;
 use crate::kernels::{cos_sin_series, separation};
 use crate::neighbours::NeighbourList;
-use kilobot_controller::MotorCommand;
+use kilobot_controller::{KILOBOT_MOTOR_ON, MotorCommand};
 use rapier2d::prelude::*;
 
 /// A robot's planar pose: centre (x, y) in metres, heading theta in radians.
@@ -76,8 +76,8 @@ impl Drive {
             Motion::Kilobot => {
                 // Each motor on or off (a NaN is off); branch-free, so that
                 // the loop over robots still vectorises.
-                let l = if cmd.left >= 0.5 { 1.0 } else { 0.0 };
-                let r = if cmd.right >= 0.5 { 1.0 } else { 0.0 };
+                let l = if cmd.left >= KILOBOT_MOTOR_ON { 1.0 } else { 0.0 };
+                let r = if cmd.right >= KILOBOT_MOTOR_ON { 1.0 } else { 0.0 };
                 let both = l * r;
                 let one = l + r - 2.0 * both;
                 (self.forward * both + self.turn_speed * one, self.turn * (r - l))
