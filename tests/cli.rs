@@ -176,6 +176,8 @@ fn bad_input_is_one_clear_line_and_exit_code_2() {
         &["evolve", "exp1a", "--transport", "ros2", "--ros-distro", "hubmle"],
         "'hubmle' is not a ROS 2 distribution: one of foxy, galactic, humble",
     );
+    refused_by_clap(&["evolve", "exp1a", "--trial-slice", "3/3"], "'3/3' is not I/N with 0 <= I < N");
+    refused(&["evolve", "exp1a", "--trial-slice", "0/2", "--transport", "ros2"], "--trial-slice: runs embedded only");
     let f = config_with("range_mm: 100.0", "range_mm: 30.0");
     refused(&["evolve", f.path().to_str().unwrap(), "--index-bins", "reachable"], "index_bins: reachable bins start");
 

@@ -6,7 +6,7 @@ use super::{RunArgs, check_out};
 use kilobot_bag::RecordMode;
 use kilobot_evolve::exit::{BadArgument, Failure, StopSignals};
 use kilobot_evolve::{
-    Cancel, EvolveError, ExperimentConfig, Hooks, Progress, Setting, Tee, TrialResult, run_experiment,
+    Cancel, EvolveError, ExperimentConfig, Hooks, Progress, Setting, Slice, Tee, TrialResult, run_trials,
 };
 use kilobot_live::{FoxgloveArgs, LiveServer, Show, Watch};
 use kilobot_msgs::topics::Topic;
@@ -56,6 +56,13 @@ pub struct EvolveArgs {
     /// stats (none: every generation's statistics and population only).
     #[arg(long, value_enum, value_name = "WHAT", default_value_t = Show::Latest, requires = "foxglove")]
     pub foxglove_show: Show,
+    /// Run only slice I of N of the run's (setting, trial) pairs (from 0:
+    /// the k-th pair belongs to slice k mod N), as one job of a cluster
+    /// sweep; `kilobots merge` joins the slices' folders into the whole
+    /// run. A slice writes no bag (the merge writes the run's); `--resume`
+    /// continues the slice its folder holds.
+    #[arg(long, value_name = "I/N")]
+    pub trial_slice: Option<Slice>,
 }
 
 /// Where a run's evaluations go: `--transport` and the graph's flags.
@@ -124,7 +131,7 @@ impl TransportArgs {
             TransportKind::Embedded if self.simulators.is_some() => {
                 return Err(Failure::usage(BadArgument::new("--simulators", "needs --transport ros2")));
             }
-            TransportKind::Embedded => Transport::Embedded { jobs },
+            TransportKind::Embedded => Transport::Embedded { jobs, slice: None },
         })
     }
 }
@@ -140,8 +147,8 @@ pub enum TransportKind {
 
 /// Where evaluations run.
 pub enum Transport {
-    /// In this process, `jobs` threads.
-    Embedded { jobs: usize },
+    /// In this process, `jobs` threads; only the trials of `slice` when given.
+    Embedded { jobs: usize, slice: Option<Slice> },
     /// Over a ROS 2 graph started in this process.
     Ros2(GraphOptions),
 }
@@ -189,19 +196,45 @@ pub fn evolve(mut args: EvolveArgs) -> Result<ExitCode, Failure> {
     args.run.overrides.settings = std::mem::take(&mut args.settings);
     let (cfg, out) = resolve_run(args.experiment.as_deref(), &args.run.overrides, args.out.as_deref(), &args.folder)?;
     let jobs = args.run.jobs().map_err(Failure::usage)?;
-    let transport = args.transport.choose(&cfg, jobs, args.run.quiet, &args.record)?;
+    let mut transport = args.transport.choose(&cfg, jobs, args.run.quiet, &args.record)?;
+    let slice = match &args.folder.resume {
+        Some(dir) => {
+            let held = RunFolder::slice_of(dir).map_err(Failure::usage)?;
+            if args.trial_slice.is_some_and(|s| Some(s) != held) {
+                let held = held.map_or("the whole run".to_string(), |s| format!("slice {s}"));
+                let why =
+                    format!("{} holds {held}; --resume continues it as it is (drop --trial-slice)", dir.display());
+                return Err(Failure::usage(BadArgument::new("--trial-slice", why)));
+            }
+            held
+        }
+        None => args.trial_slice,
+    };
+    if let Some(s) = slice {
+        let Transport::Embedded { slice: ours, .. } = &mut transport else {
+            return Err(Failure::usage(BadArgument::new(
+                "--trial-slice",
+                "runs embedded only (drop --transport ros2)",
+            )));
+        };
+        *ours = Some(s);
+    }
     warn_unused_options(&cfg, &args.run.overrides);
     let live = serve_live(&args.live, "kilobots evolve", &cfg)?;
     // Last of the checks, first of the writes: nothing is written before it.
     let folder = RunFolder::open(&out, &cfg, args.folder.mode()).map_err(Failure::usage)?;
+    if args.folder.resume.is_none() {
+        folder.mark_slice(slice).map_err(Failure::runtime)?;
+    }
     let journal = folder.journal(args.folder.checkpoint_every as usize).map_err(Failure::runtime)?;
     // One simulator over ROS 2 records what crosses DDS while it runs;
     // otherwise the bag is written from the evaluations' seeds, each trial
     // as it finishes.
     let bag_failed = |e| Failure::runtime(format!("{}/bag: {e}", out.display()));
+    let record = if slice.is_some() { RecordMode::None } else { args.record.clone() };
     let bag = match transport.records_live() {
         true => None,
-        false => BagWriter::start(&out, &cfg, &args.record).map_err(bag_failed)?,
+        false => BagWriter::start(&out, &cfg, &record).map_err(bag_failed)?,
     };
     let watch = match live {
         Some(server) => {
@@ -217,8 +250,7 @@ pub fn evolve(mut args: EvolveArgs) -> Result<ExitCode, Failure> {
     {
         return Ok(signals.exit_code().unwrap_or(ExitCode::FAILURE));
     }
-    let recording =
-        Recording { mode: &args.record, beside: bag.as_ref(), live: watch.as_ref().map(|w| w as &dyn Progress) };
+    let recording = Recording { mode: &record, beside: bag.as_ref(), live: watch.as_ref().map(|w| w as &dyn Progress) };
     let results = run_and_write(&cfg, &transport, recording, args.run.quiet, &out, &journal, signals.cancel())?;
     if let Some(bag) = bag {
         bag.finish(&results).map_err(bag_failed)?;
@@ -234,7 +266,7 @@ pub fn evolve(mut args: EvolveArgs) -> Result<ExitCode, Failure> {
         return Ok(code);
     }
     if !args.run.quiet {
-        if args.record != RecordMode::None {
+        if record != RecordMode::None {
             let size = std::fs::metadata(out.join("bag/bag_0.mcap")).map(|m| m.len()).unwrap_or(0);
             eprintln!("recorded {}/bag ({:.1} MB, --record {})", out.display(), size as f64 / 1e6, args.record);
         }
@@ -317,7 +349,7 @@ pub fn run_and_write(
     cancel: &Cancel,
 ) -> Result<Vec<TrialResult>, Failure> {
     let jobs = match transport {
-        Transport::Embedded { jobs } => *jobs,
+        Transport::Embedded { jobs, .. } => *jobs,
         Transport::Ros2(GraphOptions { simulators: Some(n), .. }) => (*n).max(1),
         Transport::Ros2(_) => 1,
     };
@@ -338,8 +370,21 @@ pub fn run_and_write(
             out.display()
         );
     }
+    let work = match transport {
+        Transport::Embedded { slice: Some(s), .. } => s.trials(cfg),
+        _ => cfg.trial_order(),
+    };
+    if let Transport::Embedded { slice: Some(s), .. } = transport
+        && !quiet
+    {
+        eprintln!("slice {s}: {} of the run's {} trials", work.len(), cfg.trial_order().len());
+    }
     let started = Instant::now();
-    let progress = Bars::new(cfg.settings.len() * cfg.trials, cfg.generations, quiet);
+    let slice = match transport {
+        Transport::Embedded { slice, .. } => *slice,
+        Transport::Ros2(_) => None,
+    };
+    let progress = Bars::new(work.len(), cfg.generations, quiet).of_slice(slice);
     let resumed = journal.finished_generations();
     if resumed > 0 && !quiet {
         eprintln!("resuming: {resumed} generations already done in {}/checkpoints", out.display());
@@ -350,7 +395,7 @@ pub fn run_and_write(
     let watchers = Tee(watchers);
     let hooks = Hooks { progress: &watchers, journal, cancel };
     let results = match transport {
-        Transport::Embedded { jobs } => run_experiment(cfg, *jobs, hooks),
+        Transport::Embedded { jobs, .. } => run_trials(cfg, &work, *jobs, hooks),
         Transport::Ros2(graph) => ros_with_recording(cfg, graph, hooks, recording.mode, out),
     }
     .map_err(|e| match e {

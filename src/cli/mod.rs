@@ -7,6 +7,7 @@ mod bag;
 mod evaluate;
 mod evolve;
 mod export;
+mod merge;
 mod results;
 mod security;
 
@@ -41,6 +42,10 @@ pub enum Command {
     /// Run one evaluation (or a few) of a given LUT or population and print
     /// the fitness and behavioural metrics.
     Evaluate(evaluate::EvaluateArgs),
+    /// Join the folders of a run's slices (`evolve --trial-slice I/N`) into
+    /// the folder the whole run writes: generations.csv, populations/,
+    /// figures/, report.md and bag/, byte for byte.
+    Merge(merge::MergeArgs),
     /// Compare evolution runs side by side: LABEL=RUN_DIR arguments; writes
     /// OUT/comparison.{png,svg} and OUT/compare.md.
     Compare {
@@ -95,6 +100,7 @@ pub fn main() -> ExitCode {
         Command::Sensitivity { out, runs } => results::sensitivity(&out, &runs),
         Command::Security(cmd) => security::security(cmd),
         Command::Export(cmd) => export::export(cmd),
+        Command::Merge(args) => merge::merge(args),
     })
 }
 

@@ -277,7 +277,17 @@ impl Progress for Quiet {}
 /// come back in (setting, trial) order whatever the thread timing, and each
 /// trial depends only on its own seed, so the output is the same for any `jobs`.
 pub fn run_experiment(cfg: &ExperimentConfig, jobs: usize, hooks: Hooks<'_>) -> Result<Vec<TrialResult>, EvolveError> {
-    let work = cfg.trial_order();
+    run_trials(cfg, &cfg.trial_order(), jobs, hooks)
+}
+
+/// [`run_experiment`] of only the (setting, trial) pairs in `work` (a
+/// [`crate::Slice`]'s), each exactly as the whole run runs it.
+pub fn run_trials(
+    cfg: &ExperimentConfig,
+    work: &[(Setting, usize)],
+    jobs: usize,
+    hooks: Hooks<'_>,
+) -> Result<Vec<TrialResult>, EvolveError> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs.max(1))
         .build()

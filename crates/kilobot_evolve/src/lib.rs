@@ -16,13 +16,15 @@ pub mod lutfile;
 pub mod overrides;
 pub mod results;
 pub mod setting;
+pub mod slice;
 
 pub use evolve::{
     Cancel, EvolveError, FinishedGeneration, Hooks, Journal, NoJournal, Progress, Quiet, Tee, run_experiment,
-    run_trial, trial_seed,
+    run_trial, run_trials, trial_seed,
 };
 pub use experiment::{EvaluationMode, ExperimentConfig, LoadError};
 pub use generation::{EvaluationBackend, Evaluator};
 pub use overrides::{Overrides, RunOptions, SimOverrides};
 pub use results::{CsvError, GenerationRecord, Individual, TrialResult, generations_csv};
 pub use setting::Setting;
+pub use slice::Slice;

@@ -19,7 +19,7 @@
 //! pid) for as long as a run writes into it, so a second run on the same
 //! folder refuses at once, naming the first.
 
-use kilobot_evolve::{EvolveError, ExperimentConfig, FinishedGeneration, GenerationRecord, Journal, Setting};
+use kilobot_evolve::{EvolveError, ExperimentConfig, FinishedGeneration, GenerationRecord, Journal, Setting, Slice};
 use std::collections::BTreeMap;
 use std::fs::{File, OpenOptions};
 use std::io::{self, Read, Seek, Write};
@@ -81,6 +81,8 @@ pub enum FolderError {
     BadConfig { path: PathBuf, source: kilobot_evolve::LoadError },
     #[error("{}: {source}", path.display())]
     Io { path: PathBuf, source: io::Error },
+    #[error("{}: not a slice I/N: {why}", path.display())]
+    BadSlice { path: PathBuf, why: String },
 }
 
 fn io_at(path: &Path) -> impl FnOnce(io::Error) -> FolderError + '_ {
@@ -168,6 +170,31 @@ impl RunFolder {
         &self.dir
     }
 
+    /// The slice of the run whose checkpoints `dir` holds (`None`: the whole run).
+    pub fn slice_of(dir: &Path) -> Result<Option<Slice>, FolderError> {
+        let path = dir.join("checkpoints").join(SLICE_FILE);
+        match std::fs::read_to_string(&path) {
+            Ok(text) => text.trim().parse().map(Some).map_err(|why| FolderError::BadSlice { path, why }),
+            Err(e) if e.kind() == io::ErrorKind::NotFound => Ok(None),
+            Err(e) => Err(FolderError::Io { path, source: e }),
+        }
+    }
+
+    /// Records that this folder runs `slice` of its run (nothing for the whole run).
+    pub fn mark_slice(&self, slice: Option<Slice>) -> Result<(), FolderError> {
+        match slice {
+            Some(s) => write_atomically(&self.dir.join("checkpoints").join(SLICE_FILE), format!("{s}\n").as_bytes()),
+            None => Ok(()),
+        }
+    }
+
+    /// Copies a trial's checkpoint from another folder into this one's.
+    pub fn adopt(&self, trial: &TrialCheckpoint) -> Result<(), FolderError> {
+        let to = self.dir.join("checkpoints").join(journal_name(trial.setting, trial.trial));
+        std::fs::copy(&trial.path, &to).map_err(io_at(&to))?;
+        Ok(())
+    }
+
     /// The config hash of what the folder holds (its checkpoints, else its config.yaml).
     fn config_hash_found(&self) -> Result<Option<String>, FolderError> {
         for path in [self.dir.join("checkpoints").join("run.yaml"), self.dir.join("config.yaml")] {
@@ -232,8 +259,43 @@ pub struct FileJournal {
     csv_path: PathBuf,
 }
 
+/// The file in `checkpoints/` that says which slice of its run a folder runs.
+const SLICE_FILE: &str = "slice";
+
 fn journal_name(setting: Setting, trial: usize) -> String {
     format!("{setting}_trial{trial:02}.log")
+}
+
+/// The (setting, trial) of a journal's file name, `SETTING_trialNN.log`.
+fn parse_journal_name(path: &Path) -> Option<(Setting, usize)> {
+    let name = path.file_name()?.to_str()?.strip_suffix(".log")?;
+    let (setting, trial) = name.split_once("_trial")?;
+    Some((setting.parse().ok()?, trial.parse().ok()?))
+}
+
+/// One trial's checkpoint in a run folder.
+#[derive(Clone, Debug)]
+pub struct TrialCheckpoint {
+    pub setting: Setting,
+    pub trial: usize,
+    pub path: PathBuf,
+    /// The complete generations it holds.
+    pub generations: usize,
+}
+
+/// The trials' checkpoints of the run folder `dir`, read without changing them.
+pub fn trial_checkpoints(dir: &Path) -> Result<Vec<TrialCheckpoint>, FolderError> {
+    let checkpoints = dir.join("checkpoints");
+    let mut all = Vec::new();
+    for entry in std::fs::read_dir(&checkpoints).map_err(io_at(&checkpoints))? {
+        let path = entry.map_err(io_at(&checkpoints))?.path();
+        let Some((setting, trial)) = parse_journal_name(&path) else { continue };
+        let text = std::fs::read(&path).map_err(io_at(&path))?;
+        let generations = read_journal(&text, setting, trial).0.len();
+        all.push(TrialCheckpoint { setting, trial, path, generations });
+    }
+    all.sort_by(|a, b| a.path.cmp(&b.path));
+    Ok(all)
 }
 
 /// One journal line: the CSV row, a tab, the fitness values.
@@ -256,11 +318,7 @@ impl FileJournal {
         let mut logs = BTreeMap::new();
         for entry in std::fs::read_dir(&checkpoints).map_err(io_at(&checkpoints))? {
             let path = entry.map_err(io_at(&checkpoints))?.path();
-            let Some(name) = path.file_name().and_then(|n| n.to_str()).and_then(|n| n.strip_suffix(".log")) else {
-                continue;
-            };
-            let Some((setting, trial)) = name.split_once("_trial") else { continue };
-            let (Ok(setting), Ok(trial)) = (setting.parse::<Setting>(), trial.parse::<usize>()) else { continue };
+            let Some((setting, trial)) = parse_journal_name(&path) else { continue };
             let text = std::fs::read(&path).map_err(io_at(&path))?;
             let (done, valid_len) = read_journal(&text, setting, trial);
             let file = OpenOptions::new().write(true).open(&path).map_err(io_at(&path))?;

@@ -1,9 +1,10 @@
 //! Progress on the terminal while a run goes: indicatif bars on a
-//! terminal, a plain line per finished trial otherwise; and the closing
+//! terminal, a plain line per finished trial otherwise (per finished
+//! generation for a slice of a run, a cluster job's log); and the closing
 //! summary of the final generation per setting.
 
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
-use kilobot_evolve::{GenerationRecord, Progress, TrialResult};
+use kilobot_evolve::{GenerationRecord, Progress, Slice, TrialResult};
 use std::io::IsTerminal;
 use std::sync::Mutex;
 
@@ -32,7 +33,10 @@ pub struct Bars {
     bars: Option<(MultiProgress, ProgressBar, ProgressBar)>,
     plain: bool,
     total: usize,
+    generations: usize,
     done: Mutex<usize>,
+    /// A slice's plain lines: one per generation, each starting with the slice.
+    slice: Option<Slice>,
 }
 
 impl Bars {
@@ -47,7 +51,18 @@ impl Bars {
             gb.set_style(style("generations [{bar:40}] {pos}/{len} {per_sec} eta {eta}"));
             (mp, tb, gb)
         });
-        Bars { bars, plain: !quiet && !tty, total: trials, done: Mutex::new(0) }
+        Bars { bars, plain: !quiet && !tty, total: trials, generations, done: Mutex::new(0), slice: None }
+    }
+
+    /// The progress of slice `slice` of a run: off a terminal, a line per
+    /// finished generation, each naming the slice.
+    pub fn of_slice(self, slice: Option<Slice>) -> Bars {
+        Bars { slice, ..self }
+    }
+
+    /// What starts a plain line: the slice, if any.
+    fn prefix(&self) -> String {
+        self.slice.map_or(String::new(), |s| format!("slice {s}: "))
     }
 
     pub fn finish(&self) {
@@ -59,9 +74,20 @@ impl Bars {
 }
 
 impl Progress for Bars {
-    fn generation_done(&self, _record: &GenerationRecord) {
+    fn generation_done(&self, record: &GenerationRecord) {
         if let Some((_, _, gb)) = &self.bars {
             gb.inc(1);
+        } else if self.plain && self.slice.is_some() {
+            eprintln!(
+                "{}setting {} trial {} generation {}/{}: group performance {:.0}, phototaxis {:.2}",
+                self.prefix(),
+                record.setting,
+                record.trial,
+                record.generation + 1,
+                self.generations,
+                record.group_performance,
+                record.metrics.phototaxis_fraction
+            );
         }
     }
 
@@ -70,7 +96,8 @@ impl Progress for Bars {
         *done += 1;
         let (first, last) = (&r.generations[0], r.generations.last().expect("at least one generation"));
         let line = format!(
-            "trial {}/{}: setting {} trial {} group performance {:.0} -> {:.0}, phototaxis {:.2}, largest cluster {:.2}",
+            "{}trial {}/{}: setting {} trial {} group performance {:.0} -> {:.0}, phototaxis {:.2}, largest cluster {:.2}",
+            self.prefix(),
             *done,
             self.total,
             r.setting,
