@@ -329,7 +329,8 @@ fn every_flag_readme_and_controllers_show_is_in_the_commands_help() {
     for name in COMMANDS {
         all_help += &help(&[name.to_string()]);
     }
-    let subcommands = ["evolve", "evaluate", "reproduce", "plot", "compare", "presets", "inspect", "replay"];
+    let subcommands =
+        ["evolve", "evaluate", "reproduce", "plot", "compare", "presets", "inspect", "replay", "sweep", "merge"];
     for s in subcommands {
         all_help += &help(&["kilobots".into(), s.into()]);
     }

@@ -3,7 +3,11 @@
 //! and `kilobots merge` joins the slices' folders into what the single run
 //! writes, byte for byte (generations.csv, populations, figures, report,
 //! bag); parts that overlap, miss a trial, are unfinished or of another
-//! config are refused in one line with exit 2.
+//! config are refused in one line with exit 2; and `kilobots sweep`'s
+//! scripts run a sweep under GNU parallel and under a real Slurm (one task
+//! requeued mid-run) to the single run's bytes.
+
+mod graph;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -160,4 +164,85 @@ fn merge_refuses_parts_that_overlap_miss_a_trial_are_unfinished_or_of_another_co
     // The same two slices do merge.
     ok(kilobots(&["merge", "-q", "--record", "none", "--out", out.to_str().unwrap(), &s1, &s0]));
     assert_eq!(rows(&out), 6 * 2);
+}
+
+/// The sweeps' run: long enough that a slice is still running when the
+/// Slurm test requeues it.
+const SWEEP: [&str; 12] =
+    ["exp1a", "--setting", "N,O", "--trials", "3", "--generations", "60", "--ticks", "3000", "--robots", "30", "-q"];
+
+/// The single run the sweeps must equal, in `tmp/whole`.
+fn single_run(tmp: &Path) -> Vec<(String, Vec<u8>)> {
+    let whole = tmp.join("whole");
+    let mut args = vec!["evolve"];
+    args.extend(SWEEP);
+    args.extend(["--out", whole.to_str().unwrap()]);
+    ok(kilobots(&args));
+    outputs(&whole)
+}
+
+fn assert_same(a: &[(String, Vec<u8>)], dir: &Path, how: &str) {
+    let b = outputs(dir);
+    assert_eq!(a.iter().map(|f| &f.0).collect::<Vec<_>>(), b.iter().map(|f| &f.0).collect::<Vec<_>>(), "{how}");
+    for ((name, x), (_, y)) in a.iter().zip(&b) {
+        assert!(x == y, "{how}: {name} differs from the single run's");
+    }
+}
+
+/// Whether every tool is on the PATH; skips naming `install` when not.
+fn have_tools(tools: &[&str], install: &str) -> bool {
+    let found = |t: &str| {
+        Command::new("sh").args(["-c", &format!("command -v {t}")]).output().is_ok_and(|o| o.status.success())
+    };
+    let missing: Vec<&str> = tools.iter().copied().filter(|t| !found(t)).collect();
+    if !missing.is_empty() {
+        graph::skip(&format!("needs {} ({install})", missing.join(", ")));
+    }
+    missing.is_empty()
+}
+
+#[test]
+fn a_sweep_under_gnu_parallel_merges_to_the_single_run_s_bytes() {
+    if !have_tools(&["parallel"], "Debian: apt-get install parallel") {
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let reference = single_run(tmp.path());
+    let run = tmp.path().join("run");
+    let mut args = vec!["sweep"];
+    args.extend(SWEEP.iter().filter(|a| **a != "-q"));
+    args.extend(["--slices", "4", "--emit", "parallel", "--out", run.to_str().unwrap()]);
+    let o = ok(kilobots(&args));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("4 slices of 6 trials"));
+    let script = run.join("sweep/run.sh");
+    let o = ok(Command::new("bash").arg(&script).output().unwrap());
+    let log = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        log.contains("slice 1/4: setting O trial 2 generation 60/60"),
+        "a line per generation, naming its slice: {log}"
+    );
+    assert_same(&reference, &run, "4 slices under GNU parallel");
+    // Run again, it continues each slice from its checkpoints and merges the same.
+    ok(Command::new("bash").arg(&script).output().unwrap());
+    assert_same(&reference, &run, "the sweep run twice");
+}
+
+#[test]
+fn a_slurm_job_array_with_a_requeued_task_merges_to_the_single_run_s_bytes() {
+    let slurm = ["slurmctld", "slurmd", "sbatch", "squeue", "scontrol", "munged", "mungekey"];
+    if !have_tools(&slurm, "Debian: apt-get install slurm-wlm munge") || !graph::have_root_namespaces() {
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let reference = single_run(tmp.path());
+    let work = tmp.path().join("cluster");
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/slurm_sweep.sh");
+    let flags: Vec<&str> = SWEEP.iter().copied().filter(|a| *a != "-q").collect();
+    let command =
+        format!("bash {} {} {} {}", script.display(), env!("CARGO_BIN_EXE_kilobots"), work.display(), flags.join(" "));
+    let o = graph::in_namespace(&command).output().unwrap();
+    let (out, err) = (String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    assert!(o.status.success(), "the Slurm sweep failed:\n{out}\n{err}");
+    assert!(out.trim_end().ends_with("requeued slice 1"), "{out}");
+    assert_same(&reference, &work.join("run"), "3 Slurm tasks, one requeued");
 }

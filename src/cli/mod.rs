@@ -10,6 +10,7 @@ mod export;
 mod merge;
 mod results;
 mod security;
+mod sweep;
 
 use clap::{Parser, Subcommand};
 pub use kilobot_evolve::RunOptions as RunArgs;
@@ -46,6 +47,10 @@ pub enum Command {
     /// the folder the whole run writes: generations.csv, populations/,
     /// figures/, report.md and bag/, byte for byte.
     Merge(merge::MergeArgs),
+    /// A run as N slices for a batch scheduler: writes OUT/sweep/ with a
+    /// Slurm job array and its merge (`--emit slurm`) or a GNU parallel
+    /// script (`--emit parallel`). README, "On a cluster".
+    Sweep(sweep::SweepArgs),
     /// Compare evolution runs side by side: LABEL=RUN_DIR arguments; writes
     /// OUT/comparison.{png,svg} and OUT/compare.md.
     Compare {
@@ -101,6 +106,7 @@ pub fn main() -> ExitCode {
         Command::Security(cmd) => security::security(cmd),
         Command::Export(cmd) => export::export(cmd),
         Command::Merge(args) => merge::merge(args),
+        Command::Sweep(args) => sweep::sweep(args),
     })
 }
 
