@@ -178,6 +178,12 @@ fn bad_input_is_one_clear_line_and_exit_code_2() {
     );
     refused_by_clap(&["evolve", "exp1a", "--trial-slice", "3/3"], "'3/3' is not I/N with 0 <= I < N");
     refused(&["evolve", "exp1a", "--trial-slice", "0/2", "--transport", "ros2"], "--trial-slice: runs embedded only");
+    refused(
+        &["sweep", "exp1a", "--slices", "61", "--emit", "slurm"],
+        "--slices: 61 slices for 60 (setting, trial) pairs",
+    );
+    refused_by_clap(&["sweep", "exp1a", "--slices", "0", "--emit", "slurm"], "--slices");
+    refused_by_clap(&["sweep", "exp1a", "--slices", "2", "--emit", "condor"], "--emit");
     let f = config_with("range_mm: 100.0", "range_mm: 30.0");
     refused(&["evolve", f.path().to_str().unwrap(), "--index-bins", "reachable"], "index_bins: reachable bins start");
 
