@@ -434,9 +434,26 @@ const PLACEMENTS: usize = 20;
 /// The share of the swarm within 0.2 m of the light at the end of each of
 /// [`PLACEMENTS`] evaluations of the exported program in Kilombo (its
 /// headless simulator, built from vendor/kilombo), robots at a Kilobot's
-/// speed and turn rate, Kilombo's own placement and contacts.
-fn kilombo_shares(program: &Path, work: &Path) -> Vec<f64> {
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("vendor/kilombo/src");
+/// speed and turn rate, Kilombo's own placement and contacts; turning about
+/// a rear leg as Kilombo does, or with `side_pivot` about a point at the
+/// side of the body as ours does (Kilombo's leg angle set to 90 degrees in
+/// a copy of its sources).
+fn kilombo_shares(program: &Path, work: &Path, side_pivot: bool) -> Vec<f64> {
+    let mut src = Path::new(env!("CARGO_MANIFEST_DIR")).join("vendor/kilombo/src");
+    if side_pivot {
+        let copy = work.join("src");
+        std::fs::create_dir_all(&copy).unwrap();
+        for f in std::fs::read_dir(&src).unwrap() {
+            let f = f.unwrap().path();
+            std::fs::copy(&f, copy.join(f.file_name().unwrap())).unwrap();
+        }
+        let robot = copy.join("skilobot.c");
+        let text = std::fs::read_to_string(&robot).unwrap();
+        let rear = "bot->leg_angle = 125.5 * M_PI/180;";
+        assert!(text.contains(rear), "Kilombo's leg angle is where it was");
+        std::fs::write(&robot, text.replace(rear, "bot->leg_angle = 90.0 * M_PI/180;")).unwrap();
+        src = copy;
+    }
     let include = work.join("include");
     std::fs::create_dir_all(include.join("kilombo")).unwrap();
     for h in ["kilolib.h", "message.h", "message_crc.h", "params.h", "skilobot.h"] {
@@ -507,8 +524,10 @@ fn mean_and_interval(v: &[f64]) -> (f64, f64) {
 /// The share of a uniform swarm within 0.2 m of the centre light: a disc
 /// of 0.2 m in the square the centres can reach (1 m less a body).
 const CHANCE: f64 = std::f64::consts::PI * 0.2 * 0.2 / (0.967 * 0.967);
-/// How far apart the two simulators' mean shares may be (docs/reality-gap/).
+/// How far apart the two simulators' mean shares may be (docs/reality-gap/):
+/// with Kilombo's own turning geometry, and with both turning alike.
 const MARGIN: f64 = 0.25;
+const MARGIN_ALIKE: f64 = 0.08;
 
 #[test]
 fn an_exported_lut_gathers_robots_at_the_light_in_kilombo_as_in_our_simulator() {
@@ -554,14 +573,21 @@ fn an_exported_lut_gathers_robots_at_the_light_in_kilombo_as_in_our_simulator() 
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let work = dir.path().join(format!("kilombo{i}"));
         std::fs::create_dir_all(&work).unwrap();
-        let (theirs, their_ci) = mean_and_interval(&kilombo_shares(&program, &work));
+        let (theirs, their_ci) = mean_and_interval(&kilombo_shares(&program, &work, false));
+        let alike = dir.path().join(format!("kilombo-side{i}"));
+        std::fs::create_dir_all(&alike).unwrap();
+        let (side, _) = mean_and_interval(&kilombo_shares(&program, &alike, true));
         let (ours, our_ci) = mean_and_interval(&our_shares("exp1a-kilobot", &lut));
         eprintln!(
-            "{name}: within 0.2 m of the light, Kilombo {theirs:.3} +- {their_ci:.3}, kilobots {ours:.3} +- {our_ci:.3} (chance {CHANCE:.3})"
+            "{name}: within 0.2 m of the light, Kilombo {theirs:.3} +- {their_ci:.3} (turning about a point at the side: {side:.3}), kilobots {ours:.3} +- {our_ci:.3} (chance {CHANCE:.3})"
         );
         assert!(
             (theirs - ours).abs() <= MARGIN,
             "{name}: Kilombo {theirs:.3}, kilobots {ours:.3}: more than {MARGIN} apart"
+        );
+        assert!(
+            (side - ours).abs() <= MARGIN_ALIKE,
+            "{name}: Kilombo turning as ours does {side:.3}, kilobots {ours:.3}: more than {MARGIN_ALIKE} apart"
         );
         if gathers {
             assert!(ours - our_ci > CHANCE && theirs - their_ci > CHANCE, "{name}: at chance in one of them");

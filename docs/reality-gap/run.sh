@@ -7,6 +7,8 @@
 # of each of PLACEMENTS evaluations of 5000 ticks.
 #
 #   docs/reality-gap/run.sh [BIN_DIR] [PLACEMENTS]    (default target/release, 20)
+#   LEG_ANGLE=90 docs/reality-gap/run.sh ...          (Kilombo turning about a point
+#       at the side of the body, as kilobots does, not a rear leg at 125.5 degrees)
 #
 # Writes docs/reality-gap/shares.csv (one row per LUT, simulator, motion
 # model and placement) and prints the table of README.md: the mean share
@@ -22,6 +24,8 @@ echo '#include <jansson.h>' | cc -E - >/dev/null 2>&1 \
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 out=$here/docs/reality-gap/shares.csv
+leg_angle=${LEG_ANGLE:-}
+[ -z "$leg_angle" ] || out=$here/docs/reality-gap/shares-leg-$leg_angle.csv
 
 # label, LUT file, extra flags of `kilobots evaluate` and `export kilolib`
 luts=(
@@ -31,8 +35,16 @@ luts=(
   "exp1a-kilobot (Kilobot motion)|examples/luts/exp1a_kilobot_evolved.yaml|"
 )
 
-# Kilombo's headless library, as benches/kilombo.sh builds it.
+# Kilombo's headless library, as benches/kilombo.sh builds it; with
+# LEG_ANGLE, a copy whose robots pivot about a leg at that angle from the
+# heading (Kilombo's own: 125.5 degrees, a rear leg).
 src=$here/vendor/kilombo/src
+if [ -n "$leg_angle" ]; then
+  cp -r "$src" "$work/src"
+  src=$work/src
+  sed -i "s|bot->leg_angle = 125.5 \* M_PI/180;|bot->leg_angle = $leg_angle * M_PI/180;|" "$src/skilobot.c"
+  grep -q "leg_angle = $leg_angle \*" "$src/skilobot.c" || { echo "could not set Kilombo's leg angle" >&2; exit 1; }
+fi
 mkdir -p "$work/include/kilombo"
 cp "$src"/{kilolib.h,message.h,message_crc.h,params.h,skilobot.h} "$work/include/kilombo/"
 cp "$src/kilombo.h" "$work/include/"
