@@ -133,17 +133,24 @@ fn regenerates_from_its_data(study: &std::path::Path) -> usize {
 }
 
 /// The held-out studies committed with their data
-/// (docs/evolvability/evolved-EXP-seed11 and its blind control: config.yaml,
+/// (docs/evolvability/evolved-EXP-seed11 and its blind control, and
+/// the runs of docs/reality-gap/: config.yaml,
 /// populations/, which hold every generation's record, plain or zstd)
 /// regenerate their reports and every figure byte for byte with `kilobots
 /// plot`, without evolving again.
 #[test]
 fn a_committed_study_regenerates_its_report_and_figures_from_its_data() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    for study in
-        ["evolved-exp1a-seed11", "evolved-exp1a-seed11-blind", "evolved-exp1b-seed11", "evolved-exp1b-seed11-blind"]
-    {
-        let compared = regenerates_from_its_data(&root.join("docs/evolvability").join(study));
+    for study in [
+        "evolvability/evolved-exp1a-seed11",
+        "evolvability/evolved-exp1a-seed11-blind",
+        "evolvability/evolved-exp1b-seed11",
+        "evolvability/evolved-exp1b-seed11-blind",
+        "reality-gap/exp1a-kilobot-seed11",
+        "reality-gap/exp1a-kilobot-seed1",
+        "reality-gap/exp1a-kilobot-blind-seed1",
+    ] {
+        let compared = regenerates_from_its_data(&root.join("docs").join(study));
         assert!(compared >= 9, "{study}: the report and the figures, PNG and SVG ({compared} files)");
     }
 }

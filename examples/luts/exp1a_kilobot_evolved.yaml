@@ -1,8 +1,9 @@
 # The fittest individual of trial 0's final generation of
 #   kilobots evolve exp1a-kilobot --out results/kb
 # (CMA-ES with clonal evaluation under Kilobot motion, MODEL.md §10; setting
-# NDM, 5 trials x 160 generations, master seed 1): populations/NDM_trial00.json,
-# fitness 944.7. Under Kilobot motion a motor runs at 0.5 or more.
+# NDM, 5 trials x 160 generations, master seed 1), fitness 944.7; the run is
+# docs/reality-gap/exp1a-kilobot-seed1/ (populations/NDM_trial00.json).
+# Under Kilobot motion a motor runs at 0.5 or more.
 # Try it:
 #   kilobots evaluate exp1a-kilobot --lut examples/luts/exp1a_kilobot_evolved.yaml --evaluations 20
 rows:            # (left, right) motor values in [0, 1], row 1 first
