@@ -278,6 +278,15 @@ fn cma_es_and_the_es_over_the_graph_match_the_embedded_run() {
 }
 
 #[test]
+fn kilobot_motion_over_the_graph_matches_the_embedded_run_on_both_backends() {
+    let _serial = one_graph_at_a_time();
+    // The motion model is the simulator's: each motor on or off
+    // (MODEL.md §10), the same whether the LUTs cross DDS or not.
+    graph_matches_embedded(&["--motion", "kilobot"]);
+    graph_matches_embedded(&["--motion", "kilobot", "--physics", "rapier2d"]);
+}
+
+#[test]
 fn realtime_mode_free_runs_and_reset_moves_the_light() {
     let _serial = one_graph_at_a_time();
     let node = |bin: &str, extra: &[&str]| {
