@@ -98,11 +98,7 @@ fn gather(parts: &[PathBuf]) -> Result<(ExperimentConfig, Vec<TrialCheckpoint>),
 pub fn merge(args: MergeArgs) -> Result<ExitCode, Failure> {
     let signals = StopSignals::install();
     let (cfg, trials) = gather(&args.parts)?;
-    let jobs = match args.jobs {
-        Some(0) => return Err(Failure::usage(BadArgument::new("--jobs", "must be at least 1"))),
-        Some(j) => j,
-        None => std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
-    };
+    let jobs = super::RunArgs { jobs: args.jobs, ..Default::default() }.jobs().map_err(Failure::usage)?;
     super::check_out(&args.out)?;
     if args.parts.iter().any(|p| p.canonicalize().ok() == args.out.canonicalize().ok()) {
         return Err(Failure::usage(BadArgument::new("--out", "must be a folder of its own, not one of the parts")));
