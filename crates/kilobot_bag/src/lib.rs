@@ -92,11 +92,12 @@ fn chunk_bytes(topics: usize) -> u64 {
     (topics as u64 * 512).clamp(1 << 20, 8 << 20)
 }
 
-/// The zstd level of every chunk: 1, what rosbag2's MCAP storage writes
-/// by default (the MCAP library's `CompressionLevel::Default`). On our
-/// traffic it made chunks 3% smaller than zstd's own default (3) in 45%
-/// less time (BENCHMARKS.md, "The main job").
-const ZSTD_LEVEL: u32 = 1;
+/// The zstd level of every chunk: -3, the MCAP C++ library's
+/// `CompressionLevel::Fast` (its `Default`, 1, is what rosbag2 writes
+/// unless told otherwise). On our traffic it compresses about a third
+/// faster than 1 for a bag about 6% larger (BENCHMARKS.md, "The main
+/// job"); any zstd reader reads either.
+const ZSTD_LEVEL: i32 = -3;
 
 /// A writer that knows its position: asking it costs no system call. The
 /// MCAP writer asks for it once per message index, one per topic and
@@ -157,7 +158,7 @@ impl Bag {
             .profile("ros2")
             .library("kilobots")
             .compression(Some(mcap::Compression::Zstd))
-            .compression_level(ZSTD_LEVEL)
+            .compression_level(ZSTD_LEVEL as u32)
             .chunk_size(Some(chunk_bytes(topics)))
             // No zstd worker threads: they held 10 MB more resident memory at
             // 15 000 topics, for no gain in wall time (BENCHMARKS.md, "Fixed cost and memory at 5000 robots").
@@ -577,11 +578,10 @@ pub fn recover(path: &Path) -> Result<BagInfo, BagError> {
 mod tests {
     use super::*;
     use kilobot_msgs::LightReading;
-    use std::io::Write;
 
     /// Each chunk holds exactly what zstd at [`ZSTD_LEVEL`] makes of the
-    /// chunk's records compressed in one piece: writing message by message
-    /// (many small writes into the compressor) changes no byte.
+    /// chunk's records compressed in one piece, and their CRC: writing
+    /// message by message (many small writes) changes no byte.
     #[test]
     fn zstd_chunks_hold_what_one_piece_compresses() {
         let dir = tempfile::tempdir().unwrap();
@@ -598,9 +598,9 @@ mod tests {
             if let mcap::records::Record::Chunk { header, data } = record.unwrap() {
                 assert_eq!(header.compression, "zstd");
                 let raw = zstd::bulk::decompress(&data, header.uncompressed_size as usize).unwrap();
-                let mut one_piece = zstd::stream::write::Encoder::new(Vec::new(), ZSTD_LEVEL as i32).unwrap();
-                one_piece.write_all(&raw).unwrap();
-                assert!(one_piece.finish().unwrap() == *data, "chunk {chunks} is not its records compressed at once");
+                let one_piece = zstd::bulk::compress(&raw, ZSTD_LEVEL).unwrap();
+                assert!(one_piece == *data, "chunk {chunks} is not its records compressed at once");
+                assert_eq!(header.uncompressed_crc, crc32fast::hash(&raw), "chunk {chunks}'s CRC");
                 chunks += 1;
             }
         }
