@@ -46,15 +46,8 @@ pub fn encode<T: Serialize>(msg: &T) -> Result<Vec<u8>, CdrError> {
 /// writer of many messages encodes them all into one buffer.
 pub fn encode_into<T: Serialize>(msg: &T, data: &mut Vec<u8>) -> Result<(), CdrError> {
     data.clear();
-    encode_after(msg, data)
-}
-
-/// [`encode`] appended to what `data` holds already: many messages one
-/// after another in one buffer, each with its own header.
-pub fn encode_after<T: Serialize>(msg: &T, data: &mut Vec<u8>) -> Result<(), CdrError> {
     data.extend_from_slice(&HEADER_LE);
-    // The body's alignment counts from its own start, after the header
-    // (the serializer counts from where it starts writing).
+    // The body's alignment counts from its own start, after the header.
     cdr_encoding::to_writer::<T, byteorder::LittleEndian, _>(&mut *data, msg).map_err(CdrError::Malformed)
 }
 
@@ -87,19 +80,5 @@ mod tests {
         assert_eq!(reused, data, "encoding into a used buffer gives the same bytes");
         assert!(matches!(decode::<LightReading>(&data[..2]), Err(CdrError::NoHeader)));
         assert!(matches!(decode::<LightReading>(&data[..8]), Err(CdrError::Malformed(_))));
-    }
-
-    /// A message appended after bytes of any length is encoded as alone:
-    /// its 8-byte fields are aligned from its own header, not the buffer's start.
-    #[test]
-    fn a_message_appended_to_a_buffer_is_its_own_encoding() {
-        let (a, b) = (LightReading { tick: 7, light: 0.25 }, LightReading { tick: 8, light: 0.5 });
-        for prefix in 0..9 {
-            let mut buffer = vec![0xAB; prefix];
-            encode_after(&a, &mut buffer).unwrap();
-            encode_after(&b, &mut buffer).unwrap();
-            let alone = [encode(&a).unwrap(), encode(&b).unwrap()].concat();
-            assert_eq!(buffer[prefix..], alone[..], "after {prefix} bytes");
-        }
     }
 }

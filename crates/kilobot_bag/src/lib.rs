@@ -83,41 +83,6 @@ impl<T> Clone for BagChannel<T> {
 }
 impl<T> Copy for BagChannel<T> {}
 
-/// Messages encoded ahead of the [`Bag`] they go into (on another thread
-/// than the one writing the bag, say), for [`Bag::write_encoded`] to write
-/// in the order they were pushed. Cleared and pushed again, it reuses its
-/// memory.
-#[derive(Default)]
-pub struct Encoded {
-    /// The messages' CDR, one after another.
-    data: Vec<u8>,
-    /// Each message's channel (its slot in the bag), log time and end in `data`.
-    messages: Vec<(usize, u64, usize)>,
-}
-
-impl Encoded {
-    /// Encodes `msg`, to be written on `channel` at `time_ns`.
-    pub fn push<T: WireType>(&mut self, channel: BagChannel<T>, time_ns: u64, msg: &T) -> Result<(), BagError> {
-        kilobot_msgs::cdr::encode_after(msg, &mut self.data)?;
-        self.messages.push((channel.slot, time_ns, self.data.len()));
-        Ok(())
-    }
-
-    /// The bytes of CDR held.
-    pub fn bytes(&self) -> usize {
-        self.data.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.messages.is_empty()
-    }
-
-    pub fn clear(&mut self) {
-        self.data.clear();
-        self.messages.clear();
-    }
-}
-
 /// Chunk size for a bag of `topics` topics: 1 MiB, or 512 bytes per topic
 /// when that is more (at most 8 MiB). The writer keeps, for every chunk
 /// until the end, an index entry per topic in it; with 15 000 per-robot
@@ -277,17 +242,6 @@ impl Bag {
             .and_then(|()| self.write_slot(channel.slot, time_ns, &data));
         self.encoded = data;
         written
-    }
-
-    /// Writes the messages of `encoded`, in order; each channel must be one
-    /// of this bag's.
-    pub fn write_encoded(&mut self, encoded: &Encoded) -> Result<(), BagError> {
-        let mut start = 0;
-        for &(slot, time_ns, end) in &encoded.messages {
-            self.write_slot(slot, time_ns, &encoded.data[start..end])?;
-            start = end;
-        }
-        Ok(())
     }
 
     /// Writes an already serialised message (CDR with its 4-byte header) of

@@ -9,7 +9,7 @@
 
 use crate::graph::{generation_stats, population_msg};
 use crate::traffic;
-use kilobot_bag::{Bag, BagError, Encoded, RecordMode};
+use kilobot_bag::{Bag, BagError, RecordMode};
 use kilobot_controller::{MotorCommand, Sensors};
 use kilobot_evolve::generation::{ShownEvaluation, shown_evaluation};
 use kilobot_evolve::{Evaluator, EvolveError, ExperimentConfig, Setting, TrialResult};
@@ -249,35 +249,7 @@ pub fn evaluation_traffic<E: From<EvolveError>>(
     failure.map_or(Ok(()), Err)
 }
 
-/// Bytes of CDR in each batch of messages handed from the thread that
-/// encodes an evaluation's messages to the one writing them.
-const BATCH_BYTES: usize = 64 * 1024;
-
-/// Batches encoded but not yet written, at most: with [`BATCH_BYTES`],
-/// about a quarter of a megabyte in flight.
-const BATCHES_IN_FLIGHT: usize = 4;
-
-/// Why the thread encoding an evaluation's messages stopped early.
-enum Stop {
-    /// The bag's writer stopped (on an error it reports itself).
-    Writer,
-    Evaluation(EvolveError),
-    Encoding(BagError),
-}
-
-impl From<EvolveError> for Stop {
-    fn from(e: EvolveError) -> Stop {
-        Stop::Evaluation(e)
-    }
-}
-
 /// Every message one evaluation produces, at global ticks from `start`.
-/// The evaluation is run again and its messages encoded on a thread of
-/// its own, in batches, while this one writes them into the bag (the
-/// MCAP records, compression and the file): the two halves of the work
-/// overlap wherever a CPU is free, as at the end of a run, when only
-/// the last trials' bags are left to write. The messages go in in the
-/// order they are published, as written one by one.
 fn record_evaluation(
     bag: &mut Bag,
     cfg: &ExperimentConfig,
@@ -294,58 +266,20 @@ fn record_evaluation(
         let [light, neighbours, motor_cmd] = RobotTopic::ALL.map(|r| Topic::Robot(i, r).name());
         robots.push((bag.channel(&light), bag.channel(&neighbours), bag.channel(&motor_cmd)));
     }
-    let (full, batches) = std::sync::mpsc::sync_channel::<Encoded>(BATCHES_IN_FLIGHT);
-    let (emptied, empty) = std::sync::mpsc::channel::<Encoded>();
-    std::thread::scope(|scope| {
-        let encoder = scope.spawn(move || -> Result<(), Stop> {
-            let mut batch = Encoded::default();
-            evaluation_traffic(cfg, setting, shown, start, |m: &TickTraffic<'_>| -> Result<(), Stop> {
-                let (t, tick) = (m.time_ns, m.tick);
-                let mut push = || -> Result<(), BagError> {
-                    batch.push(clock, t, &m.state.clock)?;
-                    batch.push(poses, t, &m.state.poses)?;
-                    batch.push(lights, t, &m.state.lights)?;
-                    if let Some(markers_now) = &m.state.markers {
-                        batch.push(markers, t, markers_now)?;
-                    }
-                    for ((s, c), &(light, neighbours, motor_cmd)) in m.sensors.iter().zip(m.commands).zip(&robots) {
-                        batch.push(light, t, &traffic::light_reading(tick, s))?;
-                        batch.push(neighbours, t, &traffic::neighbours(tick, s))?;
-                        batch.push(motor_cmd, t, &traffic::motor_command(tick, c))?;
-                    }
-                    Ok(())
-                };
-                push().map_err(Stop::Encoding)?;
-                if batch.bytes() >= BATCH_BYTES {
-                    let next = empty.try_recv().unwrap_or_default();
-                    full.send(std::mem::replace(&mut batch, next)).map_err(|_| Stop::Writer)?;
-                }
-                Ok(())
-            })?;
-            if !batch.is_empty() {
-                full.send(batch).map_err(|_| Stop::Writer)?;
-            }
-            Ok(())
-        });
-        let mut written = Ok(());
-        for mut batch in batches.iter() {
-            if let Err(e) = bag.write_encoded(&batch) {
-                written = Err(e);
-                break;
-            }
-            batch.clear();
-            let _ = emptied.send(batch);
+    evaluation_traffic(cfg, setting, shown, start, |m: &TickTraffic<'_>| -> Result<(), RecordError> {
+        let (t, tick) = (m.time_ns, m.tick);
+        bag.write_to(clock, t, &m.state.clock)?;
+        bag.write_to(poses, t, &m.state.poses)?;
+        bag.write_to(lights, t, &m.state.lights)?;
+        if let Some(markers_now) = &m.state.markers {
+            bag.write_to(markers, t, markers_now)?;
         }
-        // An encoder waiting to hand over a batch sees the writer gone.
-        drop(batches);
-        let encoded = encoder.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic));
-        written?;
-        match encoded {
-            // The writer stops only on an error, which `written` gave.
-            Ok(()) | Err(Stop::Writer) => Ok(()),
-            Err(Stop::Evaluation(e)) => Err(RecordError::Evaluation(e)),
-            Err(Stop::Encoding(e)) => Err(RecordError::Bag(e)),
+        for ((s, c), &(light, neighbours, motor_cmd)) in m.sensors.iter().zip(m.commands).zip(&robots) {
+            bag.write_to(light, t, &traffic::light_reading(tick, s))?;
+            bag.write_to(neighbours, t, &traffic::neighbours(tick, s))?;
+            bag.write_to(motor_cmd, t, &traffic::motor_command(tick, c))?;
         }
+        Ok(())
     })
 }
 
@@ -354,31 +288,18 @@ mod tests {
     use super::*;
     use kilobot_evolve::{Cancel, Hooks, Overrides, SimOverrides, run_experiment};
 
-    /// An exp1a run of `settings`, `trials` x `generations`, `robots` for
-    /// `ticks` ticks, and its results.
-    fn small_run(
-        settings: &[&str],
-        trials: usize,
-        generations: usize,
-        robots: usize,
-        ticks: u64,
-    ) -> (ExperimentConfig, Vec<TrialResult>) {
+    #[test]
+    fn a_bag_written_beside_the_run_is_the_bag_written_after_it() {
         let overrides = Overrides {
-            settings: settings.iter().map(|s| s.parse().unwrap()).collect(),
-            trials: Some(trials),
-            generations: Some(generations),
-            sim: SimOverrides { ticks: Some(ticks), robots: Some(robots), ..Default::default() },
+            settings: vec!["N".parse().unwrap(), "O".parse().unwrap()],
+            trials: Some(2),
+            generations: Some(2),
+            sim: SimOverrides { ticks: Some(60), robots: Some(8), ..Default::default() },
             ..Default::default()
         };
         let cfg = ExperimentConfig::resolve("exp1a", &overrides).unwrap();
         let cancel = Cancel::default();
         let results = run_experiment(&cfg, 1, Hooks::new(&cancel)).unwrap();
-        (cfg, results)
-    }
-
-    #[test]
-    fn a_bag_written_beside_the_run_is_the_bag_written_after_it() {
-        let (cfg, results) = small_run(&["N", "O"], 2, 2, 8, 60);
         let after = tempfile::tempdir().unwrap();
         record(after.path(), &cfg, &results, &RecordMode::All).unwrap();
         let bytes = |dir: &Path| std::fs::read(dir.join("bag/bag_0.mcap")).unwrap();
@@ -396,18 +317,5 @@ mod tests {
             assert_eq!(meta(beside.path()), meta(after.path()));
         }
         assert!(BagWriter::start(after.path(), &cfg, &RecordMode::None).unwrap().is_none());
-    }
-
-    /// A bag that cannot be written (its file on a full disk, here
-    /// `/dev/full`) ends the recording with the disk's error, part way
-    /// through an evaluation's messages; the thread encoding them stops too.
-    #[test]
-    fn a_full_disk_ends_the_recording_with_its_error() {
-        let (cfg, results) = small_run(&["N"], 1, 1, 50, 400);
-        let dir = tempfile::tempdir().unwrap();
-        std::fs::create_dir_all(dir.path().join("bag")).unwrap();
-        std::os::unix::fs::symlink("/dev/full", dir.path().join("bag/bag_0.mcap")).unwrap();
-        let err = record(dir.path(), &cfg, &results, &RecordMode::All).unwrap_err();
-        assert!(err.to_string().contains("No space left on device"), "{err}");
     }
 }
