@@ -359,8 +359,13 @@ pub struct BagInfo {
 /// file), after checking every chunk: it decompresses and its CRC matches.
 pub fn inspect(path: &Path) -> Result<BagInfo, BagError> {
     let (file, bytes) = read_mcap(path)?;
-    verify_chunks(&file, &bytes)?;
-    summary_of(&file, &bytes)
+    inspect_bytes(&file, &bytes)
+}
+
+/// [`inspect`] of a bag's MCAP file already in memory; `file` names it in errors.
+pub fn inspect_bytes(file: &Path, bytes: &[u8]) -> Result<BagInfo, BagError> {
+    verify_chunks(file, bytes)?;
+    summary_of(file, bytes)
 }
 
 /// Every chunk of the file decompresses to its recorded size and CRC, its
@@ -402,18 +407,8 @@ fn verify_chunks(file: &Path, bytes: &[u8]) -> Result<(), BagError> {
                     indexed: 0,
                 };
                 chunks += 1;
-                let raw = match header.compression.as_str() {
-                    "" => data.to_vec(),
-                    "zstd" => zstd::bulk::decompress(&data, header.uncompressed_size as usize)
-                        .map_err(|e| damaged(&c, format!("does not decompress ({e})")))?,
-                    other => return Err(damaged(&c, format!("unknown compression '{other}'"))),
-                };
-                if raw.len() as u64 != header.uncompressed_size {
-                    return Err(damaged(
-                        &c,
-                        format!("{} bytes, the header says {}", raw.len(), header.uncompressed_size),
-                    ));
-                }
+                let raw = chunk_records(&header.compression, &data, header.uncompressed_size)
+                    .map_err(|why| damaged(&c, why))?;
                 let crc = crc32fast::hash(&raw);
                 if header.uncompressed_crc != 0 && crc != header.uncompressed_crc {
                     return Err(damaged(&c, format!("CRC {crc:08x}, the header says {:08x}", header.uncompressed_crc)));
@@ -449,6 +444,92 @@ fn verify_chunks(file: &Path, bytes: &[u8]) -> Result<(), BagError> {
         close(&c)?;
     }
     Ok(())
+}
+
+/// A chunk's records, decompressed without trusting its header: read up
+/// to the size the header gives and a byte past it, the memory growing
+/// with what really comes out (a damaged or hostile header that claims
+/// gigabytes allocates nothing for them), then held to that size.
+fn chunk_records(compression: &str, data: &[u8], size: u64) -> Result<Vec<u8>, String> {
+    use std::io::Read;
+    let mut raw = Vec::new();
+    match compression {
+        "" => raw.extend_from_slice(data),
+        "zstd" => {
+            let decoder =
+                zstd::stream::read::Decoder::with_buffer(data).map_err(|e| format!("does not decompress ({e})"))?;
+            decoder
+                .take(size.saturating_add(1))
+                .read_to_end(&mut raw)
+                .map_err(|e| format!("does not decompress ({e})"))?;
+        }
+        other => return Err(format!("unknown compression '{other}'")),
+    }
+    match raw.len() as u64 == size {
+        true => Ok(raw),
+        false => Err(format!(
+            "{}{} bytes, the header says {size}",
+            raw.len(),
+            if raw.len() as u64 > size { "+" } else { "" }
+        )),
+    }
+}
+
+/// Whether `records` (a chunk's) are whole records one after another,
+/// each (opcode, 8-byte length, body) ending inside them; else where the
+/// first that does not starts.
+fn records_fit(records: &[u8]) -> Result<(), usize> {
+    let mut at = 0;
+    while at < records.len() {
+        let len = records.get(at + 1..at + 9).map(|b| u64::from_le_bytes(b.try_into().expect("8 bytes")));
+        match len.and_then(|len| usize::try_from(len).ok()).and_then(|len| (at + 9).checked_add(len)) {
+            Some(end) if end <= records.len() => at = end,
+            _ => return Err(at),
+        }
+    }
+    Ok(())
+}
+
+/// The first chunk of an MCAP file whose records are not the size its
+/// header gives, do not decompress or are not whole records, as (its
+/// index, its first message time, why), and where the records before it
+/// end; `None` and the end of the last whole record (of the file, for a
+/// whole file) where every chunk is sound. A record cut short (a killed
+/// recording) ends the walk there. The MCAP readers size their buffers
+/// from chunk headers, so what they read is walked first.
+fn first_unsound_chunk(bytes: &[u8]) -> (Option<(usize, u64, String)>, usize) {
+    let mut at = mcap::MAGIC.len();
+    let mut chunks = 0;
+    if bytes.get(..at) != Some(mcap::MAGIC) {
+        return (None, 0);
+    }
+    while let Some(head) = bytes.get(at..at + 9) {
+        let op = head[0];
+        let len = u64::from_le_bytes(head[1..9].try_into().expect("8 bytes"));
+        let Some(end) =
+            usize::try_from(len).ok().and_then(|len| (at + 9).checked_add(len)).filter(|&e| e <= bytes.len())
+        else {
+            break;
+        };
+        if op == mcap::records::op::CHUNK {
+            let chunk = mcap::read::parse_record(op, &bytes[at + 9..end]);
+            let Ok(mcap::records::Record::Chunk { header, data }) = chunk else {
+                return (Some((chunks, 0, "its header does not parse".into())), at);
+            };
+            let records = chunk_records(&header.compression, &data, header.uncompressed_size)
+                .and_then(|raw| records_fit(&raw).map_err(|at| format!("a record at {at} runs past the chunk's end")));
+            if let Err(why) = records {
+                return (Some((chunks, header.message_start_time, why)), at);
+            }
+            chunks += 1;
+        }
+        at = end;
+    }
+    // A whole file ends in the magic again.
+    if bytes.get(at..) == Some(mcap::MAGIC) {
+        at = bytes.len();
+    }
+    (None, at)
 }
 
 fn summary_of(file: &Path, bytes: &[u8]) -> Result<BagInfo, BagError> {
@@ -519,10 +600,23 @@ impl BagReader {
         Ok(BagReader { file, bytes })
     }
 
-    /// Every message, in file order.
+    /// A bag's MCAP file already in memory; `file` names it in errors.
+    pub fn from_bytes(file: PathBuf, bytes: Vec<u8>) -> BagReader {
+        BagReader { file, bytes }
+    }
+
+    /// Every message, in file order; a damaged chunk anywhere is an error
+    /// before the first message.
     pub fn messages(&self) -> Result<impl Iterator<Item = Result<BagMessage<'_>, BagError>>, BagError> {
-        let stream = mcap::MessageStream::new(&self.bytes)
-            .map_err(|source| BagError::NotMcap { path: self.file.clone(), source })?;
+        let sound = match first_unsound_chunk(&self.bytes) {
+            (Some((index, start_ns, why)), _) => {
+                return Err(BagError::BadChunk { path: self.file.clone(), index, start_ns, why });
+            }
+            // A file cut short is read up to its last whole record.
+            (None, sound) => &self.bytes[..sound],
+        };
+        let stream =
+            mcap::MessageStream::new(sound).map_err(|source| BagError::NotMcap { path: self.file.clone(), source })?;
         Ok(stream.map(|m| {
             let m = m.map_err(BagError::Records)?;
             Ok(BagMessage { topic: m.channel.topic.clone(), log_time: m.log_time, data: m.data })
@@ -533,9 +627,18 @@ impl BagReader {
 /// Reads what a cut-short bag (a killed run) still holds: every message of
 /// every complete chunk, without the summary section.
 pub fn recover(path: &Path) -> Result<BagInfo, BagError> {
-    use mcap::records::Record;
     let (file, bytes) = read_mcap(path)?;
-    let reader = mcap::read::ChunkFlattener::new_with_options(&bytes, mcap::read::Options::IgnoreEndMagic.into())
+    recover_bytes(&file, &bytes)
+}
+
+/// [`recover`] of a bag's MCAP file already in memory; `file` names it in errors.
+pub fn recover_bytes(file: &Path, bytes: &[u8]) -> Result<BagInfo, BagError> {
+    use mcap::records::Record;
+    let file = file.to_path_buf();
+    // What can be read: the records up to the first damaged chunk.
+    let (_, sound) = first_unsound_chunk(bytes);
+    let bytes = &bytes[..sound];
+    let reader = mcap::read::ChunkFlattener::new_with_options(bytes, mcap::read::Options::IgnoreEndMagic.into())
         .map_err(|source| BagError::NotMcap { path: file.clone(), source })?;
     let mut channels: BTreeMap<u16, (String, u16)> = BTreeMap::new();
     let mut schemas: BTreeMap<u16, String> = BTreeMap::new();
@@ -608,6 +711,32 @@ mod tests {
         let info = inspect(dir.path()).unwrap();
         assert_eq!(info.message_count, 30_000);
         assert_eq!(info.topics.len(), 10);
+    }
+
+    /// A chunk whose header claims 4 GB of records is damaged, said so by
+    /// `inspect` and the reader, and ends what `recover` reads, without
+    /// 4 GB being allocated (the fuzzers' limit is 2 GB).
+    #[test]
+    fn a_chunk_that_claims_more_than_it_holds_is_damaged_not_allocated() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut bag = Bag::create(dir.path(), "seed: 1\n", 1).unwrap();
+        let channel = bag.channel::<LightReading>("/kb_0/light");
+        for tick in 0..100u64 {
+            bag.write_to(channel, tick, &LightReading { tick, light: 0.5 }).unwrap();
+        }
+        bag.finish().unwrap();
+        let mut bytes = std::fs::read(dir.path().join("bag_0.mcap")).unwrap();
+        let chunk = (8..bytes.len()).find(|&i| bytes[i] == mcap::records::op::CHUNK).unwrap();
+        // After the opcode and length: start and end times, then the uncompressed size.
+        bytes[chunk + 25..chunk + 33].copy_from_slice(&(1u64 << 32).to_le_bytes());
+        let name = Path::new("claims.mcap");
+        let err = inspect_bytes(name, &bytes).unwrap_err().to_string();
+        assert!(err.contains("chunk 0") && err.contains("the header says 4294967296"), "{err}");
+        let recovered = recover_bytes(name, &bytes).unwrap();
+        assert_eq!(recovered.message_count, 0);
+        assert_eq!(recovered.config.as_deref(), Some("seed: 1\n"));
+        let reader = BagReader::from_bytes(name.into(), bytes);
+        assert!(matches!(reader.messages(), Err(BagError::BadChunk { index: 0, .. })));
     }
 
     /// A channel taken but never written is not in the file or in metadata.yaml.
