@@ -50,7 +50,9 @@ const NEVER_IN_CORE: [&str; 14] = [
 fn allowed_users(dep: &str) -> Option<&'static [&'static str]> {
     const DDS: &[&str] = &["kilobot_ros", "kilobot_msgs", "kilobot_controller_node", "kilobots"];
     match dep {
-        "ros2-client" | "rustdds" => Some(DDS),
+        "ros2-client" => Some(DDS),
+        // kilobot_fuzz: rustdds's network parsers, for the fuzzers.
+        "rustdds" => Some(&["kilobot_ros", "kilobot_msgs", "kilobot_controller_node", "kilobots", "kilobot_fuzz"]),
         "mcap" => Some(&["kilobot_bag"]),
         "plotters" => Some(&["kilobot_report"]),
         "foxglove" => Some(&["kilobot_live"]),

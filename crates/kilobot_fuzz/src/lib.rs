@@ -19,7 +19,7 @@ pub type Decode = fn(&[u8]);
 /// Each target by name (the name of its folder under `fuzz/corpus/` and
 /// of its binary under `fuzz/fuzz_targets/`).
 pub const TARGETS: &[(&str, Decode)] =
-    &[("cdr", cdr), ("bag", bag), ("config", config), ("lut", lut), ("scenario", scenario)];
+    &[("cdr", cdr), ("rtps", rtps), ("bag", bag), ("config", config), ("lut", lut), ("scenario", scenario)];
 
 /// Decodes `data` as CDR of `T`; what decodes must encode, and decode and
 /// encode again to the same bytes.
@@ -74,6 +74,23 @@ pub const WIRE_TYPES: &[(&str, Decode)] = &[
 pub fn cdr(data: &[u8]) {
     let Some((&which, message)) = data.split_first() else { return };
     (WIRE_TYPES[which as usize % WIRE_TYPES.len()].1)(message)
+}
+
+/// A datagram from the network as rustdds parses it: an RTPS message
+/// (header and submessages, as merged datagrams carry them), or, where
+/// the first byte's top bit is set, discovery data (an SPDP participant,
+/// an SEDP reader, writer or topic: the first byte's low two bits; its
+/// bit 2, little-endian) in PL_CDR.
+pub fn rtps(data: &[u8]) {
+    let Some((&first, rest)) = data.split_first() else { return };
+    match first & 0x80 != 0 {
+        true => {
+            rustdds::fuzzing::discovery_data(first & 3, first & 4 != 0, rest);
+        }
+        false => {
+            let _ = rustdds::fuzzing::rtps_message(rest);
+        }
+    }
 }
 
 /// An MCAP file as `kilobots inspect`, `inspect --recover` and `replay`
@@ -170,6 +187,7 @@ pub fn scenario(data: &[u8]) {
 pub fn seeds(target: &str) -> Vec<(String, Vec<u8>)> {
     match target {
         "cdr" => cdr_seeds(),
+        "rtps" => rtps_seeds(),
         "bag" => bag_seeds(),
         "config" => kilobot_evolve::experiment::PRESETS
             .iter()
@@ -256,6 +274,39 @@ fn cdr_seeds() -> Vec<(String, Vec<u8>)> {
         seed("empty", &w::ResetResponse::default()),
         seed("empty", &w::EvaluateRequest::default()),
         seed("empty", &w::EvaluateResponse::default()),
+    ]
+}
+
+/// An RTPS message (RTPS 2.5, 8.3.3): the 20-byte header and `submessages`.
+fn rtps_message(submessages: &[&[u8]]) -> Vec<u8> {
+    let mut m = vec![0];
+    m.extend(b"RTPS\x02\x05\x01\x12");
+    m.extend([7u8; 12]);
+    submessages.iter().for_each(|s| m.extend(*s));
+    m
+}
+
+fn rtps_seeds() -> Vec<(String, Vec<u8>)> {
+    // Submessages: id, flags (bit 0: little-endian), 2-byte length, body.
+    let info_ts: &[u8] = &[0x09, 0x01, 8, 0, 1, 0, 0, 0, 0, 0, 0, 0];
+    let info_dst: &[u8] = &[0x0e, 0x01, 12, 0, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9];
+    let heartbeat: &[u8] =
+        &[0x07, 0x01, 28, 0, 0, 0, 0, 0, 0, 0, 1, 2, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 0, 5, 0, 0, 0, 1, 0, 0, 0];
+    let acknack: &[u8] = &[0x06, 0x01, 24, 0, 0, 0, 1, 7, 0, 0, 1, 2, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0];
+    // DATA: extra flags, octets to inline QoS, reader and writer ids, sequence number, then a CDR payload.
+    let data: &[u8] = &[
+        0x15, 0x05, 28, 0, 0, 0, 16, 0, 0, 0, 0, 0, 0, 0, 1, 2, 0, 0, 0, 0, 3, 0, 0, 0, 0, 1, 0, 0, 42, 0, 0, 0, 0, 0,
+        0, 0,
+    ];
+    // PL_CDR: PID_PARTICIPANT_GUID (0x50, 16 bytes), then PID_SENTINEL.
+    let mut participant = vec![0x80 | 4, 0x50, 0, 16, 0];
+    participant.extend([7u8; 12]);
+    participant.extend([0, 0, 1, 0xc1, 1, 0, 0, 0]);
+    vec![
+        ("rtps-info-ts".into(), rtps_message(&[info_ts])),
+        ("rtps-merged".into(), rtps_message(&[info_ts, data, heartbeat, info_dst, info_ts, data])),
+        ("rtps-acknack".into(), rtps_message(&[info_dst, acknack])),
+        ("discovery-participant".into(), participant),
     ]
 }
 
