@@ -19,7 +19,7 @@ cd "$(dirname "$0")/.."
 seconds=${1:-60}
 shift || true
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(cdr rtps bag config lut scenario)
+[ ${#targets[@]} -gt 0 ] || targets=(cdr rtps foxglove bag config lut scenario)
 
 cargo +nightly --version >/dev/null 2>&1 || { echo "fuzz.sh: needs a nightly toolchain: rustup toolchain install nightly" >&2; exit 2; }
 command -v cargo-fuzz >/dev/null || cargo install cargo-fuzz --version 0.13.1 --locked

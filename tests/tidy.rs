@@ -55,7 +55,8 @@ fn allowed_users(dep: &str) -> Option<&'static [&'static str]> {
         "rustdds" => Some(&["kilobot_ros", "kilobot_msgs", "kilobot_controller_node", "kilobots", "kilobot_fuzz"]),
         "mcap" => Some(&["kilobot_bag"]),
         "plotters" => Some(&["kilobot_report"]),
-        "foxglove" => Some(&["kilobot_live"]),
+        // kilobot_fuzz: the SDK's parser of client messages, for the fuzzers.
+        "foxglove" => Some(&["kilobot_live", "kilobot_fuzz"]),
         _ => None,
     }
 }

@@ -18,8 +18,15 @@ pub type Decode = fn(&[u8]);
 
 /// Each target by name (the name of its folder under `fuzz/corpus/` and
 /// of its binary under `fuzz/fuzz_targets/`).
-pub const TARGETS: &[(&str, Decode)] =
-    &[("cdr", cdr), ("rtps", rtps), ("bag", bag), ("config", config), ("lut", lut), ("scenario", scenario)];
+pub const TARGETS: &[(&str, Decode)] = &[
+    ("cdr", cdr),
+    ("rtps", rtps),
+    ("foxglove", foxglove),
+    ("bag", bag),
+    ("config", config),
+    ("lut", lut),
+    ("scenario", scenario),
+];
 
 /// Decodes `data` as CDR of `T`; what decodes must encode, and decode and
 /// encode again to the same bytes.
@@ -89,6 +96,25 @@ pub fn rtps(data: &[u8]) {
         }
         false => {
             let _ = rustdds::fuzzing::rtps_message(rest);
+        }
+    }
+}
+
+/// A frame a Foxglove client sends our live server (`--foxglove` of
+/// `kilobots evolve` and `replay`, the simulator node's), parsed as the Foxglove SDK's WebSocket server
+/// parses it (protocol v1): the first byte's low bit says a text frame
+/// (JSON: subscribe, advertise, parameters, playback...) or a binary one
+/// (message data, service calls, playback control).
+pub fn foxglove(data: &[u8]) {
+    use foxglove::protocol::v1::client::ClientMessage;
+    let Some((&first, frame)) = data.split_first() else { return };
+    match first & 1 {
+        0 => {
+            let Ok(text) = std::str::from_utf8(frame) else { return };
+            let _ = ClientMessage::parse_json(text);
+        }
+        _ => {
+            let _ = ClientMessage::parse_binary(frame);
         }
     }
 }
@@ -188,6 +214,7 @@ pub fn seeds(target: &str) -> Vec<(String, Vec<u8>)> {
     match target {
         "cdr" => cdr_seeds(),
         "rtps" => rtps_seeds(),
+        "foxglove" => foxglove_seeds(),
         "bag" => bag_seeds(),
         "config" => kilobot_evolve::experiment::PRESETS
             .iter()
@@ -308,6 +335,37 @@ fn rtps_seeds() -> Vec<(String, Vec<u8>)> {
         ("rtps-acknack".into(), rtps_message(&[info_dst, acknack])),
         ("discovery-participant".into(), participant),
     ]
+}
+
+/// What Foxglove and Lichtblick send a server: text frames (first byte
+/// 0) and binary ones (first byte 1).
+fn foxglove_seeds() -> Vec<(String, Vec<u8>)> {
+    let text = |name: &str, json: &str| (format!("text-{name}"), [&[0u8][..], json.as_bytes()].concat());
+    let mut seeds = vec![
+        text("subscribe", r#"{"op":"subscribe","subscriptions":[{"id":1,"channelId":3}]}"#),
+        text("unsubscribe", r#"{"op":"unsubscribe","subscriptionIds":[1]}"#),
+        text(
+            "advertise",
+            r#"{"op":"advertise","channels":[{"id":2,"topic":"/cmd","encoding":"cdr","schemaName":"kilobot_msgs/msg/MotorCommand"}]}"#,
+        ),
+        text("get-parameters", r#"{"op":"getParameters","parameterNames":["robots"],"id":"a"}"#),
+        text("set-parameters", r#"{"op":"setParameters","parameters":[{"name":"robots","value":3}],"id":"b"}"#),
+        text("subscribe-parameter-updates", r#"{"op":"subscribeParameterUpdates","parameterNames":["robots"]}"#),
+        text("fetch-asset", r#"{"op":"fetchAsset","uri":"package://kilobots/arena.stl","requestId":7}"#),
+    ];
+    // Binary: opcode 1 (message data: channel id, then the message), 2 (a service call).
+    let mut data = vec![1u8, 1];
+    data.extend(2u32.to_le_bytes());
+    data.extend(encode(&w::MotorCommand { tick: 1, left: 1.0, right: 0.0 }).expect("a seed encodes"));
+    seeds.push(("binary-message-data".into(), data));
+    let mut call = vec![1u8, 2];
+    call.extend(5u32.to_le_bytes());
+    call.extend(9u32.to_le_bytes());
+    call.extend(3u32.to_le_bytes());
+    call.extend(b"cdr");
+    call.extend([0, 1, 0, 0]);
+    seeds.push(("binary-service-call".into(), call));
+    seeds
 }
 
 fn bag_seeds() -> Vec<(String, Vec<u8>)> {
