@@ -18,7 +18,8 @@ fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// The project's own tracked files (the vendored crates are upstream's text).
+/// The project's own tracked files (the vendored crates are upstream's
+/// text; the fuzzers' inputs are bytes, mutated text at best).
 fn tracked() -> Vec<PathBuf> {
     let o = Command::new("git").args(["ls-files", "-z"]).current_dir(root()).output().expect("git runs");
     assert!(o.status.success(), "git ls-files failed: {}", String::from_utf8_lossy(&o.stderr));
@@ -33,6 +34,9 @@ fn tracked() -> Vec<PathBuf> {
                     "vendor/mcap/",
                     "vendor/foxglove/",
                     "vendor/kilombo/src/",
+                    "fuzz/seeds/",
+                    "fuzz/corpus/",
+                    "fuzz/regressions/",
                 ]
                 .iter()
                 .any(|v| p.starts_with(v))
