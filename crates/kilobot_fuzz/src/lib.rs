@@ -101,8 +101,9 @@ pub fn rtps(data: &[u8]) {
 }
 
 /// A frame a Foxglove client sends our live server (`--foxglove` of
-/// `kilobots evolve` and `replay`, the simulator node's), parsed as the Foxglove SDK's WebSocket server
-/// parses it (protocol v1): the first byte's low bit says a text frame
+/// `kilobots evolve` and `replay`, the simulator node's), parsed as the
+/// Foxglove SDK's WebSocket server parses it (protocol v1): the first
+/// byte's low bit says a text frame
 /// (JSON: subscribe, advertise, parameters, playback...) or a binary one
 /// (message data, service calls, playback control).
 pub fn foxglove(data: &[u8]) {
@@ -157,21 +158,20 @@ pub fn config(data: &[u8]) {
     assert_eq!(again.to_yaml(), yaml, "a config written back reads back otherwise");
     if cfg.sim.robots.count <= MAX_ROBOTS_SIMULATED
         && let Some(setting) = cfg.settings.first()
+        && let Ok(sim) = cfg.simulation(setting)
     {
-        step_a_few_ticks(&cfg, setting);
+        drive_forward(sim, cfg.seed, 5);
     }
 }
 
-/// Builds `cfg`'s world for `setting` and runs it a few ticks, every
-/// robot driving forward.
-fn step_a_few_ticks(cfg: &kilobot_evolve::ExperimentConfig, setting: &kilobot_evolve::Setting) {
-    let Ok(mut sim) = cfg.simulation(setting) else { return };
-    let seed = kilobot_sim::EvaluationSeed { trial_seed: cfg.seed, index: 0 };
-    if sim.reset(seed).is_err() {
+/// Places `sim`'s robots from `trial_seed` and runs `ticks` ticks, every
+/// robot driving forward (a placement that fails ends it).
+fn drive_forward(mut sim: kilobot_sim::Simulation, trial_seed: u64, ticks: usize) {
+    if sim.reset(kilobot_sim::EvaluationSeed { trial_seed, index: 0 }).is_err() {
         return;
     }
     let forward = vec![kilobot_controller::MotorCommand { left: 1.0, right: 1.0 }; sim.robot_count()];
-    for _ in 0..5 {
+    for _ in 0..ticks {
         sim.step(&forward);
     }
 }
@@ -186,23 +186,20 @@ pub fn lut(data: &[u8]) {
 /// A light scenario (YAML), as the simulator's reset service reads it
 /// from a request: parsed, set on a small world and run a few ticks.
 pub fn scenario(data: &[u8]) {
+    /// exp1a with 5 robots and 20 ticks, resolved once for every input.
+    static SMALL: std::sync::OnceLock<kilobot_evolve::ExperimentConfig> = std::sync::OnceLock::new();
     let Ok(text) = std::str::from_utf8(data) else { return };
     let Ok(scenario) = serde_yaml::from_str::<kilobot_sim::Scenario>(text) else { return };
-    let overrides = kilobot_evolve::Overrides {
-        sim: kilobot_evolve::SimOverrides { robots: Some(5), ticks: Some(20), ..Default::default() },
-        ..Default::default()
-    };
-    let cfg = kilobot_evolve::ExperimentConfig::resolve("exp1a", &overrides).expect("the exp1a preset resolves");
-    let setting = cfg.settings[0];
-    let Ok(mut sim) = cfg.simulation(&setting) else { return };
-    if sim.set_scenario(scenario).is_err() {
-        return;
-    }
-    if sim.reset(kilobot_sim::EvaluationSeed { trial_seed: 1, index: 0 }).is_ok() {
-        let forward = vec![kilobot_controller::MotorCommand { left: 1.0, right: 1.0 }; sim.robot_count()];
-        for _ in 0..20 {
-            sim.step(&forward);
-        }
+    let cfg = SMALL.get_or_init(|| {
+        let overrides = kilobot_evolve::Overrides {
+            sim: kilobot_evolve::SimOverrides { robots: Some(5), ticks: Some(20), ..Default::default() },
+            ..Default::default()
+        };
+        kilobot_evolve::ExperimentConfig::resolve("exp1a", &overrides).expect("the exp1a preset resolves")
+    });
+    let Ok(mut sim) = cfg.simulation(&cfg.settings[0]) else { return };
+    if sim.set_scenario(scenario).is_ok() {
+        drive_forward(sim, 1, 20);
     }
 }
 
@@ -346,7 +343,10 @@ fn foxglove_seeds() -> Vec<(String, Vec<u8>)> {
         text("unsubscribe", r#"{"op":"unsubscribe","subscriptionIds":[1]}"#),
         text(
             "advertise",
-            r#"{"op":"advertise","channels":[{"id":2,"topic":"/cmd","encoding":"cdr","schemaName":"kilobot_msgs/msg/MotorCommand"}]}"#,
+            &format!(
+                r#"{{"op":"advertise","channels":[{{"id":2,"topic":"/cmd","encoding":"cdr","schemaName":"{}"}}]}}"#,
+                w::MotorCommand::ROS_TYPE
+            ),
         ),
         text("get-parameters", r#"{"op":"getParameters","parameterNames":["robots"],"id":"a"}"#),
         text("set-parameters", r#"{"op":"setParameters","parameters":[{"name":"robots","value":3}],"id":"b"}"#),
