@@ -4,7 +4,8 @@
 //! of an evaluation, and restarted, gives the run the embedded run's bytes;
 //! a controller that stays dead ends the run with its robots named; a
 //! second writer of one robot's commands is an error naming the robot; a
-//! stop signal ends a GA that waits on a dead peer at once. Recovering
+//! stop signal ends a GA that waits on a dead peer at once; a GA frozen
+//! (SIGSTOP) past its lease goes on where it was after SIGCONT. Recovering
 //! takes about 15 s: DDS forgets a killed process only when its lease (10 s,
 //! `kilobot_ros::net::LEASE`) runs out (CONTROLLERS.md, "What a fault gives").
 
@@ -220,4 +221,29 @@ fn a_second_writer_of_one_robots_commands_is_an_error_naming_the_robot() {
     assert!(!status.success(), "a run steered by a stranger succeeded");
     let err = stderr(d);
     assert!(err.contains("robot 3 has two command publishers"), "{err}");
+}
+
+#[test]
+fn a_ga_node_frozen_past_its_lease_goes_on_and_the_run_gives_the_embedded_bytes() {
+    let _serial = one_graph_at_a_time();
+    const DOMAIN: u16 = 86;
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let want = embedded(d);
+    let _sim = sim(DOMAIN, d, "sim.err");
+    let _ctl = controllers(DOMAIN, d, "ctl.err");
+    let mut ga = ga(DOMAIN, d, &[]);
+    after_generations(d, 1, &mut ga);
+    // Frozen, not dead, for longer than its 10 s lease: the simulator and
+    // the controllers drop its participant, and its own wait for events is
+    // interrupted when it continues. It must find them again by itself.
+    let pid = ga.0.id() as i32;
+    // SAFETY: kill(2) on our own child, not yet reaped.
+    unsafe { libc::kill(pid, libc::SIGSTOP) };
+    std::thread::sleep(kilobot_ros::net::LEASE + Duration::from_secs(5));
+    // SAFETY: as above.
+    unsafe { libc::kill(pid, libc::SIGCONT) };
+    let status = exit_within(&mut ga, Duration::from_secs(180));
+    assert!(status.success(), "the run did not go on after the freeze: {}", stderr(d));
+    assert_eq!(std::fs::read(d.join("ga/generations.csv")).unwrap(), want, "the freeze changed the results");
 }

@@ -7,8 +7,9 @@
 //! flags, refused by name), with one of them SIGKILLed mid-run and another
 //! joining after the run began, and over two
 //! "hosts": two network namespaces joined by a veth pair with link-local
-//! addresses, a worker in each. A stop signal ends a ga_node that waits for
-//! a worker at once. Every test runs in network namespaces of its own
+//! addresses, a worker in each, also when the link between them goes down
+//! for longer than the DDS lease and comes back (the partition heals with no
+//! restart). A stop signal ends a ga_node that waits for a worker at once. Every test runs in network namespaces of its own
 //! (root, as CI has), so no DDS traffic leaves them.
 
 mod graph;
@@ -194,10 +195,15 @@ struct TwoHosts {
 }
 
 impl TwoHosts {
+    /// The veth end of host `i` (0: A, 1: B).
+    fn link(i: usize) -> String {
+        format!("kbv{}{}", ['a', 'b'][i], std::process::id() % 100_000)
+    }
+
     fn new() -> TwoHosts {
         let id = std::process::id();
         let names = [format!("kbw_a{id}"), format!("kbw_b{id}")];
-        let (va, vb) = (format!("kbva{}", id % 100_000), format!("kbvb{}", id % 100_000));
+        let (va, vb) = (TwoHosts::link(0), TwoHosts::link(1));
         let hosts = TwoHosts { names: names.clone() };
         let [a, b] = &names;
         let script = format!(
@@ -251,4 +257,45 @@ fn two_hosts_joined_by_a_veth_pair_give_the_embedded_bytes() {
     assert!(outputs(&d.join("ga")) == expected, "two hosts: generations.csv or bag differ from the embedded run's");
     assert!(done_by(&log, "/sim_1") > 0, "the other host's worker ran nothing:\n{log}");
     assert!(done_by(&log, "/sim_0") > 0, "this host's worker ran nothing:\n{log}");
+}
+
+#[test]
+fn a_partition_longer_than_the_lease_heals_without_a_restart() {
+    let _serial = one_graph_at_a_time();
+    if !graph::have_root_namespaces() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // Evaluations of half a second, 30 of them: the cut lands inside the run.
+    let flags = FLAGS.replace("--ticks 300", "--ticks 3000");
+    let expected = embedded(&flags, d);
+    let hosts = TwoHosts::new();
+    let [a, b] = &hosts.names;
+    let journal = d.join("ga/checkpoints/N_trial00.log");
+    // The only worker on host B; ga_node on host A. After the first
+    // generation, B's link goes down for 15 s (past the 10 s lease: each
+    // side drops the other's participant), then up again; only the link
+    // changes, no process is restarted.
+    let in_b = worker("sim_1", &flags, "--lan-address 169.254.77.2", d)
+        .replace(&bin("kilobot_"), &format!("ip netns exec {b} {}", bin("kilobot_")));
+    let vb = TwoHosts::link(1);
+    let script = format!(
+        "NODES=; {in_b} ip netns exec {a} {ga} > {d}/ga.log & GA=$!; \
+         t=0; while [ \"$(cat {journal} 2>/dev/null | wc -l)\" -lt 1 ]; do sleep 0.05; t=$((t+1)); [ $t -gt 2400 ] && exit 4; done; \
+         ip -n {b} link set {vb} down; sleep 15; ip -n {b} link set {vb} up; ip -n {b} route replace 224.0.0.0/4 dev {vb}; \
+         wait $GA; status=$?; kill $NODES; wait; cat {d}/ga.log; exit $status",
+        ga = ga_node(&flags, 1, "--lan-address 169.254.77.1", &d.join("ga")),
+        d = d.display(),
+        journal = journal.display(),
+    );
+    let mut sh = Command::new("sh");
+    sh.args(["-c", &script]);
+    let o = captured(sh);
+    let log = text(&o, d);
+    assert_ne!(o.status.code(), Some(4), "ga_node finished no generation in 120 s:\n{log}");
+    assert!(o.status.success(), "the run did not survive the partition:\n{log}");
+    assert!(log.contains("worker /sim_1: evaluation"), "the partition was not noticed:\n{log}");
+    assert!(log.matches("worker /sim_1 joined").count() >= 2, "the worker was not taken back:\n{log}");
+    assert!(outputs(&d.join("ga")) == expected, "the partition changed generations.csv or the bag:\n{log}");
 }

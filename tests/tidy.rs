@@ -48,9 +48,9 @@ const NEVER_IN_CORE: [&str; 14] = [
 
 /// Which workspace packages may depend directly on a crate of a guarded kind.
 fn allowed_users(dep: &str) -> Option<&'static [&'static str]> {
-    const DDS: &[&str] = &["kilobot_ros", "kilobot_msgs", "kilobot_controller_node", "kilobots"];
     match dep {
-        "ros2-client" => Some(DDS),
+        // kilobot_chaos: the hostile peer and the observer of its graph.
+        "ros2-client" => Some(&["kilobot_ros", "kilobot_msgs", "kilobot_controller_node", "kilobots", "kilobot_chaos"]),
         // kilobot_fuzz: rustdds's network parsers, for the fuzzers.
         "rustdds" => Some(&["kilobot_ros", "kilobot_msgs", "kilobot_controller_node", "kilobots", "kilobot_fuzz"]),
         "mcap" => Some(&["kilobot_bag"]),
