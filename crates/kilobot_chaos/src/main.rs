@@ -95,6 +95,8 @@ struct Record {
     applied: Option<Result<(), String>>,
     start: f64,
     end: Option<f64>,
+    /// What the report adds to the fault's line.
+    note: String,
 }
 
 impl Record {
@@ -286,7 +288,10 @@ fn run(args: &Args, seed: u64, plan: Vec<Planned>) -> Result<bool, String> {
         workers.push((sim, ctl));
     }
     let ga = Node::new("ga_node", net.path(GA_HOST), bins.join("ga_node"), Vec::new(), logs.join("ga_node.log"), clock);
-    let records = plan.into_iter().map(|planned| Record { planned, applied: None, start: 0.0, end: None }).collect();
+    let records = plan
+        .into_iter()
+        .map(|planned| Record { planned, applied: None, start: 0.0, end: None, note: String::new() })
+        .collect();
     let mut chaos = Chaos {
         clock,
         net,
@@ -416,6 +421,13 @@ impl Chaos {
                 self.node(process).kill();
                 if process == Process::Ga {
                     self.ga_down = Some(GaDown::Killed(i));
+                    // Their evaluations finish for nobody; the resumed GA must count each once.
+                    let busy = self.peer.busy.lock().map(|b| b.clone()).unwrap_or_default();
+                    let busy: Vec<String> = busy.into_iter().filter(|b| b.1).map(|b| b.0).collect();
+                    self.records[i].note = format!(
+                        " ({} mid-evaluation)",
+                        if busy.is_empty() { "no worker".into() } else { busy.join(", ") }
+                    );
                 }
                 Ok(())
             }
@@ -667,7 +679,7 @@ impl Chaos {
             let text = match &r.applied {
                 None => continue,
                 Some(Err(why)) => format!("{} (skipped: {why})", r.planned.fault),
-                Some(Ok(())) => r.planned.fault.to_string(),
+                Some(Ok(())) => format!("{}{}", r.planned.fault, r.note),
             };
             let (detect, recovery) = self.outcome(i);
             let (recover, shown) = match recovery {

@@ -31,8 +31,12 @@ pub struct Hostility {
 /// Per worker namespace, the seconds at which its evaluation count changed, with the count.
 pub type Seen = Arc<Mutex<BTreeMap<String, Vec<(f64, u64)>>>>;
 
+/// Per worker namespace, whether its last announcement said it was running an evaluation.
+pub type Busy = Arc<Mutex<BTreeMap<String, bool>>>;
+
 pub struct Peer {
     pub seen: Seen,
+    pub busy: Busy,
     hostility: Arc<Mutex<Vec<Hostility>>>,
     /// Samples sent per worker: malformed, second-publisher commands.
     pub sent: Arc<Mutex<Vec<(u64, u64)>>>,
@@ -47,9 +51,10 @@ impl Peer {
         let hostility = Arc::new(Mutex::new(vec![Hostility::default(); workers]));
         let sent = Arc::new(Mutex::new(vec![(0, 0); workers]));
         let quit = Arc::new(AtomicBool::new(false));
-        let (s, h, n, q) = (seen.clone(), hostility.clone(), sent.clone(), quit.clone());
-        let thread = std::thread::spawn(move || run(&netns, addr, workers, clock, &s, &h, &n, &q));
-        Peer { seen, hostility, sent, quit, thread: Some(thread) }
+        let busy = Busy::default();
+        let (s, b, h, n, q) = (seen.clone(), busy.clone(), hostility.clone(), sent.clone(), quit.clone());
+        let thread = std::thread::spawn(move || run(&netns, addr, workers, clock, (&s, &b), &h, &n, &q));
+        Peer { seen, busy, hostility, sent, quit, thread: Some(thread) }
     }
 
     pub fn set(&self, worker: usize, f: impl FnOnce(&mut Hostility)) {
@@ -89,7 +94,7 @@ fn run(
     addr: Ipv4Addr,
     workers: usize,
     clock: Instant,
-    seen: &Seen,
+    (seen, busy): (&Seen, &Busy),
     hostility: &Mutex<Vec<Hostility>>,
     sent: &Mutex<Vec<(u64, u64)>>,
     quit: &AtomicBool,
@@ -129,6 +134,7 @@ fn run(
     let mut tick = 0u64;
     while !quit.load(Ordering::Relaxed) {
         while let Some((w, _)) = endpoint::take_valid(&announcements, &mut dropped) {
+            busy.lock().unwrap_or_else(|p| p.into_inner()).insert(w.namespace.clone(), w.busy);
             let mut seen = seen.lock().unwrap_or_else(|p| p.into_inner());
             let counts = seen.entry(w.namespace.clone()).or_default();
             if counts.last().is_none_or(|c| c.1 != w.evaluations) {
