@@ -552,11 +552,6 @@ impl Chaos {
         self.progress.iter().find(|p| p.0 > after).map(|p| p.0)
     }
 
-    /// The part a fault strikes, for telling when it works again: a worker, or the run as a whole.
-    fn part(f: &Fault) -> Option<usize> {
-        f.worker()
-    }
-
     /// What fault `i` cost: when the graph named it (a warning of the GA
     /// naming the struck worker, any worker for the GA's own link, the
     /// simulator's count of malformed samples, the GA's exit on the full
@@ -588,15 +583,14 @@ impl Chaos {
                 None => named(&self.ga, "worker /sim_"),
             },
         };
-        let part = Chaos::part(&r.planned.fault);
+        // The part struck: a worker, or (None) the run as a whole.
+        let part = r.planned.fault.worker();
         let worked = match part {
             Some(k) => self.peer.worked_after(&format!("/sim_{k}"), end),
             None => self.ga_worked_after(end),
         };
         let next = self.records.iter().enumerate().skip(i + 1).find(|(_, q)| {
-            matches!(q.applied, Some(Ok(())))
-                && Chaos::part(&q.planned.fault) == part
-                && worked.is_none_or(|w| q.start < w)
+            matches!(q.applied, Some(Ok(()))) && q.planned.fault.worker() == part && worked.is_none_or(|w| q.start < w)
         });
         let recovery = match (next, worked) {
             (Some((j, _)), _) => Recovery::Superseded(j),
