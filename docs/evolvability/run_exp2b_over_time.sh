@@ -5,30 +5,25 @@
 # final populations (CMA-ES, clonal, NDM, 3 trials x 100 generations: the
 # run of run_evolved.sh), the same LUTs with the light sensor blinded (BDM),
 # the blind control evolved at the same budget, the hand-made static-light
-# LUT and five random LUTs; 5 placements each.
+# LUT and five random LUTs; 5 placements each. The two runs' data go to
+# docs/evolvability/runs/evolved/ (study.sh); a stopped run goes on where it
+# stopped.
 #
 #   bash docs/evolvability/run_exp2b_over_time.sh      # about 15 min on 2 cores
-set -euo pipefail
-cd "$(dirname "$0")/../.."
-cargo build --release --quiet
-k=target/release/kilobots
-out=results/evolved/exp2b
-[ -f "$out/populations/NDM_trial02.json" ] ||
-  "$k" evolve exp2b --setting NDM --trials 3 --seed 1 --jobs 2 -q --record none --evaluation clonal \
-    --generations 100 --optimizer cmaes --force --out "$out"
+. "$(dirname "$0")/study.sh"
+short=(--trials 3 --seed 1 --evaluation clonal --generations 100 --optimizer cmaes)
+evolve evolved/exp2b exp2b --setting NDM "${short[@]}"
 for t in 00 01 02; do
-  p=$out/populations/NDM_trial$t.json
+  p=$runs/evolved/exp2b/populations/NDM_trial$t.json.zst
   echo "trial $t, swarm:      $("$k" evaluate exp2b --setting NDM --lut "$p" --evaluations 5 | tail -1)"
   echo "trial $t, best clone: $("$k" evaluate exp2b --setting NDM --lut "$p" --best --evaluations 5 | tail -1)"
   echo "trial $t, blinded:    $("$k" evaluate exp2b --setting BDM --lut "$p" --evaluations 5 | tail -1)"
 done
 # The blind control evolved at the same budget (BDM), evaluated blind.
-blind=results/evolved/exp2b-blind
-[ -f "$blind/populations/BDM_trial02.json" ] ||
-  "$k" evolve exp2b --setting BDM --trials 3 --seed 1 --jobs 2 -q --record none --evaluation clonal \
-    --generations 100 --optimizer cmaes --force --out "$blind"
+evolve evolved/exp2b-blind exp2b --setting BDM "${short[@]}"
 for t in 00 01 02; do
-  echo "trial $t, evolved blind: $("$k" evaluate exp2b --setting BDM --lut "$blind/populations/BDM_trial$t.json" --evaluations 5 | tail -1)"
+  echo "trial $t, evolved blind: $("$k" evaluate exp2b --setting BDM \
+    --lut "$runs/evolved/exp2b-blind/populations/BDM_trial$t.json.zst" --evaluations 5 | tail -1)"
 done
 echo "hand-made: $("$k" evaluate exp2b --setting NDM --lut examples/luts/hand_made_phototaxis.yaml --evaluations 5 | tail -1)"
 for s in 1 2 3 4 5; do

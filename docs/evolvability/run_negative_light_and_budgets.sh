@@ -10,61 +10,59 @@
 #   generations, and exp2b at twice (200 generations);
 # - the GA's operators and the ES on exp2a and exp2b (clonal, 3 trials x
 #   100 generations), beside run_evolved.sh's CMA-ES rows.
-# Runs go to results/longer/<name>; `kilobots compare` draws
+# Runs go to results/longer/<name>, their data to
+# docs/evolvability/runs/longer/ (study.sh); `kilobots compare` draws
 # docs/evolvability/{negative-light-exp1b,longer-exp2a,longer-exp2b,optimisers-exp2a,
-# optimisers-exp2b}/ (the last two need run_evolved.sh's results/evolved/).
+# optimisers-exp2b}/ (the last two need the data of run_evolved.sh and
+# run_exp2b_over_time.sh). A stopped run goes on where it stopped.
 #
 #   bash docs/evolvability/run_negative_light_and_budgets.sh   # about 115 min on 2 cores
-set -euo pipefail
-cd "$(dirname "$0")/../.."
-cargo build --release --quiet
-k=target/release/kilobots
-out=results/longer
-mkdir -p "$out"
-c=(--seed 1 --jobs 2 -q --record none --evaluation clonal)
-"$k" evolve exp1b --setting NDM --trials 5 "${c[@]}" --generations 100 --optimizer cmaes --negative-light linear \
-  --out "$out/exp1b-linear-cmaes-5"
-"$k" evolve exp1b --setting BDM --trials 5 "${c[@]}" --generations 100 --optimizer cmaes --out "$out/exp1b-blind-cmaes-5"
-"$k" evolve exp1b --setting NDM --trials 3 "${c[@]}" --generations 100 --optimizer ga --negative-light linear \
-  --out "$out/exp1b-linear-ga"
-"$k" evolve exp1b --setting BDM --trials 3 "${c[@]}" --generations 100 --optimizer ga --out "$out/exp1b-blind-ga"
+. "$(dirname "$0")/study.sh"
+l=$runs/longer
+c=(--seed 1 --evaluation clonal)
+evolve longer/exp1b-linear-cmaes-5 exp1b --setting NDM --trials 5 "${c[@]}" --generations 100 --optimizer cmaes \
+  --negative-light linear
+evolve longer/exp1b-blind-cmaes-5 exp1b --setting BDM --trials 5 "${c[@]}" --generations 100 --optimizer cmaes
+evolve longer/exp1b-linear-ga exp1b --setting NDM --trials 3 "${c[@]}" --generations 100 --optimizer ga \
+  --negative-light linear
+evolve longer/exp1b-blind-ga exp1b --setting BDM --trials 3 "${c[@]}" --generations 100 --optimizer ga
 "$k" compare --out docs/evolvability/negative-light-exp1b \
-  "CMA-ES clonal, linear term (NDM)=$out/exp1b-linear-cmaes-5" "CMA-ES clonal blind (BDM)=$out/exp1b-blind-cmaes-5" \
-  "GA clonal, linear term (NDM)=$out/exp1b-linear-ga" "GA clonal blind (BDM)=$out/exp1b-blind-ga"
+  "CMA-ES clonal, linear term (NDM)=$l/exp1b-linear-cmaes-5" "CMA-ES clonal blind (BDM)=$l/exp1b-blind-cmaes-5" \
+  "GA clonal, linear term (NDM)=$l/exp1b-linear-ga" "GA clonal blind (BDM)=$l/exp1b-blind-ga"
 # The light moved off centre, to (0.3, 0.3): each trial's best individual
 # cloned, 5 placements, the linear term's LUTs against the blind control's.
 off=docs/evolvability/negative-light-exp1b/exp1b-offcentre.yaml
 for t in 00 01 02 03 04; do
   echo "trial $t, linear: $("$k" evaluate "$off" --setting NDM --best --evaluations 5 \
-    --lut "$out/exp1b-linear-cmaes-5/populations/NDM_trial$t.json" | tail -1)"
+    --lut "$l/exp1b-linear-cmaes-5/populations/NDM_trial$t.json.zst" | tail -1)"
   echo "trial $t, blind:  $("$k" evaluate "$off" --setting BDM --best --evaluations 5 \
-    --lut "$out/exp1b-blind-cmaes-5/populations/BDM_trial$t.json" | tail -1)"
+    --lut "$l/exp1b-blind-cmaes-5/populations/BDM_trial$t.json.zst" | tail -1)"
 done
-"$k" evolve exp2a --setting NDM --trials 3 "${c[@]}" --generations 300 --optimizer cmaes --out "$out/exp2a-300"
-"$k" evolve exp2a --setting BDM --trials 3 "${c[@]}" --generations 300 --optimizer cmaes --out "$out/exp2a-blind-300"
-"$k" evolve exp2a --setting NDM --trials 3 "${c[@]}" --evaluations-per-generation 2 --generations 150 \
-  --optimizer cmaes --out "$out/exp2a-k2-150"
+evolve longer/exp2a-300 exp2a --setting NDM --trials 3 "${c[@]}" --generations 300 --optimizer cmaes
+evolve longer/exp2a-blind-300 exp2a --setting BDM --trials 3 "${c[@]}" --generations 300 --optimizer cmaes
+evolve longer/exp2a-k2-150 exp2a --setting NDM --trials 3 "${c[@]}" --evaluations-per-generation 2 --generations 150 \
+  --optimizer cmaes
 "$k" compare --out docs/evolvability/longer-exp2a \
-  "CMA-ES clonal (NDM)=$out/exp2a-300" "CMA-ES clonal blind (BDM)=$out/exp2a-blind-300" \
-  "CMA-ES clonal, K = 2 (NDM)=$out/exp2a-k2-150"
-"$k" evolve exp2b --setting NDM --trials 3 "${c[@]}" --generations 200 --optimizer cmaes --out "$out/exp2b-200"
-"$k" compare --out docs/evolvability/longer-exp2b "CMA-ES clonal (NDM)=$out/exp2b-200"
+  "CMA-ES clonal (NDM)=$l/exp2a-300" "CMA-ES clonal blind (BDM)=$l/exp2a-blind-300" \
+  "CMA-ES clonal, K = 2 (NDM)=$l/exp2a-k2-150"
+evolve longer/exp2b-200 exp2b --setting NDM --trials 3 "${c[@]}" --generations 200 --optimizer cmaes
+"$k" compare --out docs/evolvability/longer-exp2b "CMA-ES clonal (NDM)=$l/exp2b-200"
 for t in 00 01 02; do
   echo "exp2b trial $t, swarm: $("$k" evaluate exp2b --setting NDM --evaluations 5 \
-    --lut "$out/exp2b-200/populations/NDM_trial$t.json" | tail -1)"
+    --lut "$l/exp2b-200/populations/NDM_trial$t.json.zst" | tail -1)"
 done
 for exp in exp2a exp2b; do
   for opt in ga es; do
-    "$k" evolve $exp --setting NDM --trials 3 "${c[@]}" --generations 100 --optimizer $opt --out "$out/$exp-$opt"
+    evolve longer/$exp-$opt $exp --setting NDM --trials 3 "${c[@]}" --generations 100 --optimizer $opt
   done
 done
-"$k" compare --out docs/evolvability/optimisers-exp2a "GA clonal (NDM)=$out/exp2a-ga" "ES clonal (NDM)=$out/exp2a-es" \
-  "CMA-ES clonal (NDM)=results/evolved/exp2a" "CMA-ES clonal blind (BDM)=results/evolved/exp2a-blind"
-"$k" compare --out docs/evolvability/optimisers-exp2b "GA clonal (NDM)=$out/exp2b-ga" "ES clonal (NDM)=$out/exp2b-es" \
-  "CMA-ES clonal, 200 generations (NDM)=$out/exp2b-200" "CMA-ES clonal blind (BDM)=results/evolved/exp2b-blind"
+"$k" compare --out docs/evolvability/optimisers-exp2a "GA clonal (NDM)=$l/exp2a-ga" "ES clonal (NDM)=$l/exp2a-es" \
+  "CMA-ES clonal (NDM)=$runs/evolved/exp2a" "CMA-ES clonal blind (BDM)=$runs/evolved/exp2a-blind"
+"$k" compare --out docs/evolvability/optimisers-exp2b "GA clonal (NDM)=$l/exp2b-ga" "ES clonal (NDM)=$l/exp2b-es" \
+  "CMA-ES clonal, 200 generations (NDM)=$l/exp2b-200" "CMA-ES clonal blind (BDM)=$runs/evolved/exp2b-blind"
 for opt in ga es; do
   for t in 00 01 02; do
     echo "exp2b $opt trial $t, swarm: $("$k" evaluate exp2b --setting NDM --evaluations 5 \
-      --lut "$out/exp2b-$opt/populations/NDM_trial$t.json" | tail -1)"
+      --lut "$l/exp2b-$opt/populations/NDM_trial$t.json.zst" | tail -1)"
   done
 done

@@ -173,7 +173,7 @@ pub struct Planned {
 
 /// The schedule of `seed` over `minutes`: a fault every 4-16 s from the
 /// 10th second on, at most two in force at once, each drawn with its
-/// target and duration (the ranges: a freeze 1-30 s, a link down
+/// target and duration (a freeze 1-30 s, a link down
 /// 5-60 s, a restart 1-10 s after a kill).
 pub fn schedule(seed: u64, minutes: f64) -> Vec<Planned> {
     let mut rng = Pcg64::seed_from_u64(seed);

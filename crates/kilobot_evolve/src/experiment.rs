@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 pub const PAPER_EXPERIMENTS: [&str; 4] = ["exp1a", "exp1b", "exp2a", "exp2b"];
 
 /// The shipped presets: (name, YAML text). The paper's four first.
-pub const PRESETS: [(&str, &str); 10] = [
+pub const PRESETS: [(&str, &str); 11] = [
     ("exp1a", include_str!("../../../presets/exp1a.yaml")),
     ("exp1b", include_str!("../../../presets/exp1b.yaml")),
     ("exp2a", include_str!("../../../presets/exp2a.yaml")),
@@ -21,6 +21,7 @@ pub const PRESETS: [(&str, &str); 10] = [
     ("exp1b-k5", include_str!("../../../presets/exp1b-k5.yaml")),
     ("exp1a-evolved", include_str!("../../../presets/exp1a-evolved.yaml")),
     ("exp1b-evolved", include_str!("../../../presets/exp1b-evolved.yaml")),
+    ("exp2a-evolved", include_str!("../../../presets/exp2a-evolved.yaml")),
     ("exp2b-evolved", include_str!("../../../presets/exp2b-evolved.yaml")),
     ("exp1a-kilobot", include_str!("../../../presets/exp1a-kilobot.yaml")),
 ];

@@ -173,7 +173,8 @@ pub fn wilcoxon_signed_rank(x: &[f64], y: &[f64]) -> TestOutcome {
         return outcome(0.0, 1.0, 0.0, true);
     }
     let (r, ties) = ranks(&d.iter().map(|d| d.abs()).collect::<Vec<_>>());
-    let w_plus: f64 = r.iter().zip(&d).filter(|(_, d)| **d > 0.0).map(|(r, _)| r).sum();
+    // A sum of no ranks is -0.0 in Rust; + 0.0 makes it the 0 a table prints.
+    let w_plus: f64 = r.iter().zip(&d).filter(|(_, d)| **d > 0.0).map(|(r, _)| r).sum::<f64>() + 0.0;
     let total = (n * (n + 1)) as f64 / 2.0;
     let effect = (2.0 * w_plus - total) / total;
     if !zeros && all.len() <= 50 {
@@ -293,6 +294,13 @@ mod tests {
         close(t.statistic, SCIPY_WILCOXON_TIES.0, "W+ with ties");
         close(t.p, SCIPY_WILCOXON_TIES.1, "approximate p");
         assert!(t.effect > 0.0, "x is mostly larger");
+    }
+
+    #[test]
+    fn wilcoxon_with_every_difference_negative_has_w_plus_0_not_minus_0() {
+        let t = wilcoxon_signed_rank(&[0.1, 0.2, 0.3, 0.4, 0.5], &[0.2, 0.4, 0.6, 0.8, 1.0]);
+        assert_eq!(format!("{:.1}", t.statistic), "0.0");
+        close(t.p, 0.0625, "the smallest exact p of 5 pairs");
     }
 
     #[test]
