@@ -146,12 +146,40 @@ fn a_committed_study_regenerates_its_report_and_figures_from_its_data() {
         "evolvability/evolved-exp1a-seed11-blind",
         "evolvability/evolved-exp1b-seed11",
         "evolvability/evolved-exp1b-seed11-blind",
+        "evolvability/evolved-exp2a-seed11",
+        "evolvability/evolved-exp2a-seed11-blind",
         "reality-gap/exp1a-kilobot-seed11",
         "reality-gap/exp1a-kilobot-seed1",
         "reality-gap/exp1a-kilobot-blind-seed1",
     ] {
         let compared = regenerates_from_its_data(&root.join("docs").join(study));
         assert!(compared >= 9, "{study}: the report and the figures, PNG and SVG ({compared} files)");
+    }
+}
+
+/// A comparison of docs/evolvability regenerates from the runs' data its
+/// study script keeps in docs/evolvability/runs/ (config.yaml,
+/// generations.csv.zst, final populations): `kilobots compare` of exp1b's
+/// K = 5 setup and its blind control, as run_study.sh calls it, gives the
+/// committed compare.md and figure byte for byte (re-measuring the final
+/// populations on their placements, no evolution).
+#[test]
+fn a_study_comparison_regenerates_from_the_kept_runs() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let (runs, committed) = (root.join("docs/evolvability/runs/study"), root.join("docs/evolvability/exp1b-k5-blind"));
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("exp1b-k5-blind");
+    let o = kilobots(&[
+        "compare",
+        "--out",
+        out.to_str().unwrap(),
+        &format!("K=5 (NDM)={}", runs.join("exp1b-k5").display()),
+        &format!("K=5 blind (BDM)={}", runs.join("exp1b-k5-blind").display()),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in ["compare.md", "comparison.png", "comparison.svg"] {
+        let (want, got) = (std::fs::read(committed.join(f)).unwrap(), std::fs::read(out.join(f)).unwrap());
+        assert!(want == got, "{f} differs from docs/evolvability/exp1b-k5-blind/{f}");
     }
 }
 

@@ -6,8 +6,11 @@ by default the 10 trials of held-out seed 11 in
 docs/evolvability/evolved-exp2a-seed11) and tabulates, per trial, from its
 generations.csv: the share of the swarm within 0.2 m of the remaining
 light in the last generation and averaged over the last 50, the first
-generation whose mean reached the goal of 0.6, and the mean fitness of the
-last generation. Then two rank correlations (Spearman, two-sided
+generation whose mean reached the goal of 0.6, the mean fitness of the
+last generation, and how much the mean fitness still changed over the last
+100 generations (the mean of the last 50 against that of the 50 before
+them: a trial that stopped improving at a low level sits in a poorer
+optimum of the optimiser). Then two rank correlations (Spearman, two-sided
 permutation p over 100 000 shuffles, seeded):
 
 - across trials, last-generation mean fitness against share: if the trials
@@ -76,8 +79,9 @@ def main():
         f"Per trial of `{os.path.relpath(run, ROOT)}` (own evaluations, means over the generation's 50 clonal swarms):",
         "",
         f"| trial | share at the remaining light, last generation | mean of the last {LAST} generations "
-        f"| first generation at >= {GOAL} | mean fitness, last generation | within the trial: Spearman rho (fitness, share) |",
-        "|---|---|---|---|---|---|",
+        f"| first generation at >= {GOAL} | mean fitness, last generation | mean fitness, last {LAST} against the {LAST} before "
+        f"| within the trial: Spearman rho (fitness, share) |",
+        "|---|---|---|---|---|---|---|",
     ]
     finals, fitnesses = [], []
     for t in sorted(by_trial):
@@ -88,7 +92,8 @@ def main():
         finals.append(share[-1])
         fitnesses.append(fitness[-1])
         md.append(f"| {t} | {share[-1]:.3f} | {share[-LAST:].mean():.3f} | {'never' if reached is None else reached} "
-                  f"| {fitness[-1]:.0f} | {rho(fitness, share):+.2f} |")
+                  f"| {fitness[-1]:.0f} | {round(fitness[-LAST:].mean() / fitness[-2 * LAST:-LAST].mean() - 1, 3) + 0.0:+.1%} "
+                  f"| {rho(fitness, share):+.2f} |")
     across, p = spearman(np.array(fitnesses), np.array(finals), seed=0x5EED)
     met = sum(s >= GOAL for s in finals)
     md += [
