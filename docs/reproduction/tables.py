@@ -3,6 +3,10 @@
 reproduction folder (default results/repro): for every experiment and
 setting, the mean behaviour share over all trials of the first 10 and of
 the last 10 generations, and the ratio of their mean group performances.
+Then the table its claims table cites for the paper's statement on ODM's
+motors in Exp 1a (left plateau by generation 50, right by 100): ODM's mean
+left and right motor speeds over all trials in generations 0-9, 45-54,
+95-104 and the last 10.
 
     python3 docs/reproduction/tables.py results/repro
     python3 docs/reproduction/tables.py docs/reproduction     # from the committed data
@@ -34,11 +38,12 @@ def rows(folder):
 
 
 def load(folder):
-    """{setting: {generation: [(phototaxis, group performance) per trial]}}"""
+    """{setting: {generation: [(phototaxis, group performance, left, right) per trial]}}"""
     data = defaultdict(lambda: defaultdict(list))
     for row in csv.DictReader(rows(folder)):
         data[row["setting"]][int(row["generation"])].append(
-            (float(row["phototaxis_fraction"]), float(row["group_performance"]))
+            (float(row["phototaxis_fraction"]), float(row["group_performance"]), float(row["mean_left"]),
+             float(row["mean_right"]))
         )
     return data
 
@@ -65,6 +70,14 @@ def main():
         print(f"| {label} | " + " | ".join(cells) + " |")
     cells = [", ".join(f"{e[3:] if i else e} {ratios[(e, s)]:.2f}" for i, (e, _) in enumerate(ROWS)) for s in SETTINGS]
     print("| group performance, last 10 / first 10 | " + " | ".join(cells) + " |")
+    gens = load(root / "exp1a")["ODM"]
+    last = max(gens)
+    windows = [range(0, 10), range(45, 55), range(95, 105), range(last - 9, last + 1)]
+    print()
+    print("| exp1a, ODM, mean over trials | generations 0-9 | 45-54 | 95-104 | last 10 |")
+    print("|---|---|---|---|---|")
+    for column, motor in ((2, "left motor"), (3, "right motor")):
+        print(f"| {motor} | " + " | ".join(f"{window_mean(gens, w, column):.3f}" for w in windows) + " |")
 
 
 if __name__ == "__main__":
