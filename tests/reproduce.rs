@@ -148,6 +148,7 @@ fn a_committed_study_regenerates_its_report_and_figures_from_its_data() {
         "evolvability/evolved-exp1b-seed11-blind",
         "evolvability/evolved-exp2a-seed11",
         "evolvability/evolved-exp2a-seed11-blind",
+        "evolvability/evolved-exp2b-seed11",
         "reality-gap/exp1a-kilobot-seed11",
         "reality-gap/exp1a-kilobot-seed1",
         "reality-gap/exp1a-kilobot-blind-seed1",
