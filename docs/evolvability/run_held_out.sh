@@ -53,8 +53,7 @@ for exp in "$@"; do
         held_out "$out/optimisers-$opt" "$d/$opt" exp1a --setting NDM --evaluation clonal --generations 100 --optimizer $opt
       done
       "$k" compare --out "$docs/held-out-optimisers" \
-        "GA clonal (NDM)=$d/ga" "ES clonal (NDM)=$d/es" "CMA-ES clonal (NDM)=$d/cmaes" \
-        "CMA-ES blind control, 160 generations (BDM)=$docs/evolved-exp1a-seed11-blind"
+        "GA clonal (NDM)=$d/ga" "ES clonal (NDM)=$d/es" "CMA-ES clonal (NDM)=$d/cmaes"
       ;;
     *)
       echo "run_held_out.sh: '$exp' is not one of exp1a, exp1b, exp2a, exp2b, optimisers" >&2
