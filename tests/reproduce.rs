@@ -133,7 +133,8 @@ fn regenerates_from_its_data(study: &std::path::Path) -> usize {
 }
 
 /// The held-out studies committed with their data
-/// (docs/evolvability/evolved-EXP-seed11 and its blind control, and
+/// (docs/evolvability/evolved-EXP-seed11 and its blind control, the
+/// optimisers of docs/evolvability/optimisers-exp1a-seed11, and
 /// the runs of docs/reality-gap/: config.yaml,
 /// populations/, which hold every generation's record, plain or zstd)
 /// regenerate their reports and every figure byte for byte with `kilobots
@@ -149,6 +150,9 @@ fn a_committed_study_regenerates_its_report_and_figures_from_its_data() {
         "evolvability/evolved-exp2a-seed11",
         "evolvability/evolved-exp2a-seed11-blind",
         "evolvability/evolved-exp2b-seed11",
+        "evolvability/optimisers-exp1a-seed11/ga",
+        "evolvability/optimisers-exp1a-seed11/es",
+        "evolvability/optimisers-exp1a-seed11/cmaes",
         "reality-gap/exp1a-kilobot-seed11",
         "reality-gap/exp1a-kilobot-seed1",
         "reality-gap/exp1a-kilobot-blind-seed1",
