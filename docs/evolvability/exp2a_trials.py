@@ -46,6 +46,8 @@ def rows(run):
     plain = os.path.join(run, "generations.csv")
     if os.path.exists(plain):
         text = open(plain).read()
+    elif not os.path.exists(plain + ".zst"):
+        sys.exit(f"{run}: neither generations.csv nor generations.csv.zst is there")
     else:
         text = subprocess.run(["zstd", "-dc", plain + ".zst"], check=True, capture_output=True, text=True).stdout
     return list(csv.DictReader(io.StringIO(text)))
@@ -62,12 +64,11 @@ def rho(x, y):
 
 def spearman(x, y, seed):
     """Spearman's rho and its two-sided permutation p-value."""
-    rx, ry = ranks(x), ranks(y)
-    rho = np.corrcoef(rx, ry)[0, 1]
+    observed = rho(x, y)
     rng = np.random.default_rng(seed)
-    shuffled = np.array([np.corrcoef(rx, rng.permutation(ry))[0, 1] for _ in range(SHUFFLES)])
-    p = (np.sum(np.abs(shuffled) >= abs(rho) - 1e-12) + 1) / (SHUFFLES + 1)
-    return rho, p
+    shuffled = np.array([rho(x, rng.permutation(y)) for _ in range(SHUFFLES)])
+    p = (np.sum(np.abs(shuffled) >= abs(observed) - 1e-12) + 1) / (SHUFFLES + 1)
+    return observed, p
 
 
 def main():
