@@ -18,9 +18,16 @@ runs=docs/evolvability/runs
 
 # `finish RUN ARGS...` runs `kilobots evolve ARGS... --out RUN`, or goes on
 # with RUN where it stopped, or leaves it as it is when it has finished.
+# RUN.args holds the ARGS that RUN was started with: a RUN started with
+# other arguments (or by hand) is run again from scratch.
 finish() {
   local run=$1
   shift
+  if [ "$(cat "$run.args" 2>/dev/null)" != "$*" ]; then
+    rm -rf "$run"
+    mkdir -p "$(dirname "$run")"
+    echo "$*" >"$run.args"
+  fi
   if [ -f "$run/report.md" ]; then
     :
   elif [ -d "$run/checkpoints" ]; then
