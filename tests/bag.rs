@@ -289,7 +289,8 @@ fn the_replayed_arena_reaches_a_latched_subscriber_that_joins_late() {
             &latched,
         )
         .unwrap();
-    let arena: ros2_client::Subscription<kilobot_msgs::MarkerArray> = node.create_subscription(&topic, None).unwrap();
+    let arena: ros2_client::dds::Subscription<kilobot_msgs::MarkerArray> =
+        node.create_subscription(&topic, None).unwrap();
     let deadline = std::time::Instant::now() + std::time::Duration::from_secs(3);
     let mut got = None;
     while got.is_none() && std::time::Instant::now() < deadline {

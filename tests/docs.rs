@@ -68,7 +68,9 @@ fn diary_lines(text: &str) -> Vec<String> {
     for (n, line) in text.lines().enumerate() {
         let lower = line.to_lowercase();
         for p in &phrases {
-            if lower.contains(p.as_str()) {
+            // Zenoh's "session" (`zenoh::Session`, `ZENOH_SESSION_CONFIG_URI`) is its API's word.
+            let zenohs = p.starts_with("sess") && lower.contains("zenoh");
+            if lower.contains(p.as_str()) && !zenohs {
                 found.push(format!("{}: '{p}' in: {}", n + 1, line.trim()));
             }
         }
@@ -419,7 +421,8 @@ mod the_checks_catch {
 
     #[test]
     fn a_diary_line_and_an_issue_number() {
-        let text = format!("fine\nmeasured in {} 4\nsee {}12 and PKCS #7 and #[test]\n", ["sess", "ion"].concat(), '#');
+        let session = ["sess", "ion"].concat();
+        let text = format!("fine\nmeasured in {session} 4\nsee {}12 and PKCS #7 and #[test]\na Zenoh {session}\n", '#');
         let found = diary_lines(&text);
         assert_eq!(found.len(), 2, "{found:?}");
         assert!(found[0].starts_with("2:") && found[1].starts_with("3:"), "{found:?}");

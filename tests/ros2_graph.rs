@@ -9,8 +9,9 @@
 
 use kilobot_msgs as wire;
 use kilobot_msgs::WireType;
+use ros2_client::dds::Subscription;
 use ros2_client::qos::{Durability, History, WhenFull};
-use ros2_client::{MessageTypeName, Name, NodeName, NodeOptions, QosProfile, Subscription};
+use ros2_client::{MessageTypeName, Name, NodeName, NodeOptions, QosProfile};
 mod graph;
 
 use graph::{Killed, bin_dir, one_graph_at_a_time, run};
@@ -144,7 +145,7 @@ fn type_name<T: WireType>() -> MessageTypeName {
     MessageTypeName::new(pkg, ty)
 }
 
-fn counter<T: WireType>(node: &mut ros2_client::Node, ns: &str, name: &'static str) -> Counter {
+fn counter<T: WireType>(node: &mut ros2_client::dds::Node, ns: &str, name: &'static str) -> Counter {
     let q = qos(name == "arena");
     let t = node.create_topic(&Name::new(ns, name).unwrap(), type_name::<T>(), &q).unwrap();
     let sub: Subscription<T> = node.create_subscription(&t, None).unwrap();
@@ -541,7 +542,7 @@ fn malformed_samples_from_a_hostile_peer_are_dropped_and_the_run_is_unchanged() 
     let ctx = kilobot_ros::net::context_on(kilobot_ros::net::Reach::Localhost, DOMAIN).unwrap();
     let mut node =
         ctx.new_node(NodeName::new("/", "hostile").unwrap(), NodeOptions::new().enable_rosout(false)).unwrap();
-    let publisher = |node: &mut ros2_client::Node, name: &str, ty: MessageTypeName| {
+    let publisher = |node: &mut ros2_client::dds::Node, name: &str, ty: MessageTypeName| {
         let t = node.create_topic(&Name::new("/kilobot_0", name).unwrap(), ty, &qos(false)).unwrap();
         node.create_publisher::<Garbage>(&t, None).unwrap()
     };

@@ -368,7 +368,7 @@ fn a_controller_enclave_for_robots_0_to_9_cannot_publish_for_robot_10() {
         let enclave = Security::enforced(&ks).enclave("/team_a/controllers").unwrap().unwrap();
         let ctx = kilobot_ros::net::secure_context(kilobot_ros::net::Reach::Localhost, Some(&enclave)).unwrap();
         let mut node = kilobot_ros::endpoint::node(&ctx, "/", "team_a").unwrap();
-        let publish = |node: &mut ros2_client::Node, robot: usize| -> Result<(), String> {
+        let publish = |node: &mut ros2_client::dds::Node, robot: usize| -> Result<(), String> {
             let topic = kilobot_msgs::topics::Topic::Robot(robot, kilobot_msgs::topics::RobotTopic::MotorCmd);
             let qos = kilobot_ros::qos::of(topic.delivery());
             let t = kilobot_ros::endpoint::topic(node, topic, &qos).map_err(|e| e.to_string())?;

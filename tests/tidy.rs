@@ -53,6 +53,8 @@ fn allowed_users(dep: &str) -> Option<&'static [&'static str]> {
         "ros2-client" => Some(&["kilobot_ros", "kilobot_msgs", "kilobot_controller_node", "kilobots", "kilobot_chaos"]),
         // kilobot_fuzz: rustdds's network parsers, for the fuzzers.
         "rustdds" => Some(&["kilobot_ros", "kilobot_msgs", "kilobot_controller_node", "kilobots", "kilobot_fuzz"]),
+        // The Zenoh middleware's session and router (the rest through ros2-client).
+        "zenoh" => Some(&["kilobot_ros"]),
         "mcap" => Some(&["kilobot_bag"]),
         "plotters" => Some(&["kilobot_report"]),
         // kilobot_fuzz: the SDK's parser of client messages, for the fuzzers.

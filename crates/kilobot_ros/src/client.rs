@@ -16,7 +16,8 @@ use kilobot_evolve::Cancel;
 use kilobot_msgs as wire;
 use kilobot_msgs::topics::{self, Delivery, Namespace, Topic};
 use kilobot_sim::{EvaluationMetrics, EvaluationOutcome, EvaluationSeed};
-use ros2_client::{Client, Context, Message, Node, Subscription};
+use ros2_client::Message;
+use ros2_client::dds::{Client, Context, Node, Subscription};
 use rustdds::mio1::{Events, Interest, Poll, Token};
 use std::time::{Duration, Instant};
 
@@ -386,8 +387,8 @@ pub fn outcome_of(r: &wire::EvaluateResponse) -> EvaluationOutcome {
 /// The GA's statistics topic, /ga/generation.
 pub struct StatsPublisher {
     _node: Node,
-    publisher: ros2_client::Publisher<wire::GenerationStats>,
-    population: ros2_client::Publisher<wire::Population>,
+    publisher: ros2_client::dds::Publisher<wire::GenerationStats>,
+    population: ros2_client::dds::Publisher<wire::Population>,
 }
 
 impl StatsPublisher {

@@ -21,7 +21,7 @@ use crate::{Result, ctx};
 use kilobot_controller::{Controller, Lut, LutController, MAX_MESSAGES, Sensors, SituationIndex};
 use kilobot_msgs as wire;
 use kilobot_msgs::topics::{self, Delivery, Namespace, RobotTopic, Topic};
-use ros2_client::{Context, Node, Publisher, Server, Subscription};
+use ros2_client::dds::{Context, Node, Publisher, Server, Subscription};
 use rustdds::mio1::{Events, Interest, Poll, Token};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};

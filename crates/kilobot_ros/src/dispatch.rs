@@ -22,7 +22,7 @@ use kilobot_ga::Genome;
 use kilobot_msgs as wire;
 use kilobot_msgs::topics::{Namespace, Topic};
 use kilobot_sim::{EvaluationOutcome, EvaluationSeed};
-use ros2_client::Context;
+use ros2_client::dds::Context;
 use std::collections::{BTreeMap, VecDeque};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc;
@@ -244,8 +244,8 @@ impl std::fmt::Display for DispatchStatus {
 fn discover(
     shared: &Arc<Shared>,
     ctx: &Context,
-    _node: ros2_client::Node,
-    announcements: ros2_client::Subscription<wire::Worker>,
+    _node: ros2_client::dds::Node,
+    announcements: ros2_client::dds::Subscription<wire::Worker>,
     opts: &DispatchOptions,
 ) {
     let started = Instant::now();

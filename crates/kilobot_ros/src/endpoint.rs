@@ -3,28 +3,26 @@
 //! `ROS_TYPE`, never written out again here.
 
 use crate::introspect::NodeTools;
-use crate::{Result, RosError, ctx};
+use crate::{Result, ctx};
 use kilobot_msgs::Service;
 use kilobot_msgs::topics::{Namespace, Topic};
-use ros2_client::{
-    Client, MessageInfo, MessageTypeName, Name, Node, NodeName, NodeOptions, QosProfile, Server, ServiceMapping,
-    ServiceTypeName, Subscription,
-};
+use ros2_client::dds::{Client, Node, Server, ServiceMapping, Subscription};
+use ros2_client::{MessageInfo, NodeName, NodeOptions, QosProfile};
 use std::collections::BTreeMap;
 
 /// A node without rosout and parameter services (our nodes need neither).
-pub fn node(context: &ros2_client::Context, namespace: &str, name: &str) -> Result<Node> {
+pub fn node(context: &ros2_client::dds::Context, namespace: &str, name: &str) -> Result<Node> {
     new_node(context, namespace, name, false)
 }
 
 /// A node that ROS 2 tools see in full: it logs on `/rosout`; give it
 /// parameters with [`crate::introspect::NodeTools`]. (ros2-client's own
 /// parameter services need a Spinner, which would read `/clock`.)
-pub fn node_seen_by_tools(context: &ros2_client::Context, namespace: &str, name: &str) -> Result<Node> {
+pub fn node_seen_by_tools(context: &ros2_client::dds::Context, namespace: &str, name: &str) -> Result<Node> {
     new_node(context, namespace, name, true)
 }
 
-fn new_node(context: &ros2_client::Context, namespace: &str, name: &str, rosout: bool) -> Result<Node> {
+fn new_node(context: &ros2_client::dds::Context, namespace: &str, name: &str, rosout: bool) -> Result<Node> {
     context
         .new_node(
             NodeName::new(namespace, name).map_err(ctx("node name"))?,
@@ -33,18 +31,7 @@ fn new_node(context: &ros2_client::Context, namespace: &str, name: &str, rosout:
         .map_err(ctx("creating a node"))
 }
 
-/// The DDS name of a full topic name such as `/kilobot_3/light`.
-pub fn ros_name(full: &str) -> Result<Name> {
-    let (ns, base) = full.rsplit_once('/').ok_or_else(|| RosError::Protocol(format!("topic '{full}' has no '/'")))?;
-    Name::new(if ns.is_empty() { "/" } else { ns }, base).map_err(ctx("topic name"))
-}
-
-/// The message type name of a ROS type `pkg/msg/Type`.
-pub fn message_type_name(ros_type: &str) -> Result<MessageTypeName> {
-    let (pkg, name) = kilobot_msgs::package_and_name(ros_type)
-        .ok_or_else(|| RosError::Protocol(format!("type '{ros_type}' is not pkg/msg/Type")))?;
-    Ok(MessageTypeName::new(pkg, name))
-}
+pub use crate::rmw::{message_type_name, ros_name};
 
 /// The DDS topic of `topic` with `qos`.
 pub fn topic(node: &mut Node, topic: Topic, qos: &QosProfile) -> Result<rustdds::Topic> {
@@ -58,7 +45,7 @@ pub fn topic_in(node: &mut Node, ns: &Namespace, topic: Topic, qos: &QosProfile)
 
 /// The DDS topic names (`rt/...`, `rq/...Request`) that some reader in the
 /// graph reads, as discovery knows them now.
-pub fn read_topics(context: &ros2_client::Context) -> std::collections::HashSet<String> {
+pub fn read_topics(context: &ros2_client::dds::Context) -> std::collections::HashSet<String> {
     context
         .domain_participant()
         .discovered_readers()
@@ -77,14 +64,6 @@ pub fn node_namespace(ns: &Namespace, inner: &str) -> String {
 pub fn named_topic(node: &mut Node, full: &str, ros_type: &str, qos: &QosProfile) -> Result<rustdds::Topic> {
     node.create_topic(&ros_name(full)?, message_type_name(ros_type)?, qos)
         .map_err(ctx(&format!("creating topic {full}")))
-}
-
-/// The name, type name and a description of service `S` at `namespace/name`.
-fn service<S: Service>(namespace: &str, name: &str) -> Result<(Name, ServiceTypeName, String)> {
-    let (pkg, ty) = kilobot_msgs::package_and_name(S::ROS_TYPE)
-        .ok_or_else(|| RosError::Protocol(format!("service type '{}' is not pkg/srv/Type", S::ROS_TYPE)))?;
-    let full = Name::new(namespace, name).map_err(ctx("service name"))?;
-    Ok((full, ServiceTypeName::new(pkg, ty), format!("{namespace}/{name}")))
 }
 
 /// How our services lay out requests and replies: whichever way each peer
@@ -106,7 +85,7 @@ where
     S::Request: ros2_client::Message,
     S::Response: ros2_client::Message,
 {
-    let (full, ty, what) = service::<S>(namespace, name)?;
+    let (full, ty, what) = crate::rmw::service_names::<S>(namespace, name)?;
     node.create_server(SERVICE_LAYOUT, &full, &ty, qos.clone(), qos.clone()).map_err(ctx(&format!("{what} service")))
 }
 
@@ -121,7 +100,7 @@ where
     S::Request: ros2_client::Message,
     S::Response: ros2_client::Message,
 {
-    let (full, ty, what) = service::<S>(namespace, name)?;
+    let (full, ty, what) = crate::rmw::service_names::<S>(namespace, name)?;
     node.create_client(SERVICE_LAYOUT, &full, &ty, qos.clone(), qos.clone()).map_err(ctx(&format!("{what} client")))
 }
 

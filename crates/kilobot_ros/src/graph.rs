@@ -156,14 +156,14 @@ impl GraphOptions {
         enclave: &str,
         role: &Role,
         ns: &Namespace,
-    ) -> crate::Result<ros2_client::Context> {
+    ) -> crate::Result<ros2_client::dds::Context> {
         let robots = Robots::Only((0..cfg.sim.robots.count).collect());
         let enclave = self.security.enclave_for(enclave, role, ns.as_str(), &robots)?;
         secure_context(self.reach, enclave.as_ref())
     }
 
     /// The GA's participant.
-    fn ga_participant(&self, cfg: &ExperimentConfig) -> crate::Result<ros2_client::Context> {
+    fn ga_participant(&self, cfg: &ExperimentConfig) -> crate::Result<ros2_client::dds::Context> {
         self.participant(cfg, GA_ENCLAVE, &Role::Ga, &Namespace::default())
     }
 

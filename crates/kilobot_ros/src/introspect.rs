@@ -12,11 +12,12 @@
 use crate::{Result, ctx};
 /// A parameter's value, as `ros2 param get` shows it.
 pub use ros2_client::ParameterValue;
+use ros2_client::dds::{Node, Server};
 use ros2_client::log::LogLevel;
 use ros2_client::parameters::raw;
 use ros2_client::rcl_interfaces as rcl;
 use ros2_client::rosout::{NodeLoggingHandle, RosoutRaw};
-use ros2_client::{Message, Name, Node, QosProfile, Server, ServiceTypeName};
+use ros2_client::{Message, Name, QosProfile, ServiceTypeName};
 use rustdds::mio1::{Events, Interest, Poll, Token};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};

@@ -41,6 +41,7 @@ pub mod qos;
 pub mod record;
 pub mod recorder;
 pub mod replay;
+pub mod rmw;
 pub mod security;
 pub mod sim_node;
 pub mod traffic;

@@ -3,7 +3,7 @@
 
 use crate::security::Enclave;
 use crate::{Result, RosError, ctx};
-use ros2_client::Context;
+use ros2_client::dds::Context;
 pub use ros2_client::distributions::RosDistro;
 use rustdds::DomainParticipantBuilder;
 use std::net::{IpAddr, Ipv4Addr};
@@ -180,5 +180,110 @@ fn announce_type_hashes(dp: &rustdds::DomainParticipant) {
         let service = ros2_client::ServiceTypeName::new(pkg, name);
         dp.set_type_user_data(&service.dds_request_type(), user_data(hash.clone()));
         dp.set_type_user_data(&service.dds_response_type(), user_data(hash));
+    }
+}
+
+/// rmw_zenoh's default router endpoint, where its nodes look for a router.
+pub const ZENOH_ROUTER: &str = "tcp/localhost:7447";
+
+/// How a process joins a Zenoh graph.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ZenohOptions {
+    /// The router to connect to (rmw_zenoh's default: [`ZENOH_ROUTER`]).
+    pub connect: String,
+    /// Also be that router, in this process (`--zenoh-router`): it listens
+    /// on `connect`, so that other processes (and rmw_zenoh nodes) connect.
+    pub serve_router: bool,
+}
+
+impl Default for ZenohOptions {
+    fn default() -> ZenohOptions {
+        ZenohOptions { connect: ZENOH_ROUTER.to_string(), serve_router: false }
+    }
+}
+
+/// A Zenoh router running in this process (dropping it closes it).
+#[cfg(feature = "zenoh")]
+pub struct ZenohRouter {
+    _session: zenoh::Session,
+}
+
+/// A Zenoh router listening on `endpoint` (e.g. `tcp/localhost:7447`),
+/// scouting nothing on the network: peers reach it by connecting.
+#[cfg(feature = "zenoh")]
+pub fn zenoh_router(endpoint: &str) -> Result<ZenohRouter> {
+    use zenoh::Wait;
+    let json = format!(
+        r#"{{ mode: "router", listen: {{ endpoints: [{endpoint:?}] }}, scouting: {{ multicast: {{ enabled: false }} }} }}"#
+    );
+    let config = zenoh::Config::from_json5(&json)
+        .map_err(|e| RosError::Environment(format!("Zenoh router endpoint '{endpoint}': {e}")))?;
+    let session = zenoh::open(config)
+        .wait()
+        .map_err(|e| RosError::Environment(format!("starting a Zenoh router on {endpoint}: {e}")))?;
+    Ok(ZenohRouter { _session: session })
+}
+
+/// A ROS 2 context on a fresh Zenoh session, on the domain of
+/// `ROS_DOMAIN_ID`, as an rmw_zenoh node opens one: a peer that listens on
+/// loopback only, scouts nothing by multicast and connects to the router
+/// `opts.connect`. `ZENOH_SESSION_CONFIG_URI` (a config file) replaces
+/// this configuration and `ZENOH_CONFIG_OVERRIDE` (`key=value;...`) amends
+/// it, as they do for rmw_zenoh.
+#[cfg(feature = "zenoh")]
+pub fn zenoh_context(opts: &ZenohOptions) -> Result<ros2_client::zenoh::Context> {
+    zenoh_context_on(opts, domain_id()?)
+}
+
+/// [`zenoh_context`] on `domain`.
+#[cfg(feature = "zenoh")]
+pub fn zenoh_context_on(opts: &ZenohOptions, domain: u16) -> Result<ros2_client::zenoh::Context> {
+    register_zenoh_type_hashes();
+    let mut options = ros2_client::zenoh::ContextOptions::new().domain_id(domain);
+    if std::env::var("ZENOH_SESSION_CONFIG_URI").is_ok_and(|u| !u.trim().is_empty()) {
+        // The backend reads the file and the overrides itself.
+        return ros2_client::zenoh::Context::with_options(options).map_err(ctx("opening the Zenoh session"));
+    }
+    let endpoint = &opts.connect;
+    let json = format!(
+        r#"{{ mode: "peer", connect: {{ endpoints: [{endpoint:?}] }}, listen: {{ endpoints: ["tcp/127.0.0.1:0"] }}, scouting: {{ multicast: {{ enabled: false }} }} }}"#
+    );
+    let mut config = zenoh::Config::from_json5(&json)
+        .map_err(|e| RosError::Environment(format!("Zenoh router endpoint '{endpoint}': {e}")))?;
+    for entry in std::env::var("ZENOH_CONFIG_OVERRIDE").unwrap_or_default().split(';').map(str::trim) {
+        if entry.is_empty() {
+            continue;
+        }
+        let (key, value) = entry
+            .split_once('=')
+            .ok_or_else(|| RosError::Environment(format!("ZENOH_CONFIG_OVERRIDE: '{entry}' is not key=value")))?;
+        config
+            .insert_json5(key.trim(), value.trim())
+            .map_err(|e| RosError::Environment(format!("ZENOH_CONFIG_OVERRIDE: {key}: {e}")))?;
+    }
+    options = options.zenoh_config(config);
+    ros2_client::zenoh::Context::with_options(options).map_err(ctx("opening the Zenoh session"))
+}
+
+/// Our types' RIHS01 hashes in every Zenoh key expression and liveliness
+/// token, as rmw_zenoh puts them (a topic's the hash of its message type, a
+/// service's the hash of the service type).
+#[cfg(feature = "zenoh")]
+fn register_zenoh_type_hashes() {
+    use kilobot_msgs::definitions::{OURS, SERVICES, STANDARD, TOOLS};
+    for (ros_type, _) in OURS.iter().chain(STANDARD).chain(TOOLS) {
+        if let (Some(hash), Some((pkg, name))) =
+            (kilobot_msgs::type_hash::rihs01(ros_type), kilobot_msgs::package_and_name(ros_type))
+        {
+            ros2_client::zenoh::register_type_hash(&ros2_client::MessageTypeName::new(pkg, name).dds_msg_type(), &hash);
+        }
+    }
+    for (srv_type, _) in SERVICES {
+        if let (Some(hash), Some((pkg, name))) =
+            (kilobot_msgs::type_hash::rihs01_service(srv_type), kilobot_msgs::package_and_name(srv_type))
+        {
+            let service = ros2_client::ServiceTypeName::new(pkg, name);
+            ros2_client::zenoh::register_type_hash(&service.dds_service_type(), &hash);
+        }
     }
 }

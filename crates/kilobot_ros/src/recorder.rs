@@ -24,7 +24,7 @@ trait CdrTake: Send {
     fn take_cdr(&self, tick_s: f64) -> Result<Option<(Vec<u8>, Option<u64>)>>;
 }
 
-struct TypedSub<T>(ros2_client::Subscription<T>);
+struct TypedSub<T>(ros2_client::dds::Subscription<T>);
 
 impl<T: Stamped> CdrTake for TypedSub<T> {
     fn take_cdr(&self, tick_s: f64) -> Result<Option<(Vec<u8>, Option<u64>)>> {
@@ -40,7 +40,7 @@ impl<T: Stamped> CdrTake for TypedSub<T> {
     }
 }
 
-fn cdr_subscription(node: &mut ros2_client::Node, topic: &str, ros_type: &str) -> Result<Box<dyn CdrTake>> {
+fn cdr_subscription(node: &mut ros2_client::dds::Node, topic: &str, ros_type: &str) -> Result<Box<dyn CdrTake>> {
     let delivery = Topic::parse(topic).map_or(kilobot_msgs::topics::Delivery::Stream, Topic::delivery);
     let t = named_topic(node, topic, ros_type, &qos::recording(delivery))?;
     with_wire_type!(ros_type, T => {
@@ -51,8 +51,8 @@ fn cdr_subscription(node: &mut ros2_client::Node, topic: &str, ros_type: &str) -
 
 /// A swarm fast path topic, recorded as the per-robot topics it carries.
 enum Bulk {
-    Readings(ros2_client::Subscription<kilobot_msgs::SwarmReadings>),
-    Commands(ros2_client::Subscription<kilobot_msgs::SwarmCommands>),
+    Readings(ros2_client::dds::Subscription<kilobot_msgs::SwarmReadings>),
+    Commands(ros2_client::dds::Subscription<kilobot_msgs::SwarmCommands>),
 }
 
 impl Bulk {
@@ -110,7 +110,7 @@ struct Recorded {
 /// own sim time where it carries one (a tick or a stamp), else the last
 /// /clock seen. What a live graph or a replay publishes, as received.
 pub struct DdsRecorder {
-    _node: ros2_client::Node,
+    _node: ros2_client::dds::Node,
     subs: Vec<Recorded>,
     bulk: Vec<Bulk>,
     robots: usize,
@@ -126,7 +126,7 @@ impl DdsRecorder {
     /// `bag_dir`. The swarm topics among them are written as the per-robot
     /// topics they carry, of a graph of `robots` robots.
     pub fn new(
-        ctx: &ros2_client::Context,
+        ctx: &ros2_client::dds::Context,
         topics: &[(String, String)],
         bag_dir: &std::path::Path,
         config_yaml: &str,

@@ -19,7 +19,7 @@ trait CdrPublisher {
     fn publish_cdr(&self, data: &[u8]) -> Result<()>;
 }
 
-struct Typed<T: serde::Serialize>(ros2_client::Publisher<T>);
+struct Typed<T: serde::Serialize>(ros2_client::dds::Publisher<T>);
 
 impl<T: WireType + ros2_client::Message> CdrPublisher for Typed<T> {
     fn publish_cdr(&self, data: &[u8]) -> Result<()> {
@@ -29,7 +29,7 @@ impl<T: WireType + ros2_client::Message> CdrPublisher for Typed<T> {
 }
 
 /// A publisher of `ros_type` on `topic`, for every type a bag of ours holds.
-fn cdr_publisher(node: &mut ros2_client::Node, topic: &str, ros_type: &str) -> Result<Box<dyn CdrPublisher>> {
+fn cdr_publisher(node: &mut ros2_client::dds::Node, topic: &str, ros_type: &str) -> Result<Box<dyn CdrPublisher>> {
     let delivery = Topic::parse(topic).map_or(Delivery::Stream, Topic::delivery);
     let t = named_topic(node, topic, ros_type, &qos::recording(delivery))?;
     with_wire_type!(ros_type, T => {

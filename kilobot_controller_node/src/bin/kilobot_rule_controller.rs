@@ -10,8 +10,9 @@
 
 use clap::Parser;
 use kilobot_msgs::{LightReading, MotorCommand, Neighbours};
+use ros2_client::dds::{Context, Publisher, Subscription};
 use ros2_client::qos::{Durability, History, WhenFull};
-use ros2_client::{Context, MessageTypeName, Name, NodeName, NodeOptions, Publisher, QosProfile, Subscription};
+use ros2_client::{MessageTypeName, Name, NodeName, NodeOptions, QosProfile};
 use std::process::ExitCode;
 use std::time::Duration;
 
@@ -73,7 +74,7 @@ fn main() -> ExitCode {
         let mut all = Vec::new();
         for i in robots {
             let ns = format!("/kilobot_{i}");
-            let topic = |node: &mut ros2_client::Node, name: &str, ros_type: &str| {
+            let topic = |node: &mut ros2_client::dds::Node, name: &str, ros_type: &str| {
                 let (pkg, ty) = kilobot_msgs::package_and_name(ros_type).expect("our types are pkg/msg/Type");
                 node.create_topic(&Name::new(&ns, name).expect("valid name"), MessageTypeName::new(pkg, ty), &qos())
             };
