@@ -10,7 +10,7 @@
 #![allow(clippy::large_enum_variant)]
 
 use crate::{Result, RosError, ctx};
-use kilobot_msgs::Service;
+use kilobot_msgs::{Service, WireType};
 use ros2_client::dds;
 use ros2_client::{Message, MessageInfo, MessageTypeName, Name, NodeName, NodeOptions, QosProfile, RmwRequestId};
 use ros2_client::{ReadResult, ServiceTypeName, WriteResult};
@@ -189,9 +189,9 @@ impl Node {
         }
     }
 
-    /// A publisher of topic `full` (a ROS name) of type `ros_type` (`pkg/msg/Type`) with `qos`.
-    pub fn publisher<T: Message>(&mut self, full: &str, ros_type: &str, qos: &QosProfile) -> Result<Publisher<T>> {
-        let (name, ty, what) = (ros_name(full)?, message_type_name(ros_type)?, format!("{full} publisher"));
+    /// A publisher of topic `full` (a ROS name such as `/kilobot_3/light`) with `qos`.
+    pub fn publisher<T: WireType + Message>(&mut self, full: &str, qos: &QosProfile) -> Result<Publisher<T>> {
+        let (name, ty, what) = (ros_name(full)?, message_type_name(T::ROS_TYPE)?, format!("{full} publisher"));
         Ok(match self {
             Node::Dds(n) => {
                 let topic = n.create_topic(&name, ty, qos).map_err(ctx(&format!("creating topic {full}")))?;
@@ -205,14 +205,13 @@ impl Node {
         })
     }
 
-    /// A subscription to topic `full` of type `ros_type` with `qos`.
-    pub fn subscription<T: Message + 'static>(
+    /// A subscription to topic `full` with `qos`.
+    pub fn subscription<T: WireType + Message + 'static>(
         &mut self,
         full: &str,
-        ros_type: &str,
         qos: &QosProfile,
     ) -> Result<Subscription<T>> {
-        let (name, ty, what) = (ros_name(full)?, message_type_name(ros_type)?, format!("{full} subscription"));
+        let (name, ty, what) = (ros_name(full)?, message_type_name(T::ROS_TYPE)?, format!("{full} subscription"));
         Ok(match self {
             Node::Dds(n) => {
                 let topic = n.create_topic(&name, ty, qos).map_err(ctx(&format!("creating topic {full}")))?;
@@ -282,7 +281,7 @@ pub enum Publisher<M: Message> {
 }
 
 impl<M: Message> Publisher<M> {
-    /// Sends `msg`; an error gives it back (a full reliable window, a closed session).
+    /// Sends `msg`; an error gives it back (a full reliable window, a Zenoh session closed).
     pub fn publish(&self, msg: M) -> WriteResult<(), M> {
         match self {
             Publisher::Dds(p) => p.publish(msg),

@@ -43,11 +43,8 @@ fn zenoh_endpoints_meet_through_a_router_and_wake_their_waiter() {
 
     let mut sender = a.node("/kilobot_0", "controller", false).unwrap();
     let mut receiver = b.node("/", "kilobot_sim", false).unwrap();
-    let publisher =
-        sender.publisher::<wire::LightReading>("/kilobot_0/light", "kilobot_msgs/msg/LightReading", &lock).unwrap();
-    let mut subscription = receiver
-        .subscription::<wire::LightReading>("/kilobot_0/light", "kilobot_msgs/msg/LightReading", &lock)
-        .unwrap();
+    let publisher = sender.publisher::<wire::LightReading>("/kilobot_0/light", &lock).unwrap();
+    let mut subscription = receiver.subscription::<wire::LightReading>("/kilobot_0/light", &lock).unwrap();
     let mut waiter = Waiter::new(4).unwrap();
     waiter.register(&mut subscription, Token(3)).unwrap();
 
