@@ -150,6 +150,7 @@ fn a_committed_study_regenerates_its_report_and_figures_from_its_data() {
         "evolvability/evolved-exp2a-seed11",
         "evolvability/evolved-exp2a-seed11-blind",
         "evolvability/evolved-exp2b-seed11",
+        "evolvability/evolved-exp2b-seed11-blind",
         "evolvability/optimisers-exp1a-seed11/ga",
         "evolvability/optimisers-exp1a-seed11/es",
         "evolvability/optimisers-exp1a-seed11/cmaes",
