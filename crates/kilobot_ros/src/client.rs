@@ -11,14 +11,14 @@
 
 use crate::endpoint;
 use crate::qos;
+use crate::rmw::{Client, Context, Node, Publisher, Subscription, Waiter};
 use crate::{Result, RosError, ctx};
 use kilobot_evolve::Cancel;
 use kilobot_msgs as wire;
 use kilobot_msgs::topics::{self, Delivery, Namespace, Topic};
 use kilobot_sim::{EvaluationMetrics, EvaluationOutcome, EvaluationSeed};
 use ros2_client::Message;
-use ros2_client::dds::{Client, Context, Node, Subscription};
-use rustdds::mio1::{Events, Interest, Poll, Token};
+use rustdds::mio1::Token;
 use std::time::{Duration, Instant};
 
 /// How long the GA waits, and for what.
@@ -53,8 +53,7 @@ pub struct GraphClient {
     reset: Client<wire::ResetRequest, wire::ResetResponse>,
     heartbeat: Subscription<wire::Diagnostics>,
     /// Wakes the wait for an evaluation on its answer or a heartbeat.
-    poll: Poll,
-    events: Events,
+    waiter: Waiter,
     pub patience: Patience,
     /// Whether each node has answered once (then waits are no longer first contact).
     luts_answered: bool,
@@ -63,8 +62,8 @@ pub struct GraphClient {
     /// a restarted one, share ids), one more per call.
     calls: u64,
     context: Context,
-    /// For each robot left to an external controller, the DDS topic a LUT
-    /// controller serving its `set_lut` reads ([`GraphClient::leave_external`]).
+    /// For each robot left to an external controller, the `set_lut`
+    /// service a LUT controller would serve ([`GraphClient::leave_external`]).
     external: Vec<(usize, String)>,
     /// Raised by a stop signal: every wait then ends with [`RosError::Stopped`].
     stop: Cancel,
@@ -103,36 +102,34 @@ fn call<Req: Message + Clone + 'static, Resp: Message + 'static>(
 
 impl GraphClient {
     /// Clients for the `set_lut` of `lut_robots` and for `/kilobots/evaluate`.
-    pub fn new(context: &Context, lut_robots: &[usize]) -> Result<GraphClient> {
+    pub fn new(context: impl Into<Context>, lut_robots: &[usize]) -> Result<GraphClient> {
         GraphClient::new_in(context, &Namespace::default(), lut_robots)
     }
 
     /// The same for the worker in namespace `ns` (`<ns>/kilobot_<i>/set_lut`, `<ns>/kilobots/evaluate`).
-    pub fn new_in(context: &Context, ns: &Namespace, lut_robots: &[usize]) -> Result<GraphClient> {
-        let mut node = endpoint::node(context, &endpoint::node_namespace(ns, "/"), "kilobot_ga")?;
+    pub fn new_in(context: impl Into<Context>, ns: &Namespace, lut_robots: &[usize]) -> Result<GraphClient> {
+        let context: Context = context.into();
+        let mut node = context.node(&endpoint::node_namespace(ns, "/"), "kilobot_ga", false)?;
         let qos = qos::of(Delivery::Lockstep);
         let mut set_lut = Vec::new();
         for &i in lut_robots {
             let robot_ns = ns.resolve(&topics::robot_namespace(i));
-            set_lut.push((i, endpoint::client::<wire::SetLut>(&mut node, &robot_ns, topics::SET_LUT, &qos)?));
+            set_lut.push((i, node.client::<wire::SetLut>(&robot_ns, topics::SET_LUT, &qos)?));
         }
         let sim = ns.resolve(topics::SIMULATOR_NAMESPACE);
-        let evaluate = endpoint::client::<wire::Evaluate>(&mut node, &sim, topics::EVALUATE, &qos)?;
-        let reset = endpoint::client::<wire::Reset>(&mut node, &sim, topics::RESET, &qos)?;
-        let t = endpoint::topic_in(&mut node, ns, Topic::Heartbeat, &qos::of(Topic::Heartbeat.delivery()))?;
-        let mut heartbeat = node.create_subscription(&t, None).map_err(ctx("heartbeat subscription"))?;
-        let mut evaluate = evaluate;
-        let poll = Poll::new().map_err(ctx("mio poll"))?;
-        poll.registry().register(&mut evaluate, Token(0), Interest::READABLE).map_err(ctx("registering"))?;
-        poll.registry().register(&mut heartbeat, Token(1), Interest::READABLE).map_err(ctx("registering"))?;
+        let mut evaluate = node.client::<wire::Evaluate>(&sim, topics::EVALUATE, &qos)?;
+        let reset = node.client::<wire::Reset>(&sim, topics::RESET, &qos)?;
+        let mut heartbeat = node.subscription(&Topic::Heartbeat.name_in(ns), &qos::of(Topic::Heartbeat.delivery()))?;
+        let mut waiter = Waiter::new(8)?;
+        waiter.register(&mut evaluate, Token(0))?;
+        waiter.register(&mut heartbeat, Token(1))?;
         Ok(GraphClient {
             _node: node,
             set_lut,
             evaluate,
             reset,
             heartbeat,
-            poll,
-            events: Events::with_capacity(8),
+            waiter,
             patience: Patience::default(),
             luts_answered: false,
             sim_answered: false,
@@ -140,7 +137,7 @@ impl GraphClient {
                 use std::hash::{BuildHasher, Hasher};
                 std::collections::hash_map::RandomState::new().build_hasher().finish() >> 1
             },
-            context: context.clone(),
+            context,
             external: Vec::new(),
             stop: Cancel::new(),
         })
@@ -162,17 +159,17 @@ impl GraphClient {
     pub fn leave_external(&mut self, ns: &Namespace, robots: &[usize]) {
         self.external = robots
             .iter()
-            .map(|&i| (i, format!("rq{}/{}Request", ns.resolve(&topics::robot_namespace(i)), topics::SET_LUT)))
+            .map(|&i| (i, format!("{}/{}", ns.resolve(&topics::robot_namespace(i)), topics::SET_LUT)))
             .collect();
     }
 
-    /// The external robots that a LUT controller serves now, by DDS discovery.
+    /// The external robots that a LUT controller serves now, by discovery.
     fn external_yet_served(&self) -> Vec<usize> {
         if self.external.is_empty() {
             return Vec::new();
         }
-        let served = crate::endpoint::read_topics(&self.context);
-        self.external.iter().filter(|(_, t)| served.contains(t)).map(|(i, _)| *i).collect()
+        let graph = self.context.readers();
+        self.external.iter().filter(|(_, service)| graph.serves(service)).map(|(i, _)| *i).collect()
     }
 
     /// Loads each `(robot, genes)` into that robot's controller: every
@@ -336,8 +333,7 @@ impl GraphClient {
             }
             // Woken by an answer or a heartbeat: an evaluation takes seconds,
             // and a busy wait here would take CPU from the lockstep.
-            crate::endpoint::poll_retrying(&mut self.poll, &mut self.events, Duration::from_millis(100))
-                .map_err(ctx("waiting for the simulator"))?;
+            self.waiter.wait(Duration::from_millis(100))?;
         }
     }
 }
@@ -387,17 +383,15 @@ pub fn outcome_of(r: &wire::EvaluateResponse) -> EvaluationOutcome {
 /// The GA's statistics topic, /ga/generation.
 pub struct StatsPublisher {
     _node: Node,
-    publisher: ros2_client::dds::Publisher<wire::GenerationStats>,
-    population: ros2_client::dds::Publisher<wire::Population>,
+    publisher: Publisher<wire::GenerationStats>,
+    population: Publisher<wire::Population>,
 }
 
 impl StatsPublisher {
-    pub fn new(context: &Context) -> Result<StatsPublisher> {
-        let mut node = endpoint::node(context, "/", "kilobot_ga_stats")?;
-        let t = endpoint::topic(&mut node, Topic::Generation, &qos::of(Topic::Generation.delivery()))?;
-        let publisher = node.create_publisher(&t, None).map_err(ctx("generation publisher"))?;
-        let t = endpoint::topic(&mut node, Topic::Population, &qos::of(Topic::Population.delivery()))?;
-        let population = node.create_publisher(&t, None).map_err(ctx("population publisher"))?;
+    pub fn new(context: impl Into<Context>) -> Result<StatsPublisher> {
+        let mut node = context.into().node("/", "kilobot_ga_stats", false)?;
+        let publisher = node.publisher(&Topic::Generation.name(), &qos::of(Topic::Generation.delivery()))?;
+        let population = node.publisher(&Topic::Population.name(), &qos::of(Topic::Population.delivery()))?;
         Ok(StatsPublisher { _node: node, publisher, population })
     }
 

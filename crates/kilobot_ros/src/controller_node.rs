@@ -13,16 +13,16 @@
 //! restarted mid-run is silent (and the simulator says so) rather than
 //! driving with a LUT the GA never gave it.
 
+use crate::Result;
 use crate::endpoint::{self, Drops};
 use crate::introspect::NodeTools;
 use crate::qos;
+use crate::rmw::{Context, Node, Publisher, Server, Subscription, Waiter};
 use crate::traffic;
-use crate::{Result, ctx};
 use kilobot_controller::{Controller, Lut, LutController, MAX_MESSAGES, Sensors, SituationIndex};
 use kilobot_msgs as wire;
 use kilobot_msgs::topics::{self, Delivery, Namespace, RobotTopic, Topic};
-use ros2_client::dds::{Context, Node, Publisher, Server, Subscription};
-use rustdds::mio1::{Events, Interest, Poll, Token};
+use rustdds::mio1::Token;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -71,7 +71,7 @@ pub struct ControllerHost {
     robots: Vec<HostedRobot>,
     swarm: Option<SwarmIo>,
     index: SituationIndex,
-    poll: Poll,
+    waiter: Waiter,
     drops: Drops,
     /// Answers that could not be sent (a full reliable window: a peer that
     /// died and is not yet forgotten); the simulator sees a silent robot.
@@ -87,32 +87,30 @@ impl ControllerHost {
     /// Controllers for `robots` (indices) of the worker in namespace `ns`,
     /// picking their rows with `index`, on `lockstep`.
     pub fn new(
-        context: &Context,
+        context: impl Into<Context>,
         ns: &Namespace,
         robots: &[usize],
         index: SituationIndex,
         lockstep: Lockstep,
     ) -> Result<ControllerHost> {
+        let context: Context = context.into();
         let lock = qos::of(Delivery::Lockstep);
-        let poll = Poll::new().map_err(ctx("mio poll"))?;
+        let mut waiter = Waiter::new(3 * robots.len() + 8)?;
         let mut out = Vec::with_capacity(robots.len());
         for (k, &i) in robots.iter().enumerate() {
             let robot_ns = ns.resolve(&topics::robot_namespace(i));
-            let mut node = endpoint::node(context, &robot_ns, "controller")?;
-            let mut set_lut = endpoint::server::<wire::SetLut>(&mut node, &robot_ns, topics::SET_LUT, &lock)?;
-            poll.registry().register(&mut set_lut, Token(3 * k + 1), Interest::READABLE).map_err(ctx("registering"))?;
+            let mut node = context.node(&robot_ns, "controller", false)?;
+            let mut set_lut = node.server::<wire::SetLut>(&robot_ns, topics::SET_LUT, &lock)?;
+            waiter.register(&mut set_lut, Token(3 * k + 1))?;
             let io = match lockstep {
                 Lockstep::Swarm => None,
                 Lockstep::PerRobot => {
-                    let t = endpoint::topic_in(&mut node, ns, Topic::Robot(i, RobotTopic::Light), &lock)?;
-                    let mut light = node.create_subscription(&t, None).map_err(ctx("light subscription"))?;
-                    let t = endpoint::topic_in(&mut node, ns, Topic::Robot(i, RobotTopic::Neighbours), &lock)?;
-                    let mut neighbours = node.create_subscription(&t, None).map_err(ctx("neighbours subscription"))?;
-                    let t = endpoint::topic_in(&mut node, ns, Topic::Robot(i, RobotTopic::MotorCmd), &lock)?;
-                    let motor_cmd = node.create_publisher(&t, None).map_err(ctx("motor_cmd publisher"))?;
-                    let reg = poll.registry();
-                    reg.register(&mut light, Token(3 * k + 2), Interest::READABLE).map_err(ctx("registering"))?;
-                    reg.register(&mut neighbours, Token(3 * k + 3), Interest::READABLE).map_err(ctx("registering"))?;
+                    let t = |r| Topic::Robot(i, r).name_in(ns);
+                    let mut light = node.subscription(&t(RobotTopic::Light), &lock)?;
+                    let mut neighbours = node.subscription(&t(RobotTopic::Neighbours), &lock)?;
+                    let motor_cmd = node.publisher(&t(RobotTopic::MotorCmd), &lock)?;
+                    waiter.register(&mut light, Token(3 * k + 2))?;
+                    waiter.register(&mut neighbours, Token(3 * k + 3))?;
                     Some(RobotIo { light, neighbours, motor_cmd, last_light: None, last_neighbours: None })
                 }
             };
@@ -123,13 +121,11 @@ impl ControllerHost {
             Lockstep::Swarm => {
                 // One name per host: hosts never share a robot, so the lowest one names it.
                 let name = format!("kilobot_controllers_{}", robots.first().copied().unwrap_or(0));
-                let mut host = endpoint::node_seen_by_tools(context, &endpoint::node_namespace(ns, "/"), &name)?;
-                let t = endpoint::topic_in(&mut host, ns, Topic::SwarmReadings, &lock)?;
-                let mut readings = host.create_subscription(&t, None).map_err(ctx("swarm readings subscription"))?;
-                poll.registry().register(&mut readings, SWARM, Interest::READABLE).map_err(ctx("registering"))?;
-                let t = endpoint::topic_in(&mut host, ns, Topic::SwarmCommands, &lock)?;
-                let commands = host.create_publisher(&t, None).map_err(ctx("swarm commands publisher"))?;
-                let tools = NodeTools::rosout_only(&host, "kilobot_controller_node");
+                let mut host = context.node(&endpoint::node_namespace(ns, "/"), &name, true)?;
+                let mut readings = host.subscription(&Topic::SwarmReadings.name_in(ns), &lock)?;
+                waiter.register(&mut readings, SWARM)?;
+                let commands = host.publisher(&Topic::SwarmCommands.name_in(ns), &lock)?;
+                let tools = NodeTools::rosout_only(&host, "kilobot_controller_node")?;
                 (Some(SwarmIo { _node: host, readings, commands, out: wire::SwarmCommands::default() }), tools)
             }
         };
@@ -138,7 +134,7 @@ impl ControllerHost {
             robots: out,
             swarm,
             index,
-            poll,
+            waiter,
             drops: Drops::default(),
             unsent: 0,
             unsent_reported: 0,
@@ -148,18 +144,16 @@ impl ControllerHost {
 
     /// Answers readings and `set_lut` requests until `stop` is set.
     pub fn spin(&mut self, stop: &Arc<AtomicBool>) -> Result<()> {
-        let mut events = Events::with_capacity(256);
         let mut woken = vec![false; self.robots.len()];
         while !stop.load(Ordering::Relaxed) {
-            crate::endpoint::poll_retrying(&mut self.poll, &mut events, Duration::from_millis(5))
-                .map_err(ctx("waiting for readings"))?;
+            let tokens = self.waiter.wait(Duration::from_millis(5))?;
             // Serve what woke us; every 50 ms (or on a quiet wake) everything,
             // in case a wake-up was coalesced away.
-            let sweep = events.is_empty() || self.last_sweep.elapsed() > Duration::from_millis(50);
+            let sweep = tokens.is_empty() || self.last_sweep.elapsed() > Duration::from_millis(50);
             let mut swarm = sweep;
             woken.iter_mut().for_each(|w| *w = false);
-            for e in events.iter() {
-                match e.token() {
+            for &token in tokens {
+                match token {
                     SWARM => swarm = true,
                     Token(t) => {
                         if let Some(w) = woken.get_mut((t - 1) / 3) {

@@ -10,23 +10,13 @@ use ros2_client::dds::{Client, Node, Server, ServiceMapping, Subscription};
 use ros2_client::{MessageInfo, NodeName, NodeOptions, QosProfile};
 use std::collections::BTreeMap;
 
-/// A node without rosout and parameter services (our nodes need neither).
+/// A DDS node without rosout and parameter services (our nodes make theirs
+/// with [`crate::rmw::Context::node`], on either middleware).
 pub fn node(context: &ros2_client::dds::Context, namespace: &str, name: &str) -> Result<Node> {
-    new_node(context, namespace, name, false)
-}
-
-/// A node that ROS 2 tools see in full: it logs on `/rosout`; give it
-/// parameters with [`crate::introspect::NodeTools`]. (ros2-client's own
-/// parameter services need a Spinner, which would read `/clock`.)
-pub fn node_seen_by_tools(context: &ros2_client::dds::Context, namespace: &str, name: &str) -> Result<Node> {
-    new_node(context, namespace, name, true)
-}
-
-fn new_node(context: &ros2_client::dds::Context, namespace: &str, name: &str, rosout: bool) -> Result<Node> {
     context
         .new_node(
             NodeName::new(namespace, name).map_err(ctx("node name"))?,
-            NodeOptions::new().enable_rosout(rosout).start_parameter_services(false),
+            NodeOptions::new().enable_rosout(false).start_parameter_services(false),
         )
         .map_err(ctx("creating a node"))
 }
@@ -121,17 +111,33 @@ pub fn poll_retrying(
     }
 }
 
+/// A subscription of either kind: DDS's own, or one on the middleware a
+/// node speaks ([`crate::rmw::Subscription`]).
+pub trait Takes<T> {
+    /// The next sample, if one has come; an error is one that did not decode.
+    fn take_sample(&self) -> ros2_client::ReadResult<Option<(T, MessageInfo)>>;
+}
+
+impl<T: serde::de::DeserializeOwned + 'static> Takes<T> for Subscription<T> {
+    fn take_sample(&self) -> ros2_client::ReadResult<Option<(T, MessageInfo)>> {
+        self.take()
+    }
+}
+
+impl<T: ros2_client::Message + 'static> Takes<T> for crate::rmw::Subscription<T> {
+    fn take_sample(&self) -> ros2_client::ReadResult<Option<(T, MessageInfo)>> {
+        self.take()
+    }
+}
+
 /// The next sample of `sub` that decodes. A sample that does not (a peer's
 /// malformed message: too short, another layout) is dropped and counted in
-/// `dropped`, never the end of the node: rustdds moves past a sample it
-/// could not decode, so the next take reads the next one.
-pub fn take_valid<T: serde::de::DeserializeOwned + 'static>(
-    sub: &Subscription<T>,
-    dropped: &mut u64,
-) -> Option<(T, MessageInfo)> {
+/// `dropped`, never the end of the node: the middleware moves past a sample
+/// it could not decode, so the next take reads the next one.
+pub fn take_valid<T>(sub: &impl Takes<T>, dropped: &mut u64) -> Option<(T, MessageInfo)> {
     // Bounded, so that a flood of bad samples cannot hold the caller here.
     for _ in 0..1024 {
-        match sub.take() {
+        match sub.take_sample() {
             Ok(sample) => return sample,
             Err(_) => *dropped += 1,
         }
@@ -156,11 +162,7 @@ pub struct Drops {
 impl Drops {
     /// The next sample of `sub` (on `topic`) that decodes; the ones that do
     /// not are counted as malformed.
-    pub fn take<T: serde::de::DeserializeOwned + 'static>(
-        &mut self,
-        sub: &Subscription<T>,
-        topic: Topic,
-    ) -> Option<(T, MessageInfo)> {
+    pub fn take<T>(&mut self, sub: &impl Takes<T>, topic: Topic) -> Option<(T, MessageInfo)> {
         let mut dropped = 0;
         let sample = take_valid(sub, &mut dropped);
         if dropped > 0 {

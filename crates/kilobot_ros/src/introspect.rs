@@ -9,16 +9,15 @@
 //! tick for its own spinner. Here one thread per node serves the services,
 //! asleep in `mio` until a request comes, so the lockstep never pays for it.
 
+use crate::rmw::{Node, Rosout, Server, Waiter};
 use crate::{Result, ctx};
 /// A parameter's value, as `ros2 param get` shows it.
 pub use ros2_client::ParameterValue;
-use ros2_client::dds::{Node, Server};
 use ros2_client::log::LogLevel;
 use ros2_client::parameters::raw;
 use ros2_client::rcl_interfaces as rcl;
-use ros2_client::rosout::{NodeLoggingHandle, RosoutRaw};
 use ros2_client::{Message, Name, QosProfile, ServiceTypeName};
-use rustdds::mio1::{Events, Interest, Poll, Token};
+use rustdds::mio1::Token;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::thread::JoinHandle;
@@ -112,12 +111,12 @@ fn leaves(name: &str, v: &serde_yaml::Value, description: &str, out: &mut Vec<Pa
 }
 
 /// A node's parameters and its voice on `/rosout`. Build it from a node
-/// made by [`crate::endpoint::node_seen_by_tools`]; dropping it stops the
+/// made with rosout ([`crate::rmw::Context::node`]); dropping it stops the
 /// parameter thread.
 pub struct NodeTools {
     who: String,
     /// None for [`NodeTools::stderr_only`].
-    log: Option<NodeLoggingHandle>,
+    log: Option<Rosout>,
     stop: Arc<AtomicBool>,
     thread: Option<JoinHandle<()>>,
 }
@@ -156,20 +155,20 @@ impl NodeTools {
             .name(format!("{who} parameters"))
             .spawn(move || serve(servers, Store(params), &flag))
             .map_err(ctx("starting the parameter thread"))?;
-        Ok(NodeTools { who: who.to_string(), log: Some(node.logging_handle()), stop, thread: Some(thread) })
+        Ok(NodeTools { who: who.to_string(), log: Some(node.rosout()?), stop, thread: Some(thread) })
     }
 
     /// Warnings on stderr and `node`'s `/rosout`, no parameter services:
     /// for nodes of which a graph may hold many processes (a controller
     /// host: 50 controller processes would each add 12 service endpoints
     /// that every other participant has to discover).
-    pub fn rosout_only(node: &Node, who: &str) -> NodeTools {
-        NodeTools {
+    pub fn rosout_only(node: &Node, who: &str) -> Result<NodeTools> {
+        Ok(NodeTools {
             who: who.to_string(),
-            log: Some(node.logging_handle()),
+            log: Some(node.rosout()?),
             stop: Arc::new(AtomicBool::new(true)),
             thread: None,
-        }
+        })
     }
 
     /// No node: warnings go to stderr only.
@@ -190,8 +189,7 @@ impl NodeTools {
 
     fn rosout(&self, level: LogLevel, msg: &str) {
         if let Some(log) = &self.log {
-            let now = ros2_client::builtin_interfaces::Time::now();
-            log.rosout_raw(now, level, log.base_name(), msg, file!(), "", line!());
+            log.log(level, msg, file!(), line!());
         }
     }
 }
@@ -213,14 +211,7 @@ fn server<Req: Message + Clone + 'static, Resp: Message + 'static>(
     qos: &QosProfile,
 ) -> Result<Server<Req, Resp>> {
     let full = Name::new(fqn, name).map_err(ctx("parameter service name"))?;
-    node.create_server(
-        crate::endpoint::SERVICE_LAYOUT,
-        &full,
-        &ServiceTypeName::new("rcl_interfaces", ty),
-        qos.clone(),
-        qos.clone(),
-    )
-    .map_err(ctx(&format!("{fqn}/{name} service")))
+    node.server_named(&full, &ServiceTypeName::new("rcl_interfaces", ty), qos, &format!("{fqn}/{name}"))
 }
 
 /// The parameters of one node, fixed for its life.
@@ -280,21 +271,19 @@ impl Store {
 
 /// Answers parameter requests until `stop` is set.
 fn serve(s: Servers, store: Store, stop: &AtomicBool) {
-    let Ok(mut poll) = Poll::new() else { return };
+    let Ok(mut waiter) = Waiter::new(16) else { return };
     let mut s = s;
-    let reg = poll.registry();
-    let ok = reg.register(&mut s.list, Token(0), Interest::READABLE).is_ok()
-        && reg.register(&mut s.get, Token(1), Interest::READABLE).is_ok()
-        && reg.register(&mut s.types, Token(2), Interest::READABLE).is_ok()
-        && reg.register(&mut s.describe, Token(3), Interest::READABLE).is_ok()
-        && reg.register(&mut s.set, Token(4), Interest::READABLE).is_ok()
-        && reg.register(&mut s.set_atomically, Token(5), Interest::READABLE).is_ok();
+    let ok = waiter.register(&mut s.list, Token(0)).is_ok()
+        && waiter.register(&mut s.get, Token(1)).is_ok()
+        && waiter.register(&mut s.types, Token(2)).is_ok()
+        && waiter.register(&mut s.describe, Token(3)).is_ok()
+        && waiter.register(&mut s.set, Token(4)).is_ok()
+        && waiter.register(&mut s.set_atomically, Token(5)).is_ok();
     if !ok {
         return;
     }
-    let mut events = Events::with_capacity(16);
     while !stop.load(Ordering::Relaxed) {
-        if poll.poll(&mut events, Some(STOP_CHECK)).is_err() {
+        if waiter.wait(STOP_CHECK).is_err() {
             std::thread::sleep(STOP_CHECK);
         }
         // A malformed request is dropped (rustdds moves past it); each

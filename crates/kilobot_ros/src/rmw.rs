@@ -76,6 +76,12 @@ impl From<&dds::Context> for Context {
     }
 }
 
+impl From<&Context> for Context {
+    fn from(c: &Context) -> Context {
+        c.clone()
+    }
+}
+
 #[cfg(feature = "zenoh")]
 impl From<zenoh::Context> for Context {
     fn from(c: zenoh::Context) -> Context {
@@ -131,7 +137,7 @@ impl Context {
     }
 }
 
-/// The readers of the graph at one moment ([`Context::readers`]).
+/// The readers (and servers) of the graph at one moment ([`Context::readers`]).
 pub enum Readers {
     /// The DDS topic names (`rt/...`) some reader reads.
     Dds(std::collections::HashSet<String>),
@@ -147,6 +153,16 @@ impl Readers {
             Readers::Dds(names) => names.contains(&format!("rt{full}")),
             #[cfg(feature = "zenoh")]
             Readers::Zenoh(c) => c.subscription_count(full) > 0,
+        }
+    }
+
+    /// Whether some server in the graph serves the service `full` (such as
+    /// `/kilobot_3/set_lut`).
+    pub fn serves(&self, full: &str) -> bool {
+        match self {
+            Readers::Dds(names) => names.contains(&format!("rq{full}Request")),
+            #[cfg(feature = "zenoh")]
+            Readers::Zenoh(c) => c.server_count(full) > 0,
         }
     }
 }
@@ -187,6 +203,25 @@ impl Node {
             #[cfg(feature = "zenoh")]
             Node::Zenoh(_) => None,
         }
+    }
+
+    /// The node's full name, `/namespace/name`.
+    pub fn fully_qualified_name(&self) -> String {
+        match self {
+            Node::Dds(n) => n.fully_qualified_name(),
+            #[cfg(feature = "zenoh")]
+            Node::Zenoh(n) => n.fully_qualified_name(),
+        }
+    }
+
+    /// What logs on `/rosout` for this node (a node made with `rosout`),
+    /// from any thread.
+    pub fn rosout(&self) -> Result<Rosout> {
+        Ok(match self {
+            Node::Dds(n) => Rosout::Dds(n.logging_handle()),
+            #[cfg(feature = "zenoh")]
+            Node::Zenoh(n) => Rosout::Zenoh(n.create_logger().map_err(ctx("a /rosout logger"))?),
+        })
     }
 
     /// A publisher of topic `full` (a ROS name such as `/kilobot_3/light`) with `qos`.
@@ -238,14 +273,26 @@ impl Node {
         S::Response: Message,
     {
         let (full, ty, what) = service_names::<S>(namespace, name)?;
+        self.server_named(&full, &ty, qos, &what)
+    }
+
+    /// A server of the service `full` of type `ty` (one not of ours, such
+    /// as `rcl_interfaces/srv/GetParameters`); `what` names it in errors.
+    pub fn server_named<Req: Message + Clone + 'static, Resp: Message + 'static>(
+        &mut self,
+        full: &Name,
+        ty: &ServiceTypeName,
+        qos: &QosProfile,
+        what: &str,
+    ) -> Result<Server<Req, Resp>> {
         let what = format!("{what} service");
         Ok(match self {
             Node::Dds(n) => Server::Dds(
-                n.create_server(crate::endpoint::SERVICE_LAYOUT, &full, &ty, qos.clone(), qos.clone())
+                n.create_server(crate::endpoint::SERVICE_LAYOUT, full, ty, qos.clone(), qos.clone())
                     .map_err(ctx(&what))?,
             ),
             #[cfg(feature = "zenoh")]
-            Node::Zenoh(n) => Server::Zenoh(n.create_server(&full, &ty).map_err(ctx(&what))?),
+            Node::Zenoh(n) => Server::Zenoh(n.create_server(full, ty).map_err(ctx(&what))?),
         })
     }
 
@@ -270,6 +317,28 @@ impl Node {
             #[cfg(feature = "zenoh")]
             Node::Zenoh(n) => Client::Zenoh(n.create_client(&full, &ty).map_err(ctx(&what))?),
         })
+    }
+}
+
+/// A node's voice on `/rosout` ([`Node::rosout`]).
+pub enum Rosout {
+    Dds(dds::NodeLoggingHandle),
+    #[cfg(feature = "zenoh")]
+    Zenoh(zenoh::Logger),
+}
+
+impl Rosout {
+    /// Says `msg` at `level`, stamped now, from `file:line`.
+    pub fn log(&self, level: ros2_client::log::LogLevel, msg: &str, file: &str, line: u32) {
+        match self {
+            Rosout::Dds(log) => {
+                use ros2_client::dds::RosoutRaw;
+                let now = ros2_client::builtin_interfaces::Time::now();
+                log.rosout_raw(now, level, log.base_name(), msg, file, "", line);
+            }
+            #[cfg(feature = "zenoh")]
+            Rosout::Zenoh(log) => log.log_at(level, msg, file, "", line),
+        }
     }
 }
 

@@ -4,6 +4,7 @@
 use crate::endpoint::{self, DropMark, Drops};
 use crate::introspect::{self, NodeTools, Param};
 use crate::qos;
+use crate::rmw::{Context, Node, Publisher, Server, Subscription, Waiter};
 use crate::traffic;
 use crate::{Result, RosError, ctx};
 use kilobot_controller::MotorCommand;
@@ -11,8 +12,7 @@ use kilobot_msgs as wire;
 use kilobot_msgs::topics::{self, Namespace, RobotTopic, Topic};
 use kilobot_sim::{EvaluationSeed, Simulation};
 use ros2_client::Gid;
-use ros2_client::dds::{Context, Node, Publisher, Server, Subscription};
-use rustdds::mio1::{Events, Interest, Poll, Token};
+use rustdds::mio1::Token;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -92,8 +92,8 @@ pub struct SimNode {
     _arena: Publisher<wire::MarkerArray>,
     reset: Server<wire::ResetRequest, wire::ResetResponse>,
     evaluate: Server<wire::EvaluateRequest, wire::EvaluateResponse>,
-    poll: Poll,
-    events: Events,
+    /// Wakes for the robots' and the swarm's commands.
+    waiter: Waiter,
     listeners: Listeners,
     listeners_at: Instant,
     /// Ticks since the node started: the clock never goes back, so a bag of
@@ -145,21 +145,22 @@ impl SimNode {
         }
     }
 
-    pub fn new(context: &Context, sim: Simulation, opts: SimNodeOptions) -> Result<SimNode> {
+    /// The simulator of `sim` on `context`'s middleware (a DDS context
+    /// converts: `SimNode::new(&dds_context, ...)`).
+    pub fn new(context: impl Into<Context>, sim: Simulation, opts: SimNodeOptions) -> Result<SimNode> {
+        let context: Context = context.into();
         let ns = opts.namespace.clone();
-        let mut node = endpoint::node_seen_by_tools(context, &endpoint::node_namespace(&ns, "/"), "kilobot_sim")?;
+        let mut node = context.node(&endpoint::node_namespace(&ns, "/"), "kilobot_sim", true)?;
         let tools = NodeTools::new(&mut node, "kilobot_sim", parameters(&sim, &opts))?;
-        let poll = Poll::new().map_err(ctx("mio poll"))?;
         let n = sim.robot_count();
+        let mut waiter = Waiter::new(n + 64)?;
         let mut robots = Vec::with_capacity(n);
         for i in 0..n {
             let t = |r| Topic::Robot(i, r);
             let light = publisher(&mut node, &ns, t(RobotTopic::Light))?;
             let neighbours = publisher(&mut node, &ns, t(RobotTopic::Neighbours))?;
             let mut motor_cmd = subscription(&mut node, &ns, t(RobotTopic::MotorCmd))?;
-            poll.registry()
-                .register(&mut motor_cmd, Token(i), Interest::READABLE)
-                .map_err(ctx("registering a subscription"))?;
+            waiter.register(&mut motor_cmd, Token(i))?;
             robots.push(Robot {
                 light,
                 neighbours,
@@ -170,9 +171,7 @@ impl SimNode {
             });
         }
         let mut swarm_commands = subscription(&mut node, &ns, Topic::SwarmCommands)?;
-        poll.registry()
-            .register(&mut swarm_commands, swarm_token(n), Interest::READABLE)
-            .map_err(ctx("registering a subscription"))?;
+        waiter.register(&mut swarm_commands, swarm_token(n))?;
         let swarm_readings = publisher(&mut node, &ns, Topic::SwarmReadings)?;
         let clock = publisher(&mut node, &ns, Topic::Clock)?;
         let poses = publisher(&mut node, &ns, Topic::Poses)?;
@@ -184,11 +183,11 @@ impl SimNode {
         let workers = publisher(&mut node, &ns, Topic::Workers)?;
         let lock = qos::of(topics::Delivery::Lockstep);
         let services = ns.resolve(topics::SIMULATOR_NAMESPACE);
-        let reset = endpoint::server::<wire::Reset>(&mut node, &services, topics::RESET, &lock)?;
-        let evaluate = endpoint::server::<wire::Evaluate>(&mut node, &services, topics::EVALUATE, &lock)?;
+        let reset = node.server::<wire::Reset>(&services, topics::RESET, &lock)?;
+        let evaluate = node.server::<wire::Evaluate>(&services, topics::EVALUATE, &lock)?;
         arena.publish(traffic::arena(sim.config().arena.size_m)).map_err(ctx("publishing the arena"))?;
         Ok(SimNode {
-            context: context.clone(),
+            context,
             _arena: arena,
             _node: node,
             tools,
@@ -209,8 +208,7 @@ impl SimNode {
             swarm_commands,
             reset,
             evaluate,
-            poll,
-            events: Events::with_capacity(n + 64),
+            waiter,
             listeners: Listeners::default(),
             listeners_at: Instant::now(),
             tick: 0,
@@ -319,8 +317,7 @@ fn subscription<T: wire::WireType + ros2_client::Message>(
     ns: &Namespace,
     topic: Topic,
 ) -> Result<Subscription<T>> {
-    let dds = endpoint::topic_in(node, ns, topic, &qos::of(topic.delivery()))?;
-    node.create_subscription(&dds, None).map_err(ctx(&format!("{} subscription", topic.name_in(ns))))
+    node.subscription(&topic.name_in(ns), &qos::of(topic.delivery()))
 }
 
 /// A publisher of `topic` in namespace `ns` with its table QoS.
@@ -329,6 +326,5 @@ fn publisher<T: wire::WireType + ros2_client::Message>(
     ns: &Namespace,
     topic: Topic,
 ) -> Result<Publisher<T>> {
-    let dds = endpoint::topic_in(node, ns, topic, &qos::of(topic.delivery()))?;
-    node.create_publisher(&dds, None).map_err(ctx(&format!("{} publisher", topic.name_in(ns))))
+    node.publisher(&topic.name_in(ns), &qos::of(topic.delivery()))
 }

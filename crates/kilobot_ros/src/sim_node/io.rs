@@ -14,9 +14,9 @@ impl SimNode {
             return;
         }
         self.listeners_at = Instant::now();
-        let read = crate::endpoint::read_topics(&self.context);
+        let readers = self.context.readers();
         let ns = &self.opts.namespace;
-        let wanted = |t: Topic| read.contains(&format!("rt{}", t.name_in(ns)));
+        let wanted = |t: Topic| readers.read(&t.name_in(ns));
         self.listeners = Listeners {
             clock: wanted(Topic::Clock),
             poses: wanted(Topic::Poses),

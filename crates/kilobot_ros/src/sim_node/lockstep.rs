@@ -141,14 +141,10 @@ impl SimNode {
                 last_send = now;
             }
             let wait = Duration::from_millis(if first { 20 } else { 50 });
-            crate::endpoint::poll_retrying(&mut self.poll, &mut self.events, wait)
-                .map_err(ctx("waiting for commands"))?;
-            woken.iter_mut().for_each(|w| *w = false);
-            if self.events.is_empty() {
-                woken.iter_mut().for_each(|w| *w = true);
-            }
-            for e in self.events.iter() {
-                if let Some(w) = woken.get_mut(e.token().0) {
+            let tokens = self.waiter.wait(wait)?;
+            woken.iter_mut().for_each(|w| *w = tokens.is_empty());
+            for t in tokens {
+                if let Some(w) = woken.get_mut(t.0) {
                     *w = true;
                 }
             }

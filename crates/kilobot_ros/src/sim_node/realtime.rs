@@ -36,8 +36,7 @@ impl SimNode {
                 if now >= next {
                     break;
                 }
-                crate::endpoint::poll_retrying(&mut self.poll, &mut self.events, next - now)
-                    .map_err(ctx("waiting for commands"))?;
+                self.waiter.wait(next - now)?;
             }
             self.tap_tick();
             let commands = std::mem::take(&mut self.commands);
