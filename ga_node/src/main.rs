@@ -87,8 +87,11 @@ fn run(mut args: Args) -> Result<ExitCode, Failure> {
         simulators: args.workers.then_some(0),
         quiet: args.run.quiet,
         min_workers: args.min_workers,
+        rmw: args.graph.reach.rmw().map_err(Failure::usage)?,
+        zenoh: args.graph.reach.zenoh(),
     };
     graph.check_security(&cfg, false, args.record != RecordMode::None).map_err(Failure::usage)?;
+    let _router = kilobot_ros::graph::serve_zenoh_router(&graph).map_err(Failure::runtime)?;
     let recording = match graph.records_live() {
         false => None,
         true => LiveRecording::start(&cfg, graph.reach, &graph.security, &args.record, &out.join("bag"))

@@ -63,7 +63,7 @@ fn run(args: Args) -> Result<ExitCode, Failure> {
     let enclave = security
         .enclave_for(CONTROLLERS_ENCLAVE, &role, args.worker.namespace.as_str(), &Robots::Only((0..n).collect()))
         .map_err(Failure::usage)?;
-    let ctx = kilobot_ros::net::secure_context(args.reach.reach(), enclave.as_ref()).map_err(Failure::runtime)?;
+    let (ctx, _router) = args.reach.participant(enclave.as_ref()).map_err(Failure::runtime)?;
     let mut host =
         ControllerHost::new(&ctx, &args.worker.namespace, &robots, index, args.lockstep).map_err(Failure::runtime)?;
     eprintln!("kilobot_controller_node: controlling {} robots", robots.len());

@@ -54,7 +54,7 @@ fn run(mut args: Args) -> Result<ExitCode, Failure> {
     let enclave = security
         .enclave_for(SIM_ENCLAVE, &Role::Sim, args.worker.namespace.as_str(), &robots)
         .map_err(Failure::usage)?;
-    let ctx = kilobot_ros::net::secure_context(args.graph.reach(), enclave.as_ref()).map_err(Failure::runtime)?;
+    let (ctx, _router) = args.graph.reach.participant(enclave.as_ref()).map_err(Failure::runtime)?;
     let mut node = SimNode::new(&ctx, sim, opts).map_err(Failure::runtime)?;
     if let Some(server) = kilobot_live::server::serve(&args.live, "kilobot_sim_node", &cfg).map_err(Failure::runtime)? {
         node.set_tap(Box::new(kilobot_live::stream::LiveTap::new(server.clone(), &cfg).map_err(Failure::runtime)?));

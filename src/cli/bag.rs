@@ -102,6 +102,9 @@ pub fn replay(args: ReplayArgs) -> Result<ExitCode, Failure> {
         eprintln!("wrote {} ({n} frames)", render.display());
     }
     if args.publish {
+        if args.reach.rmw().map_err(Failure::usage)? == kilobot_ros::rmw::Rmw::Zenoh {
+            return Err(Failure::usage(BadArgument::new("--rmw", "zenoh: --publish replays a bag over DDS only")));
+        }
         let security = args.reach.security().map_err(Failure::usage)?;
         let settle = Duration::from_millis(args.settle_ms);
         let n = kilobot_ros::replay::publish_bag(&args.bag, args.rate, settle, args.reach.reach(), &security)

@@ -18,6 +18,7 @@ use kilobot_ros::controller_node::Lockstep;
 use kilobot_ros::graph::{GraphOptions, run_experiment_in_process_graph};
 use kilobot_ros::record::BagWriter;
 use kilobot_ros::recorder::LiveRecording;
+use kilobot_ros::rmw::Rmw;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Arc;
@@ -103,6 +104,16 @@ impl TransportArgs {
         record: &RecordMode,
     ) -> Result<Transport, Failure> {
         let external = self.graph.external(cfg.sim.robots.count).map_err(Failure::usage)?;
+        let rmw = self.graph.reach.rmw().map_err(Failure::usage)?;
+        if rmw == Rmw::Zenoh && self.graph.reach.secure.is_some() {
+            return Err(Failure::usage(BadArgument::new(
+                "--secure",
+                "is DDS Security: a Zenoh graph (--rmw zenoh) cannot be secured with it",
+            )));
+        }
+        if self.graph.reach.rmw == Some(Rmw::Zenoh) && self.transport == TransportKind::Embedded {
+            return Err(Failure::usage(BadArgument::new("--rmw", "zenoh: needs --transport ros2")));
+        }
         let security = self.graph.security().map_err(Failure::usage)?;
         if security.is_on() && self.transport == TransportKind::Embedded {
             return Err(Failure::usage(BadArgument::new(
@@ -121,6 +132,8 @@ impl TransportArgs {
                     simulators: self.simulators.map(usize::from),
                     quiet,
                     min_workers: 1,
+                    rmw,
+                    zenoh: self.graph.reach.zenoh(),
                 };
                 graph.check_security(cfg, true, *record != RecordMode::None).map_err(Failure::usage)?;
                 Transport::Ros2(graph)

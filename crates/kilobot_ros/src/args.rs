@@ -44,6 +44,18 @@ pub struct ReachArgs {
     /// Default: ROS_DISTRO, as every ROS 2 setup.bash sets it, else jazzy.
     #[arg(long, value_name = "DISTRO", value_parser = crate::net::parse_ros_distro)]
     pub ros_distro: Option<crate::net::RosDistro>,
+    /// The middleware: dds, or zenoh as rmw_zenoh_cpp speaks it (through a
+    /// router). Default: what RMW_IMPLEMENTATION names (rmw_zenoh_cpp:
+    /// zenoh), else dds.
+    #[arg(long, value_enum)]
+    pub rmw: Option<crate::rmw::Rmw>,
+    /// With zenoh: the router to connect to (rmw_zenoh's default).
+    #[arg(long, value_name = "ENDPOINT", default_value = crate::net::ZENOH_ROUTER)]
+    pub zenoh_connect: String,
+    /// With zenoh: also be that router, in this process, listening on the
+    /// --zenoh-connect endpoint (as `ros2 run rmw_zenoh_cpp rmw_zenohd`).
+    #[arg(long)]
+    pub zenoh_router: bool,
 }
 
 impl ReachArgs {
@@ -64,6 +76,41 @@ impl ReachArgs {
     /// Whether to run secured: `--secure`, then the SROS2 environment variables.
     pub fn security(&self) -> Result<Security, SecurityError> {
         Security::from_env(self.secure.as_deref(), self.enclave.as_deref())
+    }
+
+    /// The middleware: `--rmw`, then `RMW_IMPLEMENTATION`.
+    pub fn rmw(&self) -> crate::Result<crate::rmw::Rmw> {
+        match self.rmw {
+            Some(r) => Ok(r),
+            None => crate::rmw::Rmw::from_env(),
+        }
+    }
+
+    /// A participant of this process on the middleware asked for: over DDS
+    /// secured with `enclave` when there is one; over Zenoh connected to
+    /// the router, and that router too when `--zenoh-router` asks (keep it
+    /// as long as the participant).
+    pub fn participant(
+        &self,
+        enclave: Option<&crate::security::Enclave>,
+    ) -> crate::Result<(crate::rmw::Context, crate::net::ZenohRouter)> {
+        match self.rmw()? {
+            crate::rmw::Rmw::Dds => Ok((crate::net::secure_context(self.reach(), enclave)?.into(), Default::default())),
+            crate::rmw::Rmw::Zenoh => {
+                if enclave.is_some() {
+                    return Err(crate::RosError::Environment(
+                        "DDS Security (--secure, ROS_SECURITY_ENABLE): a Zenoh graph (--rmw zenoh) cannot be secured with it".into(),
+                    ));
+                }
+                let router = crate::net::serve_zenoh_router(&self.zenoh())?;
+                Ok((zenoh_participant(&self.zenoh())?, router))
+            }
+        }
+    }
+
+    /// How a Zenoh participant joins (`--zenoh-connect`, `--zenoh-router`).
+    pub fn zenoh(&self) -> crate::net::ZenohOptions {
+        crate::net::ZenohOptions { connect: self.zenoh_connect.clone(), serve_router: self.zenoh_router }
     }
 }
 
@@ -205,6 +252,16 @@ pub fn robot_ranges(robots: &[usize]) -> String {
         i = j + 1;
     }
     parts.join(",")
+}
+
+#[cfg(feature = "zenoh")]
+fn zenoh_participant(opts: &crate::net::ZenohOptions) -> crate::Result<crate::rmw::Context> {
+    Ok(crate::net::zenoh_context(opts)?.into())
+}
+
+#[cfg(not(feature = "zenoh"))]
+fn zenoh_participant(_: &crate::net::ZenohOptions) -> crate::Result<crate::rmw::Context> {
+    Err(crate::net::no_zenoh())
 }
 
 #[cfg(test)]

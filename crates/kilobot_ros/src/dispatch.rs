@@ -17,12 +17,12 @@
 use crate::client::{GraphClient, Patience, outcome_of};
 use crate::endpoint;
 use crate::qos;
+use crate::rmw::{Context, Node, Subscription};
 use kilobot_evolve::EvolveError;
 use kilobot_ga::Genome;
 use kilobot_msgs as wire;
 use kilobot_msgs::topics::{Namespace, Topic};
 use kilobot_sim::{EvaluationOutcome, EvaluationSeed};
-use ros2_client::dds::Context;
 use std::collections::{BTreeMap, VecDeque};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc;
@@ -130,14 +130,14 @@ struct DispatchStatus {
 
 impl Dispatcher {
     /// Starts listening on `/kilobots/workers` on `ctx`.
-    pub fn start(ctx: &Context, opts: DispatchOptions) -> crate::Result<Dispatcher> {
+    pub fn start(ctx: impl Into<Context>, opts: DispatchOptions) -> crate::Result<Dispatcher> {
+        let ctx: Context = ctx.into();
         let shared = Arc::new(Shared { state: Mutex::default(), wake: Condvar::new(), stop: AtomicBool::new(false) });
-        let mut node = endpoint::node(ctx, "/", "kilobot_ga_dispatch")?;
-        let t = endpoint::topic(&mut node, Topic::Workers, &qos::of(Topic::Workers.delivery()))?;
+        let mut node = ctx.node("/", "kilobot_ga_dispatch", false)?;
         let announcements =
-            node.create_subscription::<wire::Worker>(&t, None).map_err(crate::ctx("workers subscription"))?;
+            node.subscription::<wire::Worker>(&Topic::Workers.name(), &qos::of(Topic::Workers.delivery()))?;
         let (min_workers, first_contact) = (opts.min_workers, opts.patience.first_contact);
-        let (s, c) = (shared.clone(), ctx.clone());
+        let (s, c) = (shared.clone(), ctx);
         let discovery = std::thread::spawn(move || discover(&s, &c, node, announcements, &opts));
         Ok(Dispatcher { shared, discovery: Some(discovery), min_workers, first_contact, started: Instant::now() })
     }
@@ -244,8 +244,8 @@ impl std::fmt::Display for DispatchStatus {
 fn discover(
     shared: &Arc<Shared>,
     ctx: &Context,
-    _node: ros2_client::dds::Node,
-    announcements: ros2_client::dds::Subscription<wire::Worker>,
+    _node: Node,
+    announcements: Subscription<wire::Worker>,
     opts: &DispatchOptions,
 ) {
     let started = Instant::now();

@@ -7,8 +7,9 @@ use crate::affinity::PinnedForWorker;
 use crate::client::{GraphClient, Patience, StatsPublisher, outcome_of};
 use crate::controller_node::{ControllerHost, Lockstep};
 use crate::dispatch::{DispatchOptions, Dispatcher};
-use crate::net::{Reach, secure_context};
+use crate::net::{Reach, ZenohOptions, secure_context};
 use crate::recorder::LiveRecording;
+use crate::rmw::{self, Rmw};
 use crate::security::permissions::{CONTROLLERS_ENCLAVE, GA_ENCLAVE, RECORDER_ENCLAVE, Robots, SIM_ENCLAVE};
 use crate::security::{Role, Security};
 use crate::sim_node::{SimNode, SimNodeOptions};
@@ -138,13 +139,18 @@ pub struct GraphOptions {
     /// With workers: how many to wait for before the first evaluation (at
     /// most the first-contact patience); a graph this process starts waits for all of its own.
     pub min_workers: usize,
+    /// The middleware every participant of the run speaks.
+    pub rmw: Rmw,
+    /// With [`Rmw::Zenoh`]: the router the participants connect to.
+    pub zenoh: ZenohOptions,
 }
 
 impl GraphOptions {
     /// Whether the bag is recorded from DDS as the run goes (one simulator),
     /// rather than written from the evaluations' seeds afterwards (workers).
     pub fn records_live(&self) -> bool {
-        self.simulators.is_none()
+        // The recorder reads DDS: over Zenoh the bag is written from the seeds.
+        self.simulators.is_none() && self.rmw == Rmw::Dds
     }
 
     /// A participant for a node in `role` (default enclave `enclave`) in
@@ -156,14 +162,17 @@ impl GraphOptions {
         enclave: &str,
         role: &Role,
         ns: &Namespace,
-    ) -> crate::Result<ros2_client::dds::Context> {
+    ) -> crate::Result<rmw::Context> {
+        if self.rmw == Rmw::Zenoh {
+            return zenoh_participant(self);
+        }
         let robots = Robots::Only((0..cfg.sim.robots.count).collect());
         let enclave = self.security.enclave_for(enclave, role, ns.as_str(), &robots)?;
-        secure_context(self.reach, enclave.as_ref())
+        Ok(secure_context(self.reach, enclave.as_ref())?.into())
     }
 
     /// The GA's participant.
-    fn ga_participant(&self, cfg: &ExperimentConfig) -> crate::Result<ros2_client::dds::Context> {
+    fn ga_participant(&self, cfg: &ExperimentConfig) -> crate::Result<rmw::Context> {
         self.participant(cfg, GA_ENCLAVE, &Role::Ga, &Namespace::default())
     }
 
@@ -184,6 +193,31 @@ impl GraphOptions {
             self.security.enclave_for(CONTROLLERS_ENCLAVE, &own, ns, &robots)?;
         }
         Ok(())
+    }
+}
+
+/// A participant of a Zenoh graph: connected to `graph.zenoh`'s router;
+/// DDS Security has no Zenoh counterpart here, so a secured run is refused.
+#[cfg(feature = "zenoh")]
+fn zenoh_participant(graph: &GraphOptions) -> crate::Result<rmw::Context> {
+    if graph.security.is_on() {
+        return Err(RosError::Environment(
+            "--secure is DDS Security: a Zenoh graph (--rmw zenoh) cannot be secured with it".into(),
+        ));
+    }
+    Ok(crate::net::zenoh_context(&graph.zenoh)?.into())
+}
+
+#[cfg(not(feature = "zenoh"))]
+fn zenoh_participant(_: &GraphOptions) -> crate::Result<rmw::Context> {
+    Err(crate::net::no_zenoh())
+}
+
+/// The Zenoh router this process serves (`--zenoh-router`, over Zenoh), if any.
+pub fn serve_zenoh_router(graph: &GraphOptions) -> crate::Result<crate::net::ZenohRouter> {
+    match graph.rmw {
+        Rmw::Zenoh => crate::net::serve_zenoh_router(&graph.zenoh),
+        Rmw::Dds => Ok(Default::default()),
     }
 }
 
@@ -405,6 +439,8 @@ pub fn run_experiment_in_process_graph(
     hooks: Hooks<'_>,
     recording: Option<&LiveRecording>,
 ) -> Result<Vec<TrialResult>, EvolveError> {
+    // Over Zenoh with --zenoh-router: the router the whole graph meets at, in this process.
+    let _router = serve_zenoh_router(graph).map_err(transport)?;
     let mut all = Vec::new();
     for setting in &cfg.settings {
         let (workers, results) = match graph.simulators {

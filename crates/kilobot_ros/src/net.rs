@@ -202,16 +202,26 @@ impl Default for ZenohOptions {
     }
 }
 
-/// A Zenoh router running in this process (dropping it closes it).
-#[cfg(feature = "zenoh")]
+/// The Zenoh router this process serves, if it serves one (dropping it
+/// closes it).
+#[derive(Default)]
 pub struct ZenohRouter {
-    _session: zenoh::Session,
+    #[cfg(feature = "zenoh")]
+    _session: Option<zenoh::Session>,
 }
 
-/// A Zenoh router listening on `endpoint` (e.g. `tcp/localhost:7447`),
-/// scouting nothing on the network: peers reach it by connecting.
+/// Serves a Zenoh router when `opts.serve_router` asks for one, listening
+/// on `opts.connect` (e.g. `tcp/localhost:7447`) and scouting nothing on
+/// the network: peers reach it by connecting. Otherwise none.
+pub fn serve_zenoh_router(opts: &ZenohOptions) -> Result<ZenohRouter> {
+    if !opts.serve_router {
+        return Ok(ZenohRouter::default());
+    }
+    zenoh_router(&opts.connect)
+}
+
 #[cfg(feature = "zenoh")]
-pub fn zenoh_router(endpoint: &str) -> Result<ZenohRouter> {
+fn zenoh_router(endpoint: &str) -> Result<ZenohRouter> {
     use zenoh::Wait;
     let json = format!(
         r#"{{ mode: "router", listen: {{ endpoints: [{endpoint:?}] }}, scouting: {{ multicast: {{ enabled: false }} }} }}"#
@@ -221,7 +231,18 @@ pub fn zenoh_router(endpoint: &str) -> Result<ZenohRouter> {
     let session = zenoh::open(config)
         .wait()
         .map_err(|e| RosError::Environment(format!("starting a Zenoh router on {endpoint}: {e}")))?;
-    Ok(ZenohRouter { _session: session })
+    Ok(ZenohRouter { _session: Some(session) })
+}
+
+#[cfg(not(feature = "zenoh"))]
+fn zenoh_router(_: &str) -> Result<ZenohRouter> {
+    Err(no_zenoh())
+}
+
+/// The refusal of a build without Zenoh.
+#[cfg(not(feature = "zenoh"))]
+pub(crate) fn no_zenoh() -> RosError {
+    RosError::Environment("--rmw zenoh: this build has no Zenoh (kilobot_ros's `zenoh` feature)".into())
 }
 
 /// A ROS 2 context on a fresh Zenoh session, on the domain of

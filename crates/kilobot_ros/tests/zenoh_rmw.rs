@@ -34,7 +34,7 @@ fn wait_for<T>(waiter: &mut Waiter, token: Token, mut got: impl FnMut() -> Optio
 #[test]
 fn zenoh_endpoints_meet_through_a_router_and_wake_their_waiter() {
     let endpoint = free_endpoint();
-    let _router = net::zenoh_router(&endpoint).unwrap();
+    let _router = net::serve_zenoh_router(&ZenohOptions { connect: endpoint.clone(), serve_router: true }).unwrap();
     let opts = ZenohOptions { connect: endpoint, serve_router: false };
     // Domain 117: no other test's keys.
     let a: Context = net::zenoh_context_on(&opts, 117).unwrap().into();
