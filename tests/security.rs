@@ -27,21 +27,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Duration;
 
 /// A small run: 10 robots, 300 ticks, 3 generations, seed 7.
-const SMALL: [&str; 13] = [
-    "exp1a",
-    "--setting",
-    "N",
-    "--trials",
-    "1",
-    "--generations",
-    "3",
-    "--ticks",
-    "300",
-    "--robots",
-    "10",
-    "--seed",
-    "7",
-];
+const SMALL: [&str; 13] = graph::small_run("1");
 
 fn kilobots(args: &[&str]) -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_kilobots"));

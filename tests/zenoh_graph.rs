@@ -9,28 +9,9 @@
 
 mod graph;
 
-use graph::{Killed, bin_dir, one_graph_at_a_time, run};
+use graph::{Killed, bin_dir, one_graph_at_a_time, run, small_run};
 use std::path::Path;
 use std::process::{Command, Stdio};
-
-/// 10 robots, 300 ticks, 3 generations, seed 7 (as the DDS graph's tests), `trials` trials.
-fn small(trials: &'static str) -> [&'static str; 13] {
-    [
-        "exp1a",
-        "--setting",
-        "N",
-        "--trials",
-        trials,
-        "--generations",
-        "3",
-        "--ticks",
-        "300",
-        "--robots",
-        "10",
-        "--seed",
-        "7",
-    ]
-}
 
 /// A loopback TCP endpoint that no one listens on now.
 fn free_endpoint() -> String {
@@ -40,7 +21,7 @@ fn free_endpoint() -> String {
 
 fn kilobots_evolve(trials: &'static str, extra: &[&str]) -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_kilobots"));
-    c.arg("evolve").args(small(trials)).arg("-q").args(extra);
+    c.arg("evolve").args(small_run(trials)).arg("-q").args(extra);
     c
 }
 
@@ -117,7 +98,7 @@ fn separate_simulator_controller_and_ga_processes_over_a_zenoh_router_give_the_e
     let dir = tempfile::tempdir().unwrap();
     let (emb, ga) = (dir.path().join("embedded"), dir.path().join("ga"));
     run(kilobots_evolve("1", &["--record", "none", "--out", emb.to_str().unwrap()]));
-    run(Command::new(bin_dir().join("ga_node")).args(small("1")).args(zenoh).args([
+    run(Command::new(bin_dir().join("ga_node")).args(small_run("1")).args(zenoh).args([
         "-q",
         "--record",
         "none",
@@ -133,7 +114,7 @@ fn flags_that_do_not_go_with_zenoh_are_refused_by_name() {
     let out = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
     let o = Command::new(env!("CARGO_BIN_EXE_kilobots"))
         .args(["evolve"])
-        .args(small("1"))
+        .args(small_run("1"))
         .args(["--transport", "ros2", "--out", &out("bogus")])
         .env("RMW_IMPLEMENTATION", "rmw_bogus_cpp")
         .output()
@@ -154,7 +135,7 @@ fn flags_that_do_not_go_with_zenoh_are_refused_by_name() {
     let keystore = dir.path().join("keystore");
     let o = Command::new(env!("CARGO_BIN_EXE_kilobots"))
         .args(["evolve"])
-        .args(small("1"))
+        .args(small_run("1"))
         .args([
             "--transport",
             "ros2",

@@ -56,6 +56,26 @@ pub fn run(mut cmd: impl std::borrow::BorrowMut<Command>) -> Output {
     o
 }
 
+/// The small run the graph tests evolve: exp1a's N setting, 10 robots,
+/// 300 ticks, 3 generations, seed 7, `trials` trials.
+pub const fn small_run(trials: &'static str) -> [&'static str; 13] {
+    [
+        "exp1a",
+        "--setting",
+        "N",
+        "--trials",
+        trials,
+        "--generations",
+        "3",
+        "--ticks",
+        "300",
+        "--robots",
+        "10",
+        "--seed",
+        "7",
+    ]
+}
+
 /// One graph at a time: on a 2-core machine, several lockstep graphs at
 /// once starve each other's recorders (a reliable writer keeps only its
 /// last 16 samples to resend), which made recordings lose messages.
