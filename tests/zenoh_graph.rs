@@ -13,6 +13,17 @@ use graph::{Killed, bin_dir, one_graph_at_a_time, run, small_run};
 use std::path::Path;
 use std::process::{Command, Stdio};
 
+/// Waits (up to 30 s) until something listens on the TCP `endpoint`
+/// (`tcp/127.0.0.1:PORT`): the router, before its peers start.
+fn wait_for_listener(endpoint: &str) {
+    let addr = endpoint.trim_start_matches("tcp/");
+    let start = std::time::Instant::now();
+    while std::net::TcpStream::connect(addr).is_err() {
+        assert!(start.elapsed() < std::time::Duration::from_secs(30), "nothing listens on {endpoint}");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+}
+
 /// A loopback TCP endpoint that no one listens on now.
 fn free_endpoint() -> String {
     let port = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
@@ -87,6 +98,7 @@ fn separate_simulator_controller_and_ga_processes_over_a_zenoh_router_give_the_e
             .spawn()
             .unwrap(),
     );
+    wait_for_listener(&endpoint);
     let _ctl = Killed(
         Command::new(bin_dir().join("kilobot_controller_node"))
             .args(["exp1a", "--setting", "N", "--robot-count", "10"])
