@@ -207,8 +207,9 @@ def lockstep(a):
     return f"`benches/lockstep.sh {a.bin} {a.bin} {a.runs}`", table(["path, robots (T1/T2)", "lockstep ticks/s", "datagrams a tick"], body)
 
 
-def secure(a):
-    out = sh(["bash", "benches/secure_lockstep.sh", str(a.runs)])
+def against_plain(a, mode, label):
+    """benches/lockstep_modes.sh, plain against `mode`: a table of both and their ratio."""
+    out = sh(["bash", "benches/lockstep_modes.sh", str(a.runs), "plain", mode])
     rates = {}
     for line in out.splitlines():
         m = MEDIANS.match(line)
@@ -217,10 +218,19 @@ def secure(a):
     keys = sorted({k for k, _ in rates}, key=lambda k: (k[0] != "swarm", int(k[1])))
     body = []
     for k in keys:
-        plain, sec = rates.get((k, "plain")), rates.get((k, "secure"))
-        ratio = f"{sec / plain:.2f}" if plain and sec else "-"
-        body.append((f"{k[0]}, {k[1]} ({k[2]}/{k[3]})", plain or "failed", sec or "failed", ratio))
-    return f"`benches/secure_lockstep.sh {a.runs}`", table(["path, robots (T1/T2)", "plain, lockstep ticks/s", "secured", "secured / plain"], body)
+        plain, other = rates.get((k, "plain")), rates.get((k, mode))
+        ratio = f"{other / plain:.2f}" if plain and other else "-"
+        body.append((f"{k[0]}, {k[1]} ({k[2]}/{k[3]})", plain or "failed", other or "failed", ratio))
+    header = ["path, robots (T1/T2)", "plain, lockstep ticks/s", label, f"{label} / plain"]
+    return f"`benches/lockstep_modes.sh {a.runs} plain {mode}`", table(header, body)
+
+
+def secure(a):
+    return against_plain(a, "secure", "secured")
+
+
+def zenoh(a):
+    return against_plain(a, "zenoh", "Zenoh")
 
 
 def workers(a, work):
@@ -344,6 +354,7 @@ MEASURES = {
     "backends": (backends, False),
     "lockstep": (lockstep, False),
     "secure": (secure, False),
+    "zenoh": (zenoh, False),
     "workers": (workers, True),
     "solver": (solver, True),
     "checkpoints": (checkpoints, True),
