@@ -28,9 +28,9 @@ finish() {
     mkdir -p "$(dirname "$run")"
     echo "$*" >"$run.args"
   fi
-  if [ -f "$run/report.md" ]; then
-    :
-  elif [ -d "$run/checkpoints" ]; then
+  if [ -d "$run/checkpoints" ]; then
+    # Goes on with a stopped run (a stop signal writes its report.md too);
+    # leaves a finished one as it is, in a second.
     "$k" evolve --resume "$run" --jobs 2 -q
   else
     "$k" evolve "$@" --jobs 2 -q --record none --force --out "$run"
