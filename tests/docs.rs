@@ -421,8 +421,8 @@ mod the_checks_catch {
 
     #[test]
     fn a_diary_line_and_an_issue_number() {
-        let session = ["sess", "ion"].concat();
-        let text = format!("fine\nmeasured in {session} 4\nsee {}12 and PKCS #7 and #[test]\na Zenoh {session}\n", '#');
+        let diary = ["sess", "ion"].concat();
+        let text = format!("fine\nmeasured in {diary} 4\nsee {}12 and PKCS #7 and #[test]\na Zenoh {diary}\n", '#');
         let found = diary_lines(&text);
         assert_eq!(found.len(), 2, "{found:?}");
         assert!(found[0].starts_with("2:") && found[1].starts_with("3:"), "{found:?}");
