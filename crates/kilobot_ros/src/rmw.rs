@@ -525,44 +525,28 @@ impl Waiter {
     }
 }
 
-impl<M: Message + 'static> Waitable for Subscription<M> {
-    fn register_with(&mut self, waiter: &Waiter, token: Token) -> Result<()> {
-        match self {
-            Subscription::Dds(s) => waiter.register_dds(s, token),
-            #[cfg(feature = "zenoh")]
-            Subscription::Zenoh(s) => {
-                s.notify_on_arrival(waiter.notifier(token));
-                Ok(())
+/// `Waitable` for an endpoint enum whose DDS variant is a mio source and
+/// whose Zenoh variant has `notify_on_arrival`.
+macro_rules! waitable {
+    ($endpoint:ident <$($p:ident),+>) => {
+        impl<$($p: Message + 'static),+> Waitable for $endpoint<$($p),+> {
+            fn register_with(&mut self, waiter: &Waiter, token: Token) -> Result<()> {
+                match self {
+                    $endpoint::Dds(e) => waiter.register_dds(e, token),
+                    #[cfg(feature = "zenoh")]
+                    $endpoint::Zenoh(e) => {
+                        e.notify_on_arrival(waiter.notifier(token));
+                        Ok(())
+                    }
+                }
             }
         }
-    }
+    };
 }
 
-impl<Req: Message + 'static, Resp: Message + 'static> Waitable for Server<Req, Resp> {
-    fn register_with(&mut self, waiter: &Waiter, token: Token) -> Result<()> {
-        match self {
-            Server::Dds(s) => waiter.register_dds(s, token),
-            #[cfg(feature = "zenoh")]
-            Server::Zenoh(s) => {
-                s.notify_on_arrival(waiter.notifier(token));
-                Ok(())
-            }
-        }
-    }
-}
-
-impl<Req: Message + 'static, Resp: Message + 'static> Waitable for Client<Req, Resp> {
-    fn register_with(&mut self, waiter: &Waiter, token: Token) -> Result<()> {
-        match self {
-            Client::Dds(c) => waiter.register_dds(c, token),
-            #[cfg(feature = "zenoh")]
-            Client::Zenoh(c) => {
-                c.notify_on_arrival(waiter.notifier(token));
-                Ok(())
-            }
-        }
-    }
-}
+waitable!(Subscription<M>);
+waitable!(Server<Req, Resp>);
+waitable!(Client<Req, Resp>);
 
 #[cfg(test)]
 mod tests {
