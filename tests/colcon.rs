@@ -70,6 +70,9 @@ fn colcon(ws: &Path, args: &[&str]) -> String {
     out
 }
 
+/// The ament_cargo packages: the three nodes.
+const NODE_PACKAGES: [&str; 3] = ["kilobot_sim_node", "kilobot_controller_node", "ga_node"];
+
 /// The flags of the small evolution each run below uses.
 const RUN: &str = "exp1a --setting N --robots 4 --ticks 100";
 
@@ -109,7 +112,27 @@ fn colcon_builds_the_node_packages_and_the_installed_nodes_give_the_embedded_byt
         "{listed}"
     );
 
-    colcon(ws, &["build", "--packages-ignore", interfaces, "kilobots", "--event-handlers", "console_direct-"]);
+    // colcon gives each package a target folder of its own (build/<package>);
+    // linked to one, as the README shows, the shared dependencies compile
+    // once instead of once per package.
+    let target = ws.join("build/target");
+    std::fs::create_dir_all(&target).unwrap();
+    for package in NODE_PACKAGES {
+        std::os::unix::fs::symlink("target", ws.join("build").join(package)).unwrap();
+    }
+    colcon(
+        ws,
+        &[
+            "build",
+            "--executor",
+            "sequential",
+            "--packages-ignore",
+            interfaces,
+            "kilobots",
+            "--event-handlers",
+            "console_direct-",
+        ],
+    );
 
     // Where ros2 run, ros2 launch and the ament index look.
     let install = ws.join("install");

@@ -78,10 +78,13 @@ for _ in $(seq 600); do grep -q " generation " "$log" 2>/dev/null && break; slee
 [ "$(squeue -h -j "${array}_1" -o %t)" = R ] || { echo "slice 1 was not running when it was to be requeued" >&2; exit 1; }
 scontrol requeue "${array}_1"
 # A requeued job, once its old run has ended, waits a while before it is
-# eligible again (pending for its BeginTime); now, rather.
+# eligible again (pending for its BeginTime); sooner, rather, but not
+# within the second of the requeue: slurmd refuses a launch whose
+# credential is no newer than the revocation the requeue made ("Job
+# credential revoked"), and the task would end failed.
 for _ in $(seq 600); do
   if [ "$(squeue -h -j "${array}_1" -o '%t %r')" = "PD BeginTime" ]; then
-    scontrol update JobId="${array}_1" StartTime=now
+    scontrol update JobId="${array}_1" StartTime=now+3
     break
   fi
   sleep 0.1
