@@ -203,26 +203,5 @@ fn the_ga_runs_against_a_simulator_and_controllers_on_rmw_cyclonedds() {
     let o = in_namespace(&script).stdout(Stdio::piped()).stderr(Stdio::piped()).output().unwrap();
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(o.status.success(), "the GA or the peer failed:\n{stdout}\n{}", String::from_utf8_lossy(&o.stderr));
-
-    // The peer's answers, one line per evaluation.
-    let answers: Vec<serde_json::Value> = stdout.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
-    assert_eq!(answers.len(), 2, "{stdout}");
-    let csv = std::fs::read_to_string(out.path().join("generations.csv")).unwrap();
-    let mut rows = csv.lines();
-    let header: Vec<&str> = rows.next().unwrap().split(',').collect();
-    let col =
-        |row: &[&str], name: &str| -> f64 { row[header.iter().position(|h| *h == name).unwrap()].parse().unwrap() };
-    let rows: Vec<Vec<&str>> = rows.map(|r| r.split(',').collect()).collect();
-    assert_eq!(rows.len(), 2, "{csv}");
-    for (row, answer) in rows.iter().zip(&answers) {
-        let fitness: Vec<f64> = answer["fitness"].as_array().unwrap().iter().map(|f| f.as_f64().unwrap()).collect();
-        let sum: f64 = fitness.iter().sum();
-        assert_eq!(col(row, "group_performance"), sum, "{csv}");
-        assert_eq!(col(row, "best_fitness"), fitness.iter().copied().fold(f64::MIN, f64::max));
-        assert_eq!(col(row, "mean_light_distance_m"), answer["mean_light_distance_m"].as_f64().unwrap());
-        // The peer's fitness is the sum of each robot's 20 genes: the LUTs
-        // it was sent are the ones whose mean the GA reports.
-        let mean_gene = (col(row, "mean_left") + col(row, "mean_right")) / 2.0;
-        assert!((sum - 20.0 * 4.0 * mean_gene).abs() < 1e-9, "{sum} vs {mean_gene}: {csv}");
-    }
+    graph::assert_generations_are_the_peers_answers(out.path(), &stdout, 4);
 }

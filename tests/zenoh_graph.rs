@@ -5,11 +5,16 @@
 //! one simulator or two workers, and a graph of separate simulator,
 //! controller and GA processes, give the
 //! embedded run's generations.csv byte for byte; what cannot go with
-//! Zenoh is refused by name.
+//! Zenoh is refused by name. And a peer of rmw_zenoh's layout written apart
+//! from our code (tests/ros_peer_zenoh.py, Zenoh's Python binding) lists
+//! our graph and echoes /clock, drives two robots as our rule controller
+//! does over DDS (the same bytes), and serves the simulator's and
+//! controllers' services to our GA.
 
 mod graph;
 
 use graph::{Killed, bin_dir, one_graph_at_a_time, run, small_run};
+use std::io::{BufRead, Read};
 use std::path::Path;
 use std::process::{Command, Stdio};
 
@@ -28,6 +33,33 @@ fn wait_for_listener(endpoint: &str) {
 fn free_endpoint() -> String {
     let port = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
     format!("tcp/127.0.0.1:{port}")
+}
+
+/// exp1a's N setting over Zenoh at `endpoint`: a simulator of `robots`
+/// robots (and `sim_flags`) that serves the router, and, once the router
+/// listens, a controller node for every robot.
+fn simulator_and_controllers(endpoint: &str, robots: &str, sim_flags: &[&str]) -> [Killed; 2] {
+    let zenoh = ["--rmw", "zenoh", "--zenoh-connect", endpoint];
+    let sim = Killed(
+        Command::new(bin_dir().join("kilobot_sim_node"))
+            .args(["exp1a", "--setting", "N", "--robots", robots])
+            .args(sim_flags)
+            .args(zenoh)
+            .arg("--zenoh-router")
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap(),
+    );
+    wait_for_listener(endpoint);
+    let ctl = Killed(
+        Command::new(bin_dir().join("kilobot_controller_node"))
+            .args(["exp1a", "--setting", "N", "--robot-count", robots])
+            .args(zenoh)
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap(),
+    );
+    [sim, ctl]
 }
 
 fn kilobots_evolve(trials: &'static str, extra: &[&str]) -> Command {
@@ -89,24 +121,7 @@ fn separate_simulator_controller_and_ga_processes_over_a_zenoh_router_give_the_e
     let endpoint = free_endpoint();
     let zenoh = ["--rmw", "zenoh", "--zenoh-connect", endpoint.as_str()];
     // The simulator serves the router; the others connect to it.
-    let _sim = Killed(
-        Command::new(bin_dir().join("kilobot_sim_node"))
-            .args(["exp1a", "--setting", "N", "--robots", "10", "--ticks", "300", "--seed", "7"])
-            .args(zenoh)
-            .arg("--zenoh-router")
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap(),
-    );
-    wait_for_listener(&endpoint);
-    let _ctl = Killed(
-        Command::new(bin_dir().join("kilobot_controller_node"))
-            .args(["exp1a", "--setting", "N", "--robot-count", "10"])
-            .args(zenoh)
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap(),
-    );
+    let _graph = simulator_and_controllers(&endpoint, "10", &["--ticks", "300", "--seed", "7"]);
     let dir = tempfile::tempdir().unwrap();
     let (emb, ga) = (dir.path().join("embedded"), dir.path().join("ga"));
     run(kilobots_evolve("1", &["--record", "none", "--out", emb.to_str().unwrap()]));
@@ -118,6 +133,193 @@ fn separate_simulator_controller_and_ga_processes_over_a_zenoh_router_give_the_e
         ga.to_str().unwrap(),
     ]));
     assert_eq!(generations(&emb), generations(&ga), "embedded and ga_node over Zenoh differ");
+}
+
+/// The rmw_zenoh peer: a Zenoh session of Zenoh's Python binding that
+/// speaks rmw_zenoh's layout as its design documents it.
+const PEER: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/ros_peer_zenoh.py");
+
+/// Whether python3 has Zenoh's Python binding; skips, saying how to
+/// install it, where not.
+fn have_python_zenoh() -> bool {
+    let ok = Command::new("python3")
+        .args(["-c", "import zenoh, zenoh.ext"])
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    if !ok {
+        graph::skip("needs python3 with eclipse-zenoh: python3 -m pip install -r tests/requirements.txt");
+    }
+    ok
+}
+
+/// Our GA's clients call servers of rmw_zenoh's layout: `ga_node` runs two
+/// generations against a Zenoh peer that serves every robot's `set_lut`
+/// and the simulator's services as rmw_zenoh does
+/// (tests/ros_peer_zenoh.py), and what the peer answered is what
+/// generations.csv says.
+#[test]
+fn the_ga_runs_against_a_simulator_and_controllers_on_rmw_zenoh() {
+    if !have_python_zenoh() {
+        return;
+    }
+    let _serial = one_graph_at_a_time();
+    let endpoint = free_endpoint();
+    let hash = |t: &str| kilobot_msgs::type_hash::rihs01_service(t).unwrap();
+    let hashes = format!(
+        "SetLut={},Reset={},Evaluate={},Worker={}",
+        hash(<kilobot_msgs::SetLut as kilobot_msgs::Service>::ROS_TYPE),
+        hash(<kilobot_msgs::Reset as kilobot_msgs::Service>::ROS_TYPE),
+        hash(<kilobot_msgs::Evaluate as kilobot_msgs::Service>::ROS_TYPE),
+        kilobot_msgs::type_hash::rihs01(kilobot_msgs::Worker::ROS_TYPE).unwrap(),
+    );
+    // The configuration the GA runs, which a worker must announce.
+    let overrides = kilobot_evolve::Overrides {
+        sim: kilobot_evolve::SimOverrides { robots: Some(4), ticks: Some(100), ..Default::default() },
+        ..Default::default()
+    };
+    let cfg = kilobot_evolve::ExperimentConfig::resolve("exp1a", &overrides).unwrap();
+    let fingerprint = cfg.fingerprint(&"N".parse().unwrap());
+    let peer = Command::new("python3")
+        .args([PEER, "serve", &endpoint, "90", "4", "2", &fingerprint, &hashes])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut peer = Killed(peer);
+    wait_for_listener(&endpoint);
+    let out = tempfile::tempdir().unwrap();
+    let mut ga = Command::new(bin_dir().join("ga_node"));
+    ga.args(["exp1a", "--setting", "N", "--robots", "4", "--generations", "2", "--trials", "1", "--ticks", "100"])
+        .args(["--rmw", "zenoh", "--zenoh-connect", &endpoint, "--record", "none", "-q", "-o"])
+        .arg(out.path());
+    run(ga);
+    let (mut stdout, mut stderr) = (String::new(), String::new());
+    peer.0.stdout.take().unwrap().read_to_string(&mut stdout).unwrap();
+    peer.0.stderr.take().unwrap().read_to_string(&mut stderr).unwrap();
+    let status = peer.0.wait().unwrap();
+    assert!(status.success(), "the Zenoh peer failed:\n{stdout}\n{stderr}");
+    graph::assert_generations_are_the_peers_answers(out.path(), &stdout, 4);
+}
+
+/// A controller node of the user's own on rmw_zenoh drives two robots: an
+/// rmw_zenoh peer subscribes to robots 3 and 7's readings and publishes
+/// their motor commands with kilobot_rule_controller's rule, in lockstep,
+/// and the run gives the bytes of the same run over DDS with
+/// kilobot_rule_controller driving them.
+#[test]
+fn an_rmw_zenoh_peer_drives_two_robots_as_the_rule_controller_does_over_dds() {
+    if !have_python_zenoh() {
+        return;
+    }
+    let _serial = one_graph_at_a_time();
+    let dir = tempfile::tempdir().unwrap();
+    let (dds, zenoh) = (dir.path().join("dds"), dir.path().join("zenoh"));
+    let external = ["--transport", "ros2", "--external-robots", "3,7", "--record", "none"];
+    // Over DDS, on a domain of this test's own.
+    let domain = "90";
+    let rule = Killed(
+        Command::new(bin_dir().join("kilobot_rule_controller"))
+            .args(["--robots", "3,7", "--robot-count", "10"])
+            .env("ROS_DOMAIN_ID", domain)
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap(),
+    );
+    run(kilobots_evolve("1", &external).args(["--out", dds.to_str().unwrap()]).env("ROS_DOMAIN_ID", domain));
+    drop(rule);
+    // Over Zenoh, the peer listening where our participants connect.
+    let endpoint = free_endpoint();
+    let hash = |t: &str| kilobot_msgs::type_hash::rihs01(t).unwrap();
+    let hashes = format!(
+        "LightReading={},Neighbours={},MotorCommand={}",
+        hash(kilobot_msgs::LightReading::ROS_TYPE),
+        hash(kilobot_msgs::Neighbours::ROS_TYPE),
+        hash(kilobot_msgs::MotorCommand::ROS_TYPE),
+    );
+    let mut peer = Killed(
+        Command::new("python3")
+            .args([PEER, "drive", &endpoint, "120", "3,7", &hashes])
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap(),
+    );
+    wait_for_listener(&endpoint);
+    let o = kilobots_evolve("1", &external)
+        .args(["--rmw", "zenoh", "--zenoh-connect", &endpoint, "--out", zenoh.to_str().unwrap()])
+        .output()
+        .unwrap();
+    if !o.status.success() {
+        let _ = peer.0.kill();
+        let mut stderr = String::new();
+        peer.0.stderr.take().unwrap().read_to_string(&mut stderr).unwrap();
+        panic!("the run over Zenoh failed:\n{}\nthe peer:\n{stderr}", String::from_utf8_lossy(&o.stderr));
+    }
+    assert_eq!(generations(&dds), generations(&zenoh), "the rmw_zenoh peer drove robots 3 and 7 otherwise");
+}
+
+/// What `ros2 node list`, `ros2 topic list -t` and `ros2 topic echo /clock`
+/// on rmw_zenoh see of our graph: an rmw_zenoh peer reads our liveliness
+/// tokens (nodes, publishers with their types and RIHS01 hashes, servers)
+/// and, subscribed on the publisher's key, gets /clock samples that decode
+/// as CDR with rmw_zenoh's attachment, in order.
+#[test]
+fn an_rmw_zenoh_peer_lists_our_graph_and_echoes_clock() {
+    if !have_python_zenoh() {
+        return;
+    }
+    let _serial = one_graph_at_a_time();
+    let endpoint = free_endpoint();
+    let zenoh = ["--rmw", "zenoh", "--zenoh-connect", endpoint.as_str()];
+    let _graph = simulator_and_controllers(&endpoint, "4", &["--ticks", "100"]);
+    let mut peer = Killed(
+        Command::new("python3")
+            .args([PEER, "watch", &endpoint, "60", "50"])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap(),
+    );
+    let mut lines = std::io::BufReader::new(peer.0.stdout.take().unwrap()).lines();
+    let ready = lines.next().expect("the peer says it is ready").unwrap();
+    assert_eq!(ready, r#"{"ready": true}"#);
+    // An evolution ticks the simulator, which publishes /clock to the reader.
+    let out = tempfile::tempdir().unwrap();
+    run(Command::new(bin_dir().join("ga_node"))
+        .args(["exp1a", "--setting", "N", "--robots", "4", "--generations", "1", "--trials", "1", "--ticks", "100"])
+        .args(zenoh)
+        .args(["--record", "none", "-q", "-o"])
+        .arg(out.path()));
+    let seen = lines.next().map(|l| l.unwrap()).unwrap_or_default();
+    let mut stderr = String::new();
+    peer.0.stderr.take().unwrap().read_to_string(&mut stderr).unwrap();
+    assert!(peer.0.wait().unwrap().success(), "the Zenoh peer failed: {seen}\n{stderr}");
+    let seen: serde_json::Value = serde_json::from_str(&seen).unwrap();
+
+    let nodes: Vec<&str> = seen["nodes"].as_array().unwrap().iter().map(|n| n.as_str().unwrap()).collect();
+    for node in ["/kilobot_sim", "/kilobot_controllers_0"] {
+        assert!(nodes.contains(&node), "{node} not in {nodes:?}");
+    }
+    // Each topic on its DDS type name and its type's RIHS01 hash.
+    let typed = |ros_type: &str| {
+        let (package, name) = kilobot_msgs::package_and_name(ros_type).unwrap();
+        let dds = format!("{package}::msg::dds_::{name}_");
+        serde_json::json!([dds, kilobot_msgs::type_hash::rihs01(ros_type).unwrap()])
+    };
+    assert_eq!(seen["publishers"]["/clock"], typed(kilobot_msgs::Clock::ROS_TYPE), "{seen}");
+    assert_eq!(seen["publishers"]["/kilobot_0/light"], typed(kilobot_msgs::LightReading::ROS_TYPE), "{seen}");
+    let evaluate = &seen["servers"]["/kilobots/evaluate"];
+    let evaluate_type = <kilobot_msgs::Evaluate as kilobot_msgs::Service>::ROS_TYPE;
+    assert_eq!(evaluate[1], kilobot_msgs::type_hash::rihs01_service(evaluate_type).unwrap(), "{seen}");
+    // /clock: CDR times that go forward, one publisher's GID, its numbers rising.
+    let clock = seen["clock"].as_array().unwrap();
+    assert_eq!(clock.len(), 50);
+    let ns = |c: &serde_json::Value| c["sec"].as_i64().unwrap() * 1_000_000_000 + c["nanosec"].as_i64().unwrap();
+    for pair in clock.windows(2) {
+        assert!(ns(&pair[1]) > ns(&pair[0]), "{pair:?}");
+        assert!(pair[1]["seq"].as_i64() > pair[0]["seq"].as_i64(), "{pair:?}");
+        assert_eq!(pair[1]["gid"], pair[0]["gid"]);
+    }
 }
 
 #[test]

@@ -189,3 +189,33 @@ pub fn in_own_network_namespace<T: Send>(f: impl FnOnce() -> T + Send) -> T {
         .unwrap_or_else(|e| std::panic::resume_unwind(e))
     })
 }
+
+/// Checks a GA run against the evaluations a third-party peer served (the
+/// Cyclone DDS and the Zenoh peers under tests/): `peer_stdout` has one
+/// JSON line per evaluation, `{"fitness": [...], "mean_light_distance_m":
+/// ...}`, each robot's fitness the sum of the 20 genes last loaded into
+/// it; `out`'s generations.csv must report exactly those answers, and mean
+/// genes that give those sums over `robots` robots.
+pub fn assert_generations_are_the_peers_answers(out: &Path, peer_stdout: &str, robots: usize) {
+    let answers: Vec<serde_json::Value> = peer_stdout.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    let csv = std::fs::read_to_string(out.join("generations.csv")).unwrap();
+    let mut rows = csv.lines();
+    let header: Vec<&str> = rows.next().unwrap().split(',').collect();
+    let col =
+        |row: &[&str], name: &str| -> f64 { row[header.iter().position(|h| *h == name).unwrap()].parse().unwrap() };
+    let rows: Vec<Vec<&str>> = rows.map(|r| r.split(',').collect()).collect();
+    assert_eq!(rows.len(), answers.len(), "a row per evaluation the peer answered: {csv}\n{peer_stdout}");
+    assert!(!rows.is_empty(), "no generations: {csv}");
+    for (row, answer) in rows.iter().zip(&answers) {
+        let fitness: Vec<f64> = answer["fitness"].as_array().unwrap().iter().map(|f| f.as_f64().unwrap()).collect();
+        assert_eq!(fitness.len(), robots, "{peer_stdout}");
+        let sum: f64 = fitness.iter().sum();
+        assert_eq!(col(row, "group_performance"), sum, "{csv}");
+        assert_eq!(col(row, "best_fitness"), fitness.iter().copied().fold(f64::MIN, f64::max));
+        assert_eq!(col(row, "mean_light_distance_m"), answer["mean_light_distance_m"].as_f64().unwrap());
+        // The peer's fitness is the sum of each robot's 20 genes: the LUTs
+        // it was sent are the ones whose mean the GA reports.
+        let mean_gene = (col(row, "mean_left") + col(row, "mean_right")) / 2.0;
+        assert!((sum - 20.0 * robots as f64 * mean_gene).abs() < 1e-9, "{sum} vs {mean_gene}: {csv}");
+    }
+}
