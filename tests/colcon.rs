@@ -64,6 +64,9 @@ fn colcon(ws: &Path, args: &[&str]) -> String {
     let mut cmd = colcon_command();
     cmd.args(args).current_dir(ws);
     without_this_tests_cargo_variables(&mut cmd);
+    // A build made once, for this test's nodes: no debug information, no
+    // incremental state (a shorter first build; the binaries are the same code).
+    cmd.env("CARGO_PROFILE_DEV_DEBUG", "false").env("CARGO_INCREMENTAL", "0");
     let o = cmd.output().expect("colcon runs");
     let out = format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
     assert!(o.status.success(), "colcon {args:?} failed:\n{out}");

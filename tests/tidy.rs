@@ -520,3 +520,28 @@ mod the_checks_catch {
         assert!(type_literals(r#"let p = "results/exp1a"; let q = "/kilobots/poses";"#).is_empty());
     }
 }
+
+/// colcon builds each node package apart; resolved with the same features
+/// for every crate they share, the packages reuse each other's build when
+/// their target folders are linked (README, "In a ROS 2 workspace").
+#[test]
+fn the_node_packages_resolve_every_dependency_alike() {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let resolved = |package: &str| -> BTreeSet<String> {
+        let out = Command::new(&cargo)
+            .args(["tree", "-q", "-p", package, "-e", "normal,build", "-f", "{p} {f}", "--prefix", "none"])
+            .args(["--no-dedupe", "--manifest-path"])
+            .arg(root().join("Cargo.toml"))
+            .output()
+            .expect("cargo tree runs");
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let own = format!("{package} v");
+        String::from_utf8_lossy(&out.stdout).lines().filter(|l| !l.starts_with(&own)).map(String::from).collect()
+    };
+    let sim = resolved("kilobot_sim_node");
+    for package in ["kilobot_controller_node", "ga_node"] {
+        let other = resolved(package);
+        let differ: Vec<&String> = sim.symmetric_difference(&other).collect();
+        assert!(differ.is_empty(), "kilobot_sim_node and {package} resolve these differently: {differ:#?}");
+    }
+}

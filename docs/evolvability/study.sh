@@ -40,7 +40,7 @@ finish() {
 evolve() {
   local name=$1
   shift
-  local run=results/$name dest=$runs/$name
+  local run=results/$name dest=$runs/$name f
   [ -f "$dest/generations.csv.zst" ] && return
   finish "$run" "$@"
   rm -rf "$dest"
