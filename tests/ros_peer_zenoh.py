@@ -176,8 +176,8 @@ def mangle(name):
     return name.replace("/", "%")
 
 
-def open_session(listen, connect):
-    """A peer session as rmw_zenoh opens one, on loopback only."""
+def open_zenoh_session(listen, connect):
+    """A peer zenoh_session as rmw_zenoh opens one, on loopback only."""
     config = zenoh.Config()
     config.insert_json5("mode", '"peer"')
     config.insert_json5("listen/endpoints", json.dumps(listen))
@@ -190,10 +190,10 @@ def serve(endpoint, seconds, robots, evaluations, fingerprint, hashes):
     hashes = dict(kv.split("=", 1) for kv in hashes.split(","))
     domain = int(os.environ.get("ROS_DOMAIN_ID", "0"))
     deadline = time.time() + seconds
-    session = open_session([endpoint], [])
-    zid = str(session.info.zid())
+    zenoh_session = open_zenoh_session([endpoint], [])
+    zid = str(zenoh_session.info.zid())
     node, node_id = "kilobot_peer", 0
-    tokens = [session.liveliness().declare_token(f"@ros2_lv/{domain}/{zid}/{node_id}/{node_id}/NN/%/%/{node}")]
+    tokens = [zenoh_session.liveliness().declare_token(f"@ros2_lv/{domain}/{zid}/{node_id}/{node_id}/NN/%/%/{node}")]
     requests = queue.Queue()
     queryables = []
 
@@ -201,9 +201,9 @@ def serve(endpoint, seconds, robots, evaluations, fingerprint, hashes):
         dds_type = f"kilobot_msgs::srv::dds_::{srv_type}_"
         key = f"{domain}/{service.lstrip('/')}/{dds_type}/{hashes[srv_type]}"
         # Complete, as rmw_zenoh's: its clients query only complete queryables.
-        queryables.append(session.declare_queryable(key, lambda q: requests.put((service, srv_type, q)), complete=True))
+        queryables.append(zenoh_session.declare_queryable(key, lambda q: requests.put((service, srv_type, q)), complete=True))
         tokens.append(
-            session.liveliness().declare_token(
+            zenoh_session.liveliness().declare_token(
                 f"@ros2_lv/{domain}/{zid}/{node_id}/{entity_id}/SS/%/%/{node}/"
                 f"{mangle(service)}/{dds_type}/{hashes[srv_type]}/{SERVICE_QOS}"
             )
@@ -217,9 +217,9 @@ def serve(endpoint, seconds, robots, evaluations, fingerprint, hashes):
     # The worker announcement: namespace "/" (the simulator's services at
     # the root), this run's fingerprint, the robots, evaluations done, busy.
     worker_type = "kilobot_msgs::msg::dds_::Worker_"
-    workers = session.declare_publisher(f"{domain}/kilobots/workers/{worker_type}/{hashes['Worker']}")
+    workers = zenoh_session.declare_publisher(f"{domain}/kilobots/workers/{worker_type}/{hashes['Worker']}")
     tokens.append(
-        session.liveliness().declare_token(
+        zenoh_session.liveliness().declare_token(
             f"@ros2_lv/{domain}/{zid}/{node_id}/3/MP/%/%/{node}/%kilobots%workers/"
             f"{worker_type}/{hashes['Worker']}/::,10:,:,:,,"
         )
@@ -279,7 +279,7 @@ def serve(endpoint, seconds, robots, evaluations, fingerprint, hashes):
         query.drop()
     # Replies still in flight reach the GA before this peer goes.
     time.sleep(1)
-    session.close()
+    zenoh_session.close()
 
 
 def rule(light, distances_mm):
@@ -293,10 +293,10 @@ def drive(endpoint, seconds, robots, hashes):
     hashes = dict(kv.split("=", 1) for kv in hashes.split(","))
     domain = int(os.environ.get("ROS_DOMAIN_ID", "0"))
     deadline = time.time() + seconds
-    session = open_session([endpoint], [])
-    zid = str(session.info.zid())
+    zenoh_session = open_zenoh_session([endpoint], [])
+    zid = str(zenoh_session.info.zid())
     node = "rule_controller"
-    tokens = [session.liveliness().declare_token(f"@ros2_lv/{domain}/{zid}/0/0/NN/%/%/{node}")]
+    tokens = [zenoh_session.liveliness().declare_token(f"@ros2_lv/{domain}/{zid}/0/0/NN/%/%/{node}")]
     qos = "::,16:,:,:,,"
     readings = queue.Queue()
     entities = []
@@ -304,7 +304,7 @@ def drive(endpoint, seconds, robots, hashes):
     def key_and_token(kind, entity_id, topic, msg_type):
         dds_type = f"kilobot_msgs::msg::dds_::{msg_type}_"
         tokens.append(
-            session.liveliness().declare_token(
+            zenoh_session.liveliness().declare_token(
                 f"@ros2_lv/{domain}/{zid}/0/{entity_id}/{kind}/%/%/{node}/"
                 f"{mangle(topic)}/{dds_type}/{hashes[msg_type]}/{qos}"
             )
@@ -317,10 +317,10 @@ def drive(endpoint, seconds, robots, hashes):
         for k, (topic, msg_type) in enumerate([("light", "LightReading"), ("neighbours", "Neighbours")]):
             key = key_and_token("MS", 1 + 3 * n + k, f"{ns}/{topic}", msg_type)
             callback = lambda sample, robot=robot, topic=topic: readings.put((robot, topic, sample))
-            entities.append(session.declare_subscriber(key, callback))
+            entities.append(zenoh_session.declare_subscriber(key, callback))
         key = key_and_token("MP", 3 + 3 * n, f"{ns}/motor_cmd", "MotorCommand")
         # A publisher's GID: 16 bytes of its own, and its sequence numbers.
-        commands[robot] = [session.declare_publisher(key), os.urandom(16), 0]
+        commands[robot] = [zenoh_session.declare_publisher(key), os.urandom(16), 0]
     last = {robot: {} for robot in robots}
     while time.time() < deadline:
         try:
@@ -345,7 +345,7 @@ def drive(endpoint, seconds, robots, hashes):
             cmd = CdrWriter().u64(light[0]).f64(left).f64(right).bytes()
             publisher.put(cmd, attachment=attachment(seq, gid))
             last[robot] = {}
-    session.close()
+    zenoh_session.close()
 
 
 def parse_token(key):
@@ -366,11 +366,11 @@ def parse_token(key):
 def watch(endpoint, seconds, samples):
     domain = int(os.environ.get("ROS_DOMAIN_ID", "0"))
     deadline = time.time() + seconds
-    session = open_session(["tcp/127.0.0.1:0"], [endpoint])
-    zid = str(session.info.zid())
+    zenoh_session = open_zenoh_session(["tcp/127.0.0.1:0"], [endpoint])
+    zid = str(zenoh_session.info.zid())
     node = "kilobot_watch"
     while True:
-        tokens = [parse_token(str(r.ok.key_expr)) for r in session.liveliness().get(f"@ros2_lv/{domain}/**") if r.ok]
+        tokens = [parse_token(str(r.ok.key_expr)) for r in zenoh_session.liveliness().get(f"@ros2_lv/{domain}/**") if r.ok]
         nodes = sorted({t[1] for t in tokens if t[0] == "NN"})
         publishers = {t[2]: [t[3], t[4]] for t in tokens if t[0] == "MP"}
         servers = {t[2]: [t[3], t[4]] for t in tokens if t[0] == "SS"}
@@ -382,10 +382,10 @@ def watch(endpoint, seconds, samples):
         time.sleep(0.2)
     clock_type, clock_hash = publishers["/clock"]
     received = queue.Queue()
-    _sub = session.declare_subscriber(f"{domain}/clock/{clock_type}/{clock_hash}", received.put)
+    _sub = zenoh_session.declare_subscriber(f"{domain}/clock/{clock_type}/{clock_hash}", received.put)
     _tokens = [
-        session.liveliness().declare_token(f"@ros2_lv/{domain}/{zid}/0/0/NN/%/%/{node}"),
-        session.liveliness().declare_token(
+        zenoh_session.liveliness().declare_token(f"@ros2_lv/{domain}/{zid}/0/0/NN/%/%/{node}"),
+        zenoh_session.liveliness().declare_token(
             f"@ros2_lv/{domain}/{zid}/0/1/MS/%/%/{node}/%clock/{clock_type}/{clock_hash}/::,10:,:,:,,"
         ),
     ]
@@ -404,7 +404,7 @@ def watch(endpoint, seconds, samples):
         seq, stamp, gid = read_attachment(sample.attachment)
         clock.append({"sec": sec, "nanosec": nanosec, "seq": seq, "gid": gid.hex()})
     print(json.dumps({"nodes": nodes, "publishers": publishers, "servers": servers, "clock": clock}), flush=True)
-    session.close()
+    zenoh_session.close()
 
 
 if __name__ == "__main__":
