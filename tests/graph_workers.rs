@@ -14,7 +14,7 @@
 
 mod graph;
 
-use graph::{bin_dir, have_namespaces, in_namespace, one_graph_at_a_time, run};
+use graph::{bin_dir, done_by, have_namespaces, in_namespace, one_graph_at_a_time, run};
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
 
@@ -81,13 +81,6 @@ fn text(o: &Output, dir: &Path) -> String {
         t += &format!("--- {}:\n{log}", p.file_name().unwrap().to_string_lossy());
     }
     t
-}
-
-/// How many evaluations ga_node's last summary line says `ns` finished.
-fn done_by(log: &str, ns: &str) -> u64 {
-    let line = log.lines().rev().find(|l| l.contains("evaluations per worker:")).unwrap_or_else(|| panic!("{log}"));
-    let after = line.split(&format!("{ns} ")).nth(1).unwrap_or_else(|| panic!("{ns} not in: {line}"));
-    after.split(|c: char| !c.is_ascii_digit()).next().unwrap().parse().unwrap()
 }
 
 #[test]
@@ -189,45 +182,6 @@ fn a_stop_signal_while_ga_node_waits_for_a_worker_ends_the_run_at_once() {
     assert!(rows.lines().count() >= 2, "the finished generation was not written: {rows}");
 }
 
-/// Two network namespaces ("hosts") joined by a veth pair, deleted on drop.
-struct TwoHosts {
-    names: [String; 2],
-}
-
-impl TwoHosts {
-    /// The veth end of host `i` (0: A, 1: B).
-    fn link(i: usize) -> String {
-        format!("kbv{}{}", ['a', 'b'][i], std::process::id() % 100_000)
-    }
-
-    fn new() -> TwoHosts {
-        let id = std::process::id();
-        let names = [format!("kbw_a{id}"), format!("kbw_b{id}")];
-        let (va, vb) = (TwoHosts::link(0), TwoHosts::link(1));
-        let hosts = TwoHosts { names: names.clone() };
-        let [a, b] = &names;
-        let script = format!(
-            "set -e; ip netns add {a}; ip netns add {b}; ip link add {va} type veth peer name {vb}; \
-             ip link set {va} netns {a}; ip link set {vb} netns {b}; \
-             ip -n {a} addr add 169.254.77.1/16 dev {va}; ip -n {b} addr add 169.254.77.2/16 dev {vb}; \
-             for n in {a} {b}; do ip -n $n link set lo up; done; \
-             ip -n {a} link set {va} up; ip -n {b} link set {vb} up; \
-             ip -n {a} route add 224.0.0.0/4 dev {va}; ip -n {b} route add 224.0.0.0/4 dev {vb}"
-        );
-        let o = Command::new("sh").args(["-c", &script]).output().unwrap();
-        assert!(o.status.success(), "making two namespaces with a veth pair: {}", String::from_utf8_lossy(&o.stderr));
-        hosts
-    }
-}
-
-impl Drop for TwoHosts {
-    fn drop(&mut self) {
-        for n in &self.names {
-            let _ = Command::new("ip").args(["netns", "del", n]).status();
-        }
-    }
-}
-
 #[test]
 fn two_hosts_joined_by_a_veth_pair_give_the_embedded_bytes() {
     let _serial = one_graph_at_a_time();
@@ -237,7 +191,7 @@ fn two_hosts_joined_by_a_veth_pair_give_the_embedded_bytes() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let expected = embedded(FLAGS, d);
-    let hosts = TwoHosts::new();
+    let hosts = graph::TwoHosts::new();
     let [a, b] = &hosts.names;
     let (net_a, net_b) = ("--lan-address 169.254.77.1", "--lan-address 169.254.77.2");
     // The worker of host B, in its namespace; host A's worker and ga_node in A's.
@@ -270,7 +224,7 @@ fn a_partition_longer_than_the_lease_heals_without_a_restart() {
     // Evaluations of half a second, 30 of them: the cut lands inside the run.
     let flags = FLAGS.replace("--ticks 300", "--ticks 3000");
     let expected = embedded(&flags, d);
-    let hosts = TwoHosts::new();
+    let hosts = graph::TwoHosts::new();
     let [a, b] = &hosts.names;
     let journal = d.join("ga/checkpoints/N_trial00.log");
     // The only worker on host B; ga_node on host A. After the first
@@ -279,7 +233,7 @@ fn a_partition_longer_than_the_lease_heals_without_a_restart() {
     // changes, no process is restarted.
     let in_b = worker("sim_1", &flags, "--lan-address 169.254.77.2", d)
         .replace(&bin("kilobot_"), &format!("ip netns exec {b} {}", bin("kilobot_")));
-    let vb = TwoHosts::link(1);
+    let vb = graph::TwoHosts::link(1);
     let script = format!(
         "NODES=; {in_b} ip netns exec {a} {ga} > {d}/ga.log & GA=$!; \
          t=0; while [ \"$(cat {journal} 2>/dev/null | wc -l)\" -lt 1 ]; do sleep 0.05; t=$((t+1)); [ $t -gt 2400 ] && exit 4; done; \

@@ -40,6 +40,15 @@ both readings of it are in. HASHES:
 `LightReading=RIHS01_...,Neighbours=...,MotorCommand=...`. Runs until
 stopped or SECONDS have passed; exits 2 on a sample it cannot read.
 
+    python3 ros_peer_zenoh.py hostile ENDPOINT SECONDS HASHES
+
+A hostile peer: listens on ENDPOINT and, every 5 ms until stopped or
+SECONDS have passed, puts samples that are not CDR (one byte, 0xff) on
+/kilobot_0/motor_cmd and /kilobot_0/light, keyed and announced (MP
+tokens) with the topics' types and HASHES (`LightReading=RIHS01_...,
+MotorCommand=...`), every other one without rmw_zenoh's attachment.
+Prints `sent N` after every 100 samples.
+
     python3 ros_peer_zenoh.py watch ENDPOINT SECONDS SAMPLES
 
 `ros2 node list`, `ros2 topic list -t` and `ros2 topic echo /clock` on
@@ -289,27 +298,42 @@ def rule(light, distances_mm):
     return (1.0, 0.9)
 
 
+class TopicNode:
+    """A node on rmw_zenoh with topics of our types: a peer Zenoh session
+    listening on ENDPOINT, the node's NN token, and for each topic its
+    key expression and its MP or MS token (the topics' QoS: reliable,
+    volatile, keep-last 16). HASHES: `Type=RIHS01_...,...`."""
+
+    QOS = "::,16:,:,:,,"
+
+    def __init__(self, endpoint, seconds, hashes, name):
+        self.hashes = dict(kv.split("=", 1) for kv in hashes.split(","))
+        self.domain = int(os.environ.get("ROS_DOMAIN_ID", "0"))
+        self.deadline = time.time() + seconds
+        self.zenoh_session = open_zenoh_session([endpoint], [])
+        self.zid = str(self.zenoh_session.info.zid())
+        self.name = name
+        self.tokens = [self.token(f"0/0/NN/%/%/{name}")]
+
+    def token(self, rest):
+        return self.zenoh_session.liveliness().declare_token(f"@ros2_lv/{self.domain}/{self.zid}/{rest}")
+
+    def key_and_token(self, kind, entity_id, topic, msg_type):
+        """The key of `topic` (of our type `msg_type`), announced as a
+        publisher (MP) or a subscription (MS)."""
+        dds_type = f"kilobot_msgs::msg::dds_::{msg_type}_"
+        digest = self.hashes[msg_type]
+        self.tokens.append(
+            self.token(f"0/{entity_id}/{kind}/%/%/{self.name}/{mangle(topic)}/{dds_type}/{digest}/{self.QOS}")
+        )
+        return f"{self.domain}/{topic.lstrip('/')}/{dds_type}/{digest}"
+
+
 def drive(endpoint, seconds, robots, hashes):
-    hashes = dict(kv.split("=", 1) for kv in hashes.split(","))
-    domain = int(os.environ.get("ROS_DOMAIN_ID", "0"))
-    deadline = time.time() + seconds
-    zenoh_session = open_zenoh_session([endpoint], [])
-    zid = str(zenoh_session.info.zid())
-    node = "rule_controller"
-    tokens = [zenoh_session.liveliness().declare_token(f"@ros2_lv/{domain}/{zid}/0/0/NN/%/%/{node}")]
-    qos = "::,16:,:,:,,"
+    node = TopicNode(endpoint, seconds, hashes, "rule_controller")
+    zenoh_session, deadline, key_and_token = node.zenoh_session, node.deadline, node.key_and_token
     readings = queue.Queue()
     entities = []
-
-    def key_and_token(kind, entity_id, topic, msg_type):
-        dds_type = f"kilobot_msgs::msg::dds_::{msg_type}_"
-        tokens.append(
-            zenoh_session.liveliness().declare_token(
-                f"@ros2_lv/{domain}/{zid}/0/{entity_id}/{kind}/%/%/{node}/"
-                f"{mangle(topic)}/{dds_type}/{hashes[msg_type]}/{qos}"
-            )
-        )
-        return f"{domain}/{topic.lstrip('/')}/{dds_type}/{hashes[msg_type]}"
 
     commands = {}
     for n, robot in enumerate(robots):
@@ -407,6 +431,26 @@ def watch(endpoint, seconds, samples):
     zenoh_session.close()
 
 
+def hostile(endpoint, seconds, hashes):
+    node = TopicNode(endpoint, seconds, hashes, "hostile")
+    publishers = []
+    for entity_id, (topic, msg_type) in enumerate([("motor_cmd", "MotorCommand"), ("light", "LightReading")], 1):
+        key = node.key_and_token("MP", entity_id, f"/kilobot_0/{topic}", msg_type)
+        publishers.append((node.zenoh_session.declare_publisher(key), os.urandom(16)))
+    sent = 0
+    while time.time() < node.deadline:
+        for publisher, gid in publishers:
+            if (sent // 2) % 2:
+                publisher.put(b"\xff")
+            else:
+                publisher.put(b"\xff", attachment=attachment(sent, gid))
+            sent += 1
+            if sent % 100 == 0:
+                print(f"sent {sent}", flush=True)
+        time.sleep(0.005)
+    node.zenoh_session.close()
+
+
 if __name__ == "__main__":
     mode, endpoint, seconds = sys.argv[1], sys.argv[2], float(sys.argv[3])
     if mode == "serve":
@@ -415,5 +459,7 @@ if __name__ == "__main__":
         drive(endpoint, seconds, [int(r) for r in sys.argv[4].split(",")], sys.argv[5])
     elif mode == "watch":
         watch(endpoint, seconds, int(sys.argv[4]))
+    elif mode == "hostile":
+        hostile(endpoint, seconds, sys.argv[4])
     else:
-        sys.exit(f"unknown mode {mode}: serve, drive or watch")
+        sys.exit(f"unknown mode {mode}: serve, drive, watch or hostile")

@@ -8,32 +8,18 @@
 //! Zenoh is refused by name. And a peer of rmw_zenoh's layout written apart
 //! from our code (tests/ros_peer_zenoh.py, Zenoh's Python binding) lists
 //! our graph and echoes /clock, drives two robots as our rule controller
-//! does over DDS (the same bytes), and serves the simulator's and
-//! controllers' services to our GA.
+//! does over DDS (the same bytes), serves the simulator's and
+//! controllers' services to our GA, and puts malformed samples that our
+//! nodes drop. Workers on two "hosts" (network namespaces joined by veth)
+//! reach ga_node through a router on each host, as rmw_zenoh sets up
+//! several hosts.
 
 mod graph;
 
-use graph::{Killed, bin_dir, one_graph_at_a_time, run, small_run};
+use graph::{Killed, bin_dir, free_endpoint, one_graph_at_a_time, run, small_run, wait_for_listener};
 use std::io::{BufRead, Read};
 use std::path::Path;
 use std::process::{Command, Stdio};
-
-/// Waits (up to 30 s) until something listens on the TCP `endpoint`
-/// (`tcp/127.0.0.1:PORT`): the router, before its peers start.
-fn wait_for_listener(endpoint: &str) {
-    let addr = endpoint.trim_start_matches("tcp/");
-    let start = std::time::Instant::now();
-    while std::net::TcpStream::connect(addr).is_err() {
-        assert!(start.elapsed() < std::time::Duration::from_secs(30), "nothing listens on {endpoint}");
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
-}
-
-/// A loopback TCP endpoint that no one listens on now.
-fn free_endpoint() -> String {
-    let port = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
-    format!("tcp/127.0.0.1:{port}")
-}
 
 /// exp1a's N setting over Zenoh at `endpoint`: a simulator of `robots`
 /// robots (and `sim_flags`) that serves the router, and, once the router
@@ -133,6 +119,102 @@ fn separate_simulator_controller_and_ga_processes_over_a_zenoh_router_give_the_e
         ga.to_str().unwrap(),
     ]));
     assert_eq!(generations(&emb), generations(&ga), "embedded and ga_node over Zenoh differ");
+}
+
+/// Clonal evaluation, 10 evaluations a generation and 60 in the run: work
+/// to spread over workers.
+const WORKER_RUN: &str =
+    "exp1a --setting N --trials 2 --generations 3 --ticks 300 --robots 10 --evaluation clonal --seed 7";
+
+/// Workers on two "hosts" (network namespaces joined by a veth pair with
+/// link-local addresses, as the DDS multi-host test has them), set up as
+/// rmw_zenoh documents it for several hosts: a router on each host, where
+/// that host's nodes connect (`tcp/127.0.0.1:7447`), host B's router
+/// connecting to host A's over the link (each router's configuration in
+/// `ZENOH_ROUTER_CONFIG_URI`). ga_node serves host A's router, host B's
+/// simulator serves B's; a worker (simulator and controllers, `--namespace
+/// sim_<k>`) on each host. The run gives the embedded run's
+/// generations.csv and bag, and each worker ran some of the evaluations.
+#[test]
+fn workers_on_two_hosts_reach_ga_node_through_their_zenoh_routers() {
+    let _serial = one_graph_at_a_time();
+    if !graph::have_root_namespaces() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let (emb, out) = (d.join("embedded"), d.join("ga"));
+    run(Command::new(env!("CARGO_BIN_EXE_kilobots")).arg("evolve").args(WORKER_RUN.split(' ')).args([
+        "-q",
+        "--out",
+        emb.to_str().unwrap(),
+    ]));
+    let no_scouting = "scouting: { multicast: { enabled: false } }";
+    let router_a = d.join("router_a.json5");
+    std::fs::write(
+        &router_a,
+        format!(r#"{{ mode: "router", listen: {{ endpoints: ["tcp/127.0.0.1:7447", "tcp/169.254.77.1:7447"] }}, {no_scouting} }}"#),
+    )
+    .unwrap();
+    let router_b = d.join("router_b.json5");
+    std::fs::write(
+        &router_b,
+        format!(
+            r#"{{ mode: "router", listen: {{ endpoints: ["tcp/127.0.0.1:7447"] }}, connect: {{ endpoints: ["tcp/169.254.77.1:7447"] }}, {no_scouting} }}"#
+        ),
+    )
+    .unwrap();
+    let hosts = graph::TwoHosts::new();
+    let [a, b] = &hosts.names;
+    let zenoh = "--rmw zenoh --zenoh-connect tcp/127.0.0.1:7447";
+    let bin = |name: &str| bin_dir().join(name).display().to_string();
+    // Waits (30 s at most) until host's router listens.
+    let router_up = |host: &str| {
+        format!(
+            "t=0; until ip netns exec {host} ss -Hltn 'sport = :7447' | grep -q .; do sleep 0.05; t=$((t+1)); [ $t -gt 600 ] && exit 4; done; "
+        )
+    };
+    let worker = |host: &str, ns: &str, serve: &str| {
+        let ready = if serve.is_empty() { String::new() } else { router_up(host) };
+        format!(
+            "{serve} ip netns exec {host} {sim} {WORKER_RUN} --namespace {ns} {zenoh} {router} -q 2>{d}/{ns}.sim.err >/dev/null & NODES=\"$NODES $!\"; \
+             {ready} ip netns exec {host} {ctl} exp1a --setting N --robot-count 10 --namespace {ns} {zenoh} 2>{d}/{ns}.ctl.err >/dev/null & NODES=\"$NODES $!\"; ",
+            sim = bin("kilobot_sim_node"),
+            ctl = bin("kilobot_controller_node"),
+            router = if serve.is_empty() { "" } else { "--zenoh-router" },
+            d = d.display(),
+        )
+    };
+    let script = format!(
+        "NODES=; ZENOH_ROUTER_CONFIG_URI={ra} ip netns exec {a} {ga} {WORKER_RUN} --workers --min-workers 2 {zenoh} --zenoh-router --out {out} > {d}/ga.log 2>&1 & GA=$!; \
+         {up_a}{wa}{wb} wait $GA; status=$?; kill $NODES; wait; exit $status",
+        ra = router_a.display(),
+        ga = bin("ga_node"),
+        out = out.display(),
+        d = d.display(),
+        up_a = router_up(a),
+        wa = worker(a, "sim_0", ""),
+        wb = worker(b, "sim_1", &format!("ZENOH_ROUTER_CONFIG_URI={}", router_b.display())),
+    );
+    let o = Command::new("sh").args(["-c", &script]).output().unwrap();
+    let mut log = std::fs::read_to_string(d.join("ga.log")).unwrap_or_default();
+    for ns in ["sim_0", "sim_1"] {
+        for part in ["sim", "ctl"] {
+            let err = std::fs::read_to_string(d.join(format!("{ns}.{part}.err"))).unwrap_or_default();
+            log += &format!("--- {ns}.{part}.err:\n{err}");
+        }
+    }
+    assert_ne!(o.status.code(), Some(4), "a router did not listen within 30 s:\n{log}");
+    assert!(o.status.success(), "ga_node over two hosts and their Zenoh routers failed:\n{log}");
+    let read = |dir: &Path, f: &str| std::fs::read(dir.join(f)).unwrap();
+    assert_eq!(
+        generations(&emb),
+        generations(&out),
+        "two Zenoh hosts: generations.csv differs from the embedded run's"
+    );
+    assert!(read(&emb, "bag/bag_0.mcap") == read(&out, "bag/bag_0.mcap"), "two Zenoh hosts: the bags differ");
+    assert!(graph::done_by(&log, "/sim_1") > 0, "the other host's worker ran nothing:\n{log}");
+    assert!(graph::done_by(&log, "/sim_0") > 0, "this host's worker ran nothing:\n{log}");
 }
 
 /// The rmw_zenoh peer: a Zenoh session of Zenoh's Python binding that
@@ -322,6 +404,50 @@ fn an_rmw_zenoh_peer_lists_our_graph_and_echoes_clock() {
     }
 }
 
+/// A hostile peer on rmw_zenoh puts samples that are not CDR (with and
+/// without rmw_zenoh's attachment) on robot 0's command and light keys
+/// through a whole run over Zenoh: they are dropped, the simulator says so,
+/// and the run gives the embedded run's generations.csv.
+#[test]
+fn malformed_samples_from_an_rmw_zenoh_peer_are_dropped_and_the_run_is_unchanged() {
+    if !have_python_zenoh() {
+        return;
+    }
+    let _serial = one_graph_at_a_time();
+    let dir = tempfile::tempdir().unwrap();
+    let (emb, zenoh) = (dir.path().join("embedded"), dir.path().join("zenoh"));
+    run(kilobots_evolve("1", &["--record", "none", "--out", emb.to_str().unwrap()]));
+    let endpoint = free_endpoint();
+    let hash = |t: &str| kilobot_msgs::type_hash::rihs01(t).unwrap();
+    let hashes = format!(
+        "LightReading={},MotorCommand={}",
+        hash(kilobot_msgs::LightReading::ROS_TYPE),
+        hash(kilobot_msgs::MotorCommand::ROS_TYPE),
+    );
+    let mut peer = Killed(
+        Command::new("python3")
+            .args([PEER, "hostile", &endpoint, "120", &hashes])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap(),
+    );
+    wait_for_listener(&endpoint);
+    let o = kilobots_evolve("1", &["--record", "none", "--transport", "ros2"])
+        .args(["--rmw", "zenoh", "--zenoh-connect", &endpoint, "--out", zenoh.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let _ = peer.0.kill();
+    let (mut sent, mut peer_err) = (String::new(), String::new());
+    peer.0.stdout.take().unwrap().read_to_string(&mut sent).unwrap();
+    peer.0.stderr.take().unwrap().read_to_string(&mut peer_err).unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "the run ended on a malformed sample: {err}\nthe peer:\n{peer_err}");
+    assert!(sent.lines().count() >= 1, "fewer than 100 malformed samples went out:\n{peer_err}");
+    assert!(err.contains("on /kilobot_0/motor_cmd (malformed sample)"), "the simulator did not say: {err}");
+    assert_eq!(generations(&emb), generations(&zenoh), "malformed samples changed the results");
+}
+
 #[test]
 fn flags_that_do_not_go_with_zenoh_are_refused_by_name() {
     let dir = tempfile::tempdir().unwrap();
@@ -365,4 +491,14 @@ fn flags_that_do_not_go_with_zenoh_are_refused_by_name() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("--secure") && err.contains("Zenoh"), "{err}");
+    // A router configuration that is not there is named, before anything runs.
+    let missing = dir.path().join("missing_router.json5");
+    let o = Command::new(bin_dir().join("kilobot_sim_node"))
+        .args(["exp1a", "--setting", "N", "--rmw", "zenoh", "--zenoh-router", "--zenoh-connect", &free_endpoint()])
+        .env("ZENOH_ROUTER_CONFIG_URI", &missing)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "a simulator served a router it had no configuration for: {err}");
+    assert!(err.contains(&format!("ZENOH_ROUTER_CONFIG_URI={}", missing.display())), "{err}");
 }

@@ -219,3 +219,66 @@ pub fn assert_generations_are_the_peers_answers(out: &Path, peer_stdout: &str, r
         assert!((sum - 20.0 * robots as f64 * mean_gene).abs() < 1e-9, "{sum} vs {mean_gene}: {csv}");
     }
 }
+
+/// Two network namespaces ("hosts") joined by a veth pair, deleted on drop.
+pub struct TwoHosts {
+    pub names: [String; 2],
+}
+
+impl TwoHosts {
+    /// The veth end of host `i` (0: A, 1: B).
+    pub fn link(i: usize) -> String {
+        format!("kbv{}{}", ['a', 'b'][i], std::process::id() % 100_000)
+    }
+
+    pub fn new() -> TwoHosts {
+        let id = std::process::id();
+        let names = [format!("kbw_a{id}"), format!("kbw_b{id}")];
+        let (va, vb) = (TwoHosts::link(0), TwoHosts::link(1));
+        let hosts = TwoHosts { names: names.clone() };
+        let [a, b] = &names;
+        let script = format!(
+            "set -e; ip netns add {a}; ip netns add {b}; ip link add {va} type veth peer name {vb}; \
+             ip link set {va} netns {a}; ip link set {vb} netns {b}; \
+             ip -n {a} addr add 169.254.77.1/16 dev {va}; ip -n {b} addr add 169.254.77.2/16 dev {vb}; \
+             for n in {a} {b}; do ip -n $n link set lo up; done; \
+             ip -n {a} link set {va} up; ip -n {b} link set {vb} up; \
+             ip -n {a} route add 224.0.0.0/4 dev {va}; ip -n {b} route add 224.0.0.0/4 dev {vb}"
+        );
+        let o = Command::new("sh").args(["-c", &script]).output().unwrap();
+        assert!(o.status.success(), "making two namespaces with a veth pair: {}", String::from_utf8_lossy(&o.stderr));
+        hosts
+    }
+}
+
+impl Drop for TwoHosts {
+    fn drop(&mut self) {
+        for n in &self.names {
+            let _ = Command::new("ip").args(["netns", "del", n]).status();
+        }
+    }
+}
+
+/// How many evaluations ga_node's last summary line says `ns` finished.
+pub fn done_by(log: &str, ns: &str) -> u64 {
+    let line = log.lines().rev().find(|l| l.contains("evaluations per worker:")).unwrap_or_else(|| panic!("{log}"));
+    let after = line.split(&format!("{ns} ")).nth(1).unwrap_or_else(|| panic!("{ns} not in: {line}"));
+    after.split(|c: char| !c.is_ascii_digit()).next().unwrap().parse().unwrap()
+}
+
+/// Waits (up to 30 s) until something listens on the TCP `endpoint`
+/// (`tcp/127.0.0.1:PORT`): the router, before its peers start.
+pub fn wait_for_listener(endpoint: &str) {
+    let addr = endpoint.trim_start_matches("tcp/");
+    let start = std::time::Instant::now();
+    while std::net::TcpStream::connect(addr).is_err() {
+        assert!(start.elapsed() < std::time::Duration::from_secs(30), "nothing listens on {endpoint}");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+}
+
+/// A loopback TCP endpoint that no one listens on now.
+pub fn free_endpoint() -> String {
+    let port = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+    format!("tcp/127.0.0.1:{port}")
+}

@@ -213,6 +213,10 @@ pub struct ZenohRouter {
 /// Serves a Zenoh router when `opts.serve_router` asks for one, listening
 /// on `opts.connect` (e.g. `tcp/localhost:7447`) and scouting nothing on
 /// the network: peers reach it by connecting. Otherwise none.
+/// `ZENOH_ROUTER_CONFIG_URI` (a router configuration file, as `rmw_zenohd`
+/// reads it) replaces that configuration: rmw_zenoh's multi-host setup, a
+/// router on each host that also listens on the host's address or
+/// connects to the other hosts' routers.
 pub fn serve_zenoh_router(opts: &ZenohOptions) -> Result<ZenohRouter> {
     if !opts.serve_router {
         return Ok(ZenohRouter::default());
@@ -223,11 +227,17 @@ pub fn serve_zenoh_router(opts: &ZenohOptions) -> Result<ZenohRouter> {
 #[cfg(feature = "zenoh")]
 fn zenoh_router(endpoint: &str) -> Result<ZenohRouter> {
     use zenoh::Wait;
-    let json = format!(
-        r#"{{ mode: "router", listen: {{ endpoints: [{endpoint:?}] }}, scouting: {{ multicast: {{ enabled: false }} }} }}"#
-    );
-    let config = zenoh::Config::from_json5(&json)
-        .map_err(|e| RosError::Environment(format!("Zenoh router endpoint '{endpoint}': {e}")))?;
+    let config = match std::env::var("ZENOH_ROUTER_CONFIG_URI") {
+        Ok(file) if !file.trim().is_empty() => zenoh::Config::from_file(&file)
+            .map_err(|e| RosError::Environment(format!("ZENOH_ROUTER_CONFIG_URI={file}: {e}")))?,
+        _ => {
+            let json = format!(
+                r#"{{ mode: "router", listen: {{ endpoints: [{endpoint:?}] }}, scouting: {{ multicast: {{ enabled: false }} }} }}"#
+            );
+            zenoh::Config::from_json5(&json)
+                .map_err(|e| RosError::Environment(format!("Zenoh router endpoint '{endpoint}': {e}")))?
+        }
+    };
     let session = zenoh::open(config)
         .wait()
         .map_err(|e| RosError::Environment(format!("starting a Zenoh router on {endpoint}: {e}")))?;
