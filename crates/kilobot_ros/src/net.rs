@@ -227,20 +227,24 @@ pub fn serve_zenoh_router(opts: &ZenohOptions) -> Result<ZenohRouter> {
 #[cfg(feature = "zenoh")]
 fn zenoh_router(endpoint: &str) -> Result<ZenohRouter> {
     use zenoh::Wait;
-    let config = match std::env::var("ZENOH_ROUTER_CONFIG_URI") {
-        Ok(file) if !file.trim().is_empty() => zenoh::Config::from_file(&file)
-            .map_err(|e| RosError::Environment(format!("ZENOH_ROUTER_CONFIG_URI={file}: {e}")))?,
+    let (config, what) = match std::env::var("ZENOH_ROUTER_CONFIG_URI") {
+        Ok(file) if !file.trim().is_empty() => {
+            let config = zenoh::Config::from_file(&file)
+                .map_err(|e| RosError::Environment(format!("ZENOH_ROUTER_CONFIG_URI={file}: {e}")))?;
+            (config, format!("as ZENOH_ROUTER_CONFIG_URI={file} configures it"))
+        }
         _ => {
             let json = format!(
                 r#"{{ mode: "router", listen: {{ endpoints: [{endpoint:?}] }}, scouting: {{ multicast: {{ enabled: false }} }} }}"#
             );
-            zenoh::Config::from_json5(&json)
-                .map_err(|e| RosError::Environment(format!("Zenoh router endpoint '{endpoint}': {e}")))?
+            let config = zenoh::Config::from_json5(&json)
+                .map_err(|e| RosError::Environment(format!("Zenoh router endpoint '{endpoint}': {e}")))?;
+            (config, format!("on {endpoint}"))
         }
     };
     let session = zenoh::open(config)
         .wait()
-        .map_err(|e| RosError::Environment(format!("starting a Zenoh router on {endpoint}: {e}")))?;
+        .map_err(|e| RosError::Environment(format!("starting a Zenoh router {what}: {e}")))?;
     Ok(ZenohRouter { _session: Some(session) })
 }
 
