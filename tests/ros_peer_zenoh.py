@@ -49,6 +49,25 @@ tokens) with the topics' types and HASHES (`LightReading=RIHS01_...,
 MotorCommand=...`), every other one without rmw_zenoh's attachment.
 Prints `sent N` after every 100 samples.
 
+    python3 ros_peer_zenoh.py late ENDPOINT SECONDS TOPIC TYPE HASH
+
+A subscription on rmw_zenoh that joins late to a latched topic (QoS
+reliable, transient local, keep-last 1), made as rmw_zenoh makes one: a
+zenoh-ext advanced subscriber that detects publishers and queries their
+caches for their last sample (late publishers too) and recovers missed
+ones from heartbeats, announced by an MS token with that QoS. TOPIC
+(e.g. /kilobots/arena) of our TYPE (`package/msg/Name`) and its HASH,
+through the router at ENDPOINT. Prints one JSON line, {"payload": HEX, "seq": N, "gid": HEX}, for the
+first sample, and exits; exits 1 after SECONDS.
+
+    python3 ros_peer_zenoh.py latch ENDPOINT SECONDS TOPIC TYPE HASH PAYLOAD
+
+A latched publisher on rmw_zenoh: an advanced publisher that caches its
+last sample, can be detected and sends sporadic heartbeats (every
+0.5 s), as rmw_zenoh makes a reliable transient-local one, announced by
+an MP token with that QoS, listening on ENDPOINT. Puts PAYLOAD (hex CDR) once on TOPIC, prints
+{"ready": true}, and stays for SECONDS.
+
     python3 ros_peer_zenoh.py watch ENDPOINT SECONDS SAMPLES
 
 `ros2 node list`, `ros2 topic list -t` and `ros2 topic echo /clock` on
@@ -69,6 +88,7 @@ import sys
 import time
 
 import zenoh
+import zenoh.ext
 from zenoh.ext import Int64, z_deserialize, z_serialize
 
 # What the evaluations answer besides fitness, for the test to find in
@@ -300,17 +320,22 @@ def rule(light, distances_mm):
 
 class TopicNode:
     """A node on rmw_zenoh with topics of our types: a peer Zenoh session
-    listening on ENDPOINT, the node's NN token, and for each topic its
+    listening on ENDPOINT (or connecting to a router there), the node's NN token, and for each topic its
     key expression and its MP or MS token (the topics' QoS: reliable,
     volatile, keep-last 16). HASHES: `Type=RIHS01_...,...`."""
 
     QOS = "::,16:,:,:,,"
+    # Reliable, transient local, keep-last 1: a latched topic.
+    LATCHED = ":1:,1:,:,:,,"
 
-    def __init__(self, endpoint, seconds, hashes, name):
+    def __init__(self, endpoint, seconds, hashes, name, listen=True):
         self.hashes = dict(kv.split("=", 1) for kv in hashes.split(","))
         self.domain = int(os.environ.get("ROS_DOMAIN_ID", "0"))
         self.deadline = time.time() + seconds
-        self.zenoh_session = open_zenoh_session([endpoint], [])
+        if listen:
+            self.zenoh_session = open_zenoh_session([endpoint], [])
+        else:
+            self.zenoh_session = open_zenoh_session(["tcp/127.0.0.1:0"], [endpoint])
         self.zid = str(self.zenoh_session.info.zid())
         self.name = name
         self.tokens = [self.token(f"0/0/NN/%/%/{name}")]
@@ -318,15 +343,55 @@ class TopicNode:
     def token(self, rest):
         return self.zenoh_session.liveliness().declare_token(f"@ros2_lv/{self.domain}/{self.zid}/{rest}")
 
-    def key_and_token(self, kind, entity_id, topic, msg_type):
-        """The key of `topic` (of our type `msg_type`), announced as a
-        publisher (MP) or a subscription (MS)."""
-        dds_type = f"kilobot_msgs::msg::dds_::{msg_type}_"
+    def key_and_token(self, kind, entity_id, topic, msg_type, qos=QOS, package="kilobot_msgs"):
+        """The key of `topic` (of type `package/msg/msg_type`), announced
+        as a publisher (MP) or a subscription (MS) with `qos`."""
+        dds_type = f"{package}::msg::dds_::{msg_type}_"
         digest = self.hashes[msg_type]
         self.tokens.append(
-            self.token(f"0/{entity_id}/{kind}/%/%/{self.name}/{mangle(topic)}/{dds_type}/{digest}/{self.QOS}")
+            self.token(f"0/{entity_id}/{kind}/%/%/{self.name}/{mangle(topic)}/{dds_type}/{digest}/{qos}")
         )
         return f"{self.domain}/{topic.lstrip('/')}/{dds_type}/{digest}"
+
+
+def latched_node(endpoint, seconds, kind, topic, ros_type, digest, listen):
+    """A TopicNode with one latched entity of `kind` on `topic`: the node and its key."""
+    package, _, name = ros_type.split("/")
+    node = TopicNode(endpoint, seconds, f"{name}={digest}", "latched", listen)
+    return node, node.key_and_token(kind, 1, topic, name, TopicNode.LATCHED, package)
+
+
+def late(endpoint, seconds, topic, ros_type, digest):
+    node, key = latched_node(endpoint, seconds, "MS", topic, ros_type, digest, listen=False)
+    received = queue.Queue()
+    history = zenoh.ext.HistoryConfig(detect_late_publishers=True, max_samples=1)
+    recovery = zenoh.ext.RecoveryConfig(heartbeat=True)
+    _sub = zenoh.ext.declare_advanced_subscriber(
+        node.zenoh_session, key, received.put, history=history, recovery=recovery, subscriber_detection=True
+    )
+    try:
+        sample = received.get(timeout=seconds)
+    except queue.Empty:
+        print(f"no sample on {topic} in {seconds} s", file=sys.stderr)
+        sys.exit(1)
+    seq, _, gid = read_attachment(sample.attachment)
+    print(json.dumps({"payload": sample.payload.to_bytes().hex(), "seq": seq, "gid": gid.hex()}), flush=True)
+    node.zenoh_session.close()
+
+
+def latch(endpoint, seconds, topic, ros_type, digest, payload):
+    node, key = latched_node(endpoint, seconds, "MP", topic, ros_type, digest, listen=True)
+    publisher = zenoh.ext.declare_advanced_publisher(
+        node.zenoh_session,
+        key,
+        cache=zenoh.ext.CacheConfig(max_samples=1),
+        sample_miss_detection=zenoh.ext.MissDetectionConfig(heartbeat=None, sporadic_heartbeat=0.5),
+        publisher_detection=True,
+    )
+    publisher.put(bytes.fromhex(payload), attachment=attachment(1, os.urandom(16)))
+    print(json.dumps({"ready": True}), flush=True)
+    time.sleep(max(node.deadline - time.time(), 0))
+    node.zenoh_session.close()
 
 
 def drive(endpoint, seconds, robots, hashes):
@@ -461,5 +526,9 @@ if __name__ == "__main__":
         watch(endpoint, seconds, int(sys.argv[4]))
     elif mode == "hostile":
         hostile(endpoint, seconds, sys.argv[4])
+    elif mode == "late":
+        late(endpoint, seconds, sys.argv[4], sys.argv[5], sys.argv[6])
+    elif mode == "latch":
+        latch(endpoint, seconds, sys.argv[4], sys.argv[5], sys.argv[6], sys.argv[7])
     else:
-        sys.exit(f"unknown mode {mode}: serve, drive, watch or hostile")
+        sys.exit(f"unknown mode {mode}: serve, drive, watch, hostile, late or latch")

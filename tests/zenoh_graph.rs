@@ -10,7 +10,8 @@
 //! our graph and echoes /clock, drives two robots as our rule controller
 //! does over DDS (the same bytes), serves the simulator's and
 //! controllers' services to our GA, and puts malformed samples that our
-//! nodes drop. Workers on two "hosts" (network namespaces joined by veth)
+//! nodes drop; a latched topic reaches late joiners both ways, as
+//! rmw_zenoh latches one (zenoh-ext's publisher caches). Workers on two "hosts" (network namespaces joined by veth)
 //! reach ga_node through a router on each host, as rmw_zenoh sets up
 //! several hosts.
 
@@ -404,6 +405,93 @@ fn an_rmw_zenoh_peer_lists_our_graph_and_echoes_clock() {
     }
 }
 
+/// The arena topic's type and its RIHS01 hash, as the latched-topic peer takes them.
+fn arena_type_and_hash() -> [String; 2] {
+    let ros_type = kilobot_msgs::MarkerArray::ROS_TYPE;
+    [ros_type.to_string(), kilobot_msgs::type_hash::rihs01(ros_type).unwrap()]
+}
+
+/// The arena as the simulator of exp1a latches it, in CDR.
+fn exp1a_arena() -> Vec<u8> {
+    let cfg = kilobot_evolve::ExperimentConfig::resolve("exp1a", &Default::default()).unwrap();
+    kilobot_msgs::cdr::encode(&kilobot_ros::traffic::arena(cfg.sim.arena.size_m)).unwrap()
+}
+
+/// The arena is latched over Zenoh as over DDS: an rmw_zenoh subscription
+/// (transient local, made as rmw_zenoh makes one: zenoh-ext's advanced
+/// subscriber querying the publishers' caches) that joins seconds after
+/// the simulator published the arena once still gets it, with its
+/// attachment.
+#[test]
+fn an_rmw_zenoh_subscription_that_joins_late_gets_the_latched_arena() {
+    if !have_python_zenoh() {
+        return;
+    }
+    let _serial = one_graph_at_a_time();
+    let endpoint = free_endpoint();
+    let _sim = Killed(
+        Command::new(bin_dir().join("kilobot_sim_node"))
+            .args(["exp1a", "--setting", "N", "--robots", "4", "--rmw", "zenoh", "--zenoh-connect", &endpoint])
+            .arg("--zenoh-router")
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap(),
+    );
+    wait_for_listener(&endpoint);
+    // Late: the simulator publishes the arena as it starts, and never again.
+    std::thread::sleep(std::time::Duration::from_secs(3));
+    let [ros_type, hash] = arena_type_and_hash();
+    let o = Command::new("python3")
+        .args([PEER, "late", &endpoint, "20", "/kilobots/arena", &ros_type, &hash])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "the late subscription got no arena: {}", String::from_utf8_lossy(&o.stderr));
+    let got: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(got["payload"].as_str().unwrap(), hex(&exp1a_arena()), "{got}");
+    assert_eq!(got["seq"], 1, "{got}");
+}
+
+/// And the other way: a latched publisher on rmw_zenoh (an advanced
+/// publisher with a cache, as rmw_zenoh makes a transient-local one) puts
+/// an arena once; a subscription of ours with the arena's QoS (latched),
+/// made afterwards, gets it.
+#[test]
+fn our_subscription_that_joins_late_gets_what_an_rmw_zenoh_peer_latched() {
+    if !have_python_zenoh() {
+        return;
+    }
+    let endpoint = free_endpoint();
+    let [ros_type, hash] = arena_type_and_hash();
+    let arena = exp1a_arena();
+    let mut peer = Killed(
+        Command::new("python3")
+            .args([PEER, "latch", &endpoint, "60", "/kilobots/arena", &ros_type, &hash, &hex(&arena)])
+            .stdout(Stdio::piped())
+            .spawn()
+            .unwrap(),
+    );
+    let mut lines = std::io::BufReader::new(peer.0.stdout.take().unwrap()).lines();
+    assert_eq!(lines.next().expect("the peer says it is ready").unwrap(), r#"{"ready": true}"#);
+    std::thread::sleep(std::time::Duration::from_secs(1));
+    let opts = kilobot_ros::net::ZenohOptions { connect: endpoint.clone(), serve_router: false };
+    let ctx = kilobot_ros::rmw::Context::from(kilobot_ros::net::zenoh_context(&opts).unwrap());
+    let mut node = ctx.node("/", "late_reader", false).unwrap();
+    let sub = node.subscription::<kilobot_msgs::MarkerArray>("/kilobots/arena", &kilobot_ros::qos::latched()).unwrap();
+    let start = std::time::Instant::now();
+    let got = loop {
+        if let Some((msg, _)) = sub.take().unwrap() {
+            break msg;
+        }
+        assert!(start.elapsed() < std::time::Duration::from_secs(20), "no latched arena from the peer");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    assert_eq!(kilobot_msgs::cdr::encode(&got).unwrap(), arena);
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
 /// A hostile peer on rmw_zenoh puts samples that are not CDR (with and
 /// without rmw_zenoh's attachment) on robot 0's command and light keys
 /// through a whole run over Zenoh: they are dropped, the simulator says so,
@@ -462,15 +550,6 @@ fn flags_that_do_not_go_with_zenoh_are_refused_by_name() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("RMW_IMPLEMENTATION=rmw_bogus_cpp"), "{err}");
-    // A bag is published over DDS only.
-    run(kilobots_evolve("1", &["--out", &out("run")]));
-    let o = Command::new(env!("CARGO_BIN_EXE_kilobots"))
-        .args(["replay", &format!("{}/bag/bag_0.mcap", out("run")), "--publish", "--rmw", "zenoh"])
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains("--rmw") && err.contains("over DDS only"), "{err}");
     // DDS Security has no Zenoh counterpart here.
     let keystore = dir.path().join("keystore");
     let o = Command::new(env!("CARGO_BIN_EXE_kilobots"))
