@@ -217,9 +217,14 @@ fn replay_renders_the_recorded_poses_which_are_the_simulated_ones() {
     assert_eq!(&std::fs::read(&gif).unwrap()[..6], b"GIF89a");
 }
 
-#[test]
-fn a_replayed_bag_published_and_recorded_again_holds_the_same_messages() {
-    const DOMAIN: u16 = 81;
+/// Publishes a bag with `kilobots replay --publish` (extra flags `net`,
+/// environment `env`) and records it again in this process through `ctx`:
+/// the second bag holds the first's messages, topic by topic, in order.
+fn replayed_and_recorded_again_holds_the_same_messages(
+    ctx: kilobot_ros::rmw::Context,
+    net: &[&str],
+    env: (&str, &str),
+) {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
     let o = evolve_n(&out, "exp1a", 100, 6);
@@ -229,12 +234,12 @@ fn a_replayed_bag_published_and_recorded_again_holds_the_same_messages() {
     let topics: Vec<(String, String)> = info.topics.iter().map(|(t, ty, _)| (t.clone(), ty.clone())).collect();
 
     // The recorder is this test's process; the player is another.
-    let ctx = kilobot_ros::net::context_on(kilobot_ros::net::Reach::Localhost, DOMAIN).unwrap();
     let again = dir.path().join("again");
-    let mut recorder = kilobot_ros::recorder::DdsRecorder::new(&ctx, &topics, &again, "", 0.1, 0).unwrap();
+    let mut recorder = kilobot_ros::recorder::Recorder::new(&ctx, &topics, &again, "", 0.1, 0).unwrap();
     let mut player = Command::new(env!("CARGO_BIN_EXE_kilobots"))
         .args(["replay", original.to_str().unwrap(), "--publish", "--rate", "200", "--settle-ms", "2000"])
-        .env("ROS_DOMAIN_ID", DOMAIN.to_string())
+        .args(net)
+        .env(env.0, env.1)
         .spawn()
         .unwrap();
     let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
@@ -252,6 +257,26 @@ fn a_replayed_bag_published_and_recorded_again_holds_the_same_messages() {
         assert_eq!(msgs.len(), b[topic].len(), "{topic}: message count");
         assert!(msgs == &b[topic], "{topic}: the messages differ");
     }
+}
+
+#[test]
+fn a_replayed_bag_published_and_recorded_again_holds_the_same_messages() {
+    const DOMAIN: u16 = 81;
+    let ctx = kilobot_ros::net::context_on(kilobot_ros::net::Reach::Localhost, DOMAIN).unwrap();
+    replayed_and_recorded_again_holds_the_same_messages(ctx.into(), &[], ("ROS_DOMAIN_ID", &DOMAIN.to_string()));
+}
+
+/// The same over Zenoh: the player and the recorder meet at a router this
+/// test serves on a loopback port of its own.
+#[test]
+fn over_zenoh_a_replayed_bag_published_and_recorded_again_holds_the_same_messages() {
+    let endpoint = graph::free_endpoint();
+    let opts = kilobot_ros::net::ZenohOptions { connect: endpoint.clone(), serve_router: true };
+    let _router = kilobot_ros::net::serve_zenoh_router(&opts).unwrap();
+    let ctx = kilobot_ros::net::zenoh_context(&opts).unwrap();
+    // RMW_IMPLEMENTATION=rmw_zenoh_cpp picks Zenoh, as for an rmw_zenoh user.
+    let net = ["--zenoh-connect", endpoint.as_str()];
+    replayed_and_recorded_again_holds_the_same_messages(ctx.into(), &net, ("RMW_IMPLEMENTATION", "rmw_zenoh_cpp"));
 }
 
 #[test]

@@ -60,7 +60,7 @@ fn generations(dir: &Path) -> Vec<u8> {
 }
 
 #[test]
-fn a_whole_run_over_zenoh_gives_the_embedded_generations_csv() {
+fn a_whole_run_over_zenoh_gives_the_embedded_generations_csv_and_records_its_traffic_live() {
     let _serial = one_graph_at_a_time();
     let dir = tempfile::tempdir().unwrap();
     let (emb, zenoh) = (dir.path().join("embedded"), dir.path().join("zenoh"));
@@ -82,9 +82,22 @@ fn a_whole_run_over_zenoh_gives_the_embedded_generations_csv() {
     ));
     assert_eq!(generations(&emb), generations(&zenoh), "embedded and --rmw zenoh differ");
     assert_eq!(String::from_utf8_lossy(&generations(&zenoh)).lines().count(), 4);
-    // The bag is written from the evaluations' seeds, as the embedded run's.
-    let bag = |d: &Path| std::fs::read(d.join("bag/bag_0.mcap")).unwrap();
-    assert!(bag(&emb) == bag(&zenoh), "the bags differ");
+    // The bag is recorded from what crossed Zenoh, as over DDS, and holds
+    // what the embedded run simulated.
+    let read = |p: &Path| {
+        let mut by = kilobot_bag::messages_by_topic(&p.join("bag")).unwrap();
+        // The handshake may re-send the first tick's readings: identical repeats.
+        by.values_mut().for_each(|v| v.dedup());
+        by
+    };
+    let (e, z) = (read(&emb), read(&zenoh));
+    for topic in ["/kilobot_0/light", "/kilobot_9/neighbours", "/kilobot_4/motor_cmd", "/kilobots/poses", "/clock"] {
+        assert_eq!(e[topic].len(), 300, "{topic}: the final generation's 300 ticks");
+        assert!(e[topic] == z[topic], "{topic}: what crossed Zenoh differs from what the embedded run simulated");
+    }
+    assert_eq!(z["/ga/generation"].len(), 3);
+    assert_eq!(z["/kilobots/diagnostics"].len(), 3, "one per evaluation");
+    assert_eq!(z["/kilobots/arena"].len(), 1, "the latched arena");
 }
 
 #[test]

@@ -92,13 +92,16 @@ fn run(mut args: Args) -> Result<ExitCode, Failure> {
     };
     graph.check_security(&cfg, false, args.record != RecordMode::None).map_err(Failure::usage)?;
     let _router = kilobot_ros::graph::serve_zenoh_router(&graph).map_err(Failure::runtime)?;
-    let recording = match graph.records_live() {
+    // Over Zenoh ga_node hands the evaluations out as to workers (every
+    // simulator announces itself as one), so its bag is written from the seeds.
+    let live = graph.records_live() && graph.rmw == kilobot_ros::rmw::Rmw::Dds;
+    let recording = match live {
         false => None,
-        true => LiveRecording::start(&cfg, graph.reach, &graph.security, &args.record, &out.join("bag"))
+        true => LiveRecording::start(&cfg, &graph, &args.record, &out.join("bag"))
             .map_err(|e| Failure::runtime(format!("starting the recorder: {e}")))?,
     };
     let hooks = Hooks { progress: &progress, journal: &journal, cancel: signals.cancel() };
-    let results = match graph.records_live() {
+    let results = match live {
         false => kilobot_ros::graph::run_setting_on_workers(&cfg, &setting, &graph, hooks),
         true => kilobot_ros::graph::run_setting_on_graph(&cfg, &setting, &graph, hooks, recording.as_ref()),
     };
@@ -106,7 +109,7 @@ fn run(mut args: Args) -> Result<ExitCode, Failure> {
         r.finish().map_err(|e| Failure::runtime(format!("{}/bag: {e}", out.display())))?;
     }
     let results = results.map_err(Failure::runtime)?;
-    if !graph.records_live() {
+    if !live {
         kilobot_ros::record::record(&out, &cfg, &results, &args.record)
             .map_err(|e| Failure::runtime(format!("{}/bag: {e}", out.display())))?;
     }

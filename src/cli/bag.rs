@@ -50,7 +50,8 @@ pub struct ReplayArgs {
     /// Milliseconds to wait after creating the publishers, so that subscribers match.
     #[arg(long, default_value_t = 1500)]
     pub settle_ms: u64,
-    /// Where DDS may talk, and whether secured (`--secure`: the enclave
+    /// The middleware (`--rmw`), where DDS may talk or which Zenoh router to
+    /// meet at, and whether secured (`--secure`: the enclave
     /// /kilobots/replay by default, made with `kilobots security create-enclave`).
     #[command(flatten)]
     pub reach: kilobot_ros::args::ReachArgs,
@@ -102,13 +103,8 @@ pub fn replay(args: ReplayArgs) -> Result<ExitCode, Failure> {
         eprintln!("wrote {} ({n} frames)", render.display());
     }
     if args.publish {
-        if args.reach.rmw().map_err(Failure::usage)? == kilobot_ros::rmw::Rmw::Zenoh {
-            return Err(Failure::usage(BadArgument::new("--rmw", "zenoh: --publish replays a bag over DDS only")));
-        }
-        let security = args.reach.security().map_err(Failure::usage)?;
         let settle = Duration::from_millis(args.settle_ms);
-        let n = kilobot_ros::replay::publish_bag(&args.bag, args.rate, settle, args.reach.reach(), &security)
-            .map_err(Failure::usage)?;
+        let n = kilobot_ros::replay::publish_bag(&args.bag, args.rate, settle, &args.reach).map_err(Failure::usage)?;
         eprintln!("published {n} messages");
     }
     if let Some(addr) = args.foxglove {

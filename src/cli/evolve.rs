@@ -86,7 +86,7 @@ pub struct TransportArgs {
     /// itself with this run's configuration, the trials side by side; the
     /// bag is then written from the evaluations' seeds, as the embedded run
     /// writes it. Without it: one simulator with bare names, the bag
-    /// recorded from DDS. --simulators 0 starts none and only uses workers
+    /// recorded from the graph. --simulators 0 starts none and only uses workers
     /// running elsewhere.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(0..=64))]
     pub simulators: Option<u16>,
@@ -167,7 +167,7 @@ pub enum Transport {
 }
 
 impl Transport {
-    /// Whether the run records its bag from DDS as it runs (one simulator
+    /// Whether the run records its bag from the graph as it runs (one simulator
     /// over ROS 2), rather than from the evaluations' seeds afterwards.
     pub fn records_live(&self) -> bool {
         matches!(self, Transport::Ros2(graph) if graph.records_live())
@@ -240,7 +240,7 @@ pub fn evolve(mut args: EvolveArgs) -> Result<ExitCode, Failure> {
         folder.mark_slice(slice).map_err(Failure::runtime)?;
     }
     let journal = folder.journal(args.folder.checkpoint_every as usize).map_err(Failure::runtime)?;
-    // One simulator over ROS 2 records what crosses DDS while it runs;
+    // One simulator over ROS 2 records what crosses DDS or Zenoh while it runs;
     // otherwise the bag is written from the evaluations' seeds, each trial
     // as it finishes.
     let bag_failed = |e| Failure::runtime(format!("{}/bag: {e}", out.display()));
@@ -299,7 +299,7 @@ pub fn warn_unused_options(cfg: &ExperimentConfig, o: &kilobot_evolve::Overrides
     }
 }
 
-/// The in-process graph, recording what crosses DDS into `out/bag` as it runs.
+/// The in-process graph, recording what crosses the graph into `out/bag` as it runs.
 fn ros_with_recording(
     cfg: &ExperimentConfig,
     graph: &GraphOptions,
@@ -311,7 +311,7 @@ fn ros_with_recording(
     if !graph.records_live() {
         return run_experiment_in_process_graph(cfg, graph, hooks, None);
     }
-    let recording = LiveRecording::start(cfg, graph.reach, &graph.security, record, &out.join("bag")).map_err(t)?;
+    let recording = LiveRecording::start(cfg, graph, record, &out.join("bag")).map_err(t)?;
     let results = run_experiment_in_process_graph(cfg, graph, hooks, recording.as_ref());
     if let Some(r) = recording {
         r.finish().map_err(t)?;

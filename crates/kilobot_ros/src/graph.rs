@@ -129,7 +129,7 @@ pub struct GraphOptions {
     pub lockstep: Lockstep,
     pub patience: Patience,
     /// `None`: one simulator with bare names, trials one after the other,
-    /// the bag recorded from DDS. `Some(n)`: evaluations dispatched over
+    /// the bag recorded from the graph (DDS or Zenoh). `Some(n)`: evaluations dispatched over
     /// simulator workers ([`crate::dispatch`]), trials side by side, the bag
     /// written from the seeds; a run that starts its own graph starts `n`
     /// of them (`/sim_0` ...), ga_node none.
@@ -146,11 +146,21 @@ pub struct GraphOptions {
 }
 
 impl GraphOptions {
-    /// Whether the bag is recorded from DDS as the run goes (one simulator),
-    /// rather than written from the evaluations' seeds afterwards (workers).
+    /// Whether the bag is recorded from the graph as the run goes (one
+    /// simulator), rather than written from the evaluations' seeds
+    /// afterwards (workers).
     pub fn records_live(&self) -> bool {
-        // The recorder reads DDS: over Zenoh the bag is written from the seeds.
-        self.simulators.is_none() && self.rmw == Rmw::Dds
+        self.simulators.is_none()
+    }
+
+    /// The live recorder's participant: over DDS secured with the
+    /// recorder's enclave (/kilobots/recorder) when the run is secured.
+    pub fn recorder_participant(&self) -> crate::Result<rmw::Context> {
+        if self.rmw == Rmw::Zenoh {
+            return zenoh_participant(self);
+        }
+        let enclave = self.security.enclave_for(RECORDER_ENCLAVE, &Role::Recorder, "", &Robots::All)?;
+        Ok(secure_context(self.reach, enclave.as_ref())?.into())
     }
 
     /// A participant for a node in `role` (default enclave `enclave`) in

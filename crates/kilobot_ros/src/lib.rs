@@ -20,7 +20,7 @@
 //!   others), found through their announcements on `/kilobots/workers`.
 //! - [`traffic`]: the messages of one tick, built once for the simulator
 //!   node and for the bag writer ([`record`]) alike.
-//! - [`recorder`] (what crosses DDS, into a bag) and [`replay`] (a bag
+//! - [`recorder`] (what crosses DDS or Zenoh, into a bag) and [`replay`] (a bag
 //!   published again).
 //!
 //! Topic names, types and delivery come from `kilobot_msgs::topics`;

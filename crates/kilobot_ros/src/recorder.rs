@@ -1,16 +1,17 @@
-//! Recording what crosses DDS into a bag: [`DdsRecorder`] subscribes to
+//! Recording what crosses the graph (DDS or Zenoh) into a bag: [`Recorder`] subscribes to
 //! topics and writes each message, as received, at its own sim time (the
 //! swarm fast path's bulk messages written as the per-robot messages they
 //! stand for, so that a bag does not depend on the path that carried them);
 //! [`LiveRecording`] runs one beside a live graph, switching the lockstep
 //! traffic on and off per generation as the record mode asks.
 
-use crate::endpoint::{self, named_topic};
-use crate::net::Reach;
+use crate::endpoint;
+use crate::graph::GraphOptions;
 use crate::qos;
+use crate::rmw::{Node, Subscription};
 use crate::traffic;
 use crate::wire_types::{Stamped, with_wire_type};
-use crate::{Result, RosError, ctx};
+use crate::{Result, RosError};
 use kilobot_bag::{Bag, RecordMode};
 use kilobot_evolve::ExperimentConfig;
 use kilobot_msgs::WireType;
@@ -24,9 +25,9 @@ trait CdrTake: Send {
     fn take_cdr(&self, tick_s: f64) -> Result<Option<(Vec<u8>, Option<u64>)>>;
 }
 
-struct TypedSub<T>(ros2_client::dds::Subscription<T>);
+struct TypedSub<T: ros2_client::Message + 'static>(Subscription<T>);
 
-impl<T: Stamped> CdrTake for TypedSub<T> {
+impl<T: Stamped + ros2_client::Message> CdrTake for TypedSub<T> {
     fn take_cdr(&self, tick_s: f64) -> Result<Option<(Vec<u8>, Option<u64>)>> {
         // A sample that does not decode is not ours (a peer's other layout): not recorded.
         let mut dropped = 0;
@@ -40,19 +41,18 @@ impl<T: Stamped> CdrTake for TypedSub<T> {
     }
 }
 
-fn cdr_subscription(node: &mut ros2_client::dds::Node, topic: &str, ros_type: &str) -> Result<Box<dyn CdrTake>> {
+fn cdr_subscription(node: &mut Node, topic: &str, ros_type: &str) -> Result<Box<dyn CdrTake>> {
     let delivery = Topic::parse(topic).map_or(kilobot_msgs::topics::Delivery::Stream, Topic::delivery);
-    let t = named_topic(node, topic, ros_type, &qos::recording(delivery))?;
     with_wire_type!(ros_type, T => {
-        let sub = node.create_subscription::<T>(&t, None).map_err(ctx(&format!("subscribing to {topic}")))?;
+        let sub = node.subscription::<T>(topic, &qos::recording(delivery))?;
         Ok(Box::new(TypedSub(sub)) as Box<dyn CdrTake>)
     }, else Err(RosError::Protocol(format!("{topic}: cannot record type {ros_type}"))))
 }
 
 /// A swarm fast path topic, recorded as the per-robot topics it carries.
 enum Bulk {
-    Readings(ros2_client::dds::Subscription<kilobot_msgs::SwarmReadings>),
-    Commands(ros2_client::dds::Subscription<kilobot_msgs::SwarmCommands>),
+    Readings(Subscription<kilobot_msgs::SwarmReadings>),
+    Commands(Subscription<kilobot_msgs::SwarmCommands>),
 }
 
 impl Bulk {
@@ -106,11 +106,11 @@ struct Recorded {
     sub: Box<dyn CdrTake>,
 }
 
-/// Records what crosses DDS on `topics` into a bag: each message with its
+/// Records what crosses the graph on `topics` into a bag: each message with its
 /// own sim time where it carries one (a tick or a stamp), else the last
 /// /clock seen. What a live graph or a replay publishes, as received.
-pub struct DdsRecorder {
-    _node: ros2_client::dds::Node,
+pub struct Recorder {
+    _node: Node,
     subs: Vec<Recorded>,
     bulk: Vec<Bulk>,
     robots: usize,
@@ -121,31 +121,29 @@ pub struct DdsRecorder {
     pub traffic: Option<Arc<AtomicBool>>,
 }
 
-impl DdsRecorder {
-    /// Subscribes to `topics` (name, ROS type) and creates the bag in
-    /// `bag_dir`. The swarm topics among them are written as the per-robot
-    /// topics they carry, of a graph of `robots` robots.
+impl Recorder {
+    /// Subscribes to `topics` (name, ROS type) through `ctx` (a DDS or a
+    /// Zenoh context) and creates the bag in `bag_dir`. The swarm topics
+    /// among them are written as the per-robot topics they carry, of a
+    /// graph of `robots` robots.
     pub fn new(
-        ctx: &ros2_client::dds::Context,
+        ctx: impl Into<crate::rmw::Context>,
         topics: &[(String, String)],
         bag_dir: &std::path::Path,
         config_yaml: &str,
         tick_s: f64,
         robots: usize,
-    ) -> Result<DdsRecorder> {
-        let mut node = endpoint::node(ctx, "/", "kilobots_recorder")?;
+    ) -> Result<Recorder> {
+        let mut node = ctx.into().node("/", "kilobots_recorder", false)?;
         let mut subs = Vec::new();
         let mut bulk = Vec::new();
         for (name, ros_type) in topics {
             let swarm = Topic::parse(name).filter(|t| matches!(t, Topic::SwarmReadings | Topic::SwarmCommands));
             if let Some(t) = swarm {
-                let dds = endpoint::topic(&mut node, t, &qos::recording(t.delivery()))?;
-                let what = format!("subscribing to {name}");
+                let q = qos::recording(t.delivery());
                 bulk.push(match t {
-                    Topic::SwarmReadings => {
-                        Bulk::Readings(node.create_subscription(&dds, None).map_err(crate::ctx(&what))?)
-                    }
-                    _ => Bulk::Commands(node.create_subscription(&dds, None).map_err(crate::ctx(&what))?),
+                    Topic::SwarmReadings => Bulk::Readings(node.subscription(name, &q)?),
+                    _ => Bulk::Commands(node.subscription(name, &q)?),
                 });
                 continue;
             }
@@ -154,7 +152,7 @@ impl DdsRecorder {
             subs.push(Recorded { name: name.clone(), ros_type: ros_type.clone(), traffic, sub });
         }
         let bag = Bag::create(bag_dir, config_yaml, topics.len())?;
-        Ok(DdsRecorder { _node: node, subs, bulk, robots, bag, tick_s, clock_ns: 0, traffic: None })
+        Ok(Recorder { _node: node, subs, bulk, robots, bag, tick_s, clock_ns: 0, traffic: None })
     }
 
     /// Writes everything that has arrived; returns how many messages.
@@ -216,11 +214,11 @@ pub fn live_topics(robots: usize) -> Vec<(String, String)> {
         .collect()
 }
 
-/// Records a running graph's traffic into a bag, as it crosses DDS: the GA
+/// Records a running graph's traffic into a bag, as it crosses DDS or Zenoh: the GA
 /// statistics and LUTs always, the lockstep traffic only in the
 /// generations the record mode names (switched between generations).
 pub struct LiveRecording {
-    recorder: Arc<Mutex<DdsRecorder>>,
+    recorder: Arc<Mutex<Recorder>>,
     traffic: Arc<AtomicBool>,
     stop: Arc<AtomicBool>,
     thread: Option<std::thread::JoinHandle<()>>,
@@ -232,27 +230,21 @@ fn poisoned<T>(_: T) -> RosError {
 }
 
 impl LiveRecording {
-    /// Starts recording into `bag_dir`; None when `mode` records nothing.
-    /// Secured with the recorder's enclave (/kilobots/recorder) when `security` is on.
+    /// Starts recording into `bag_dir` on `graph`'s middleware; None when
+    /// `mode` records nothing. Over DDS secured with the recorder's enclave
+    /// (/kilobots/recorder) when the graph is.
     pub fn start(
         cfg: &ExperimentConfig,
-        reach: Reach,
-        security: &crate::security::Security,
+        graph: &GraphOptions,
         mode: &RecordMode,
         bag_dir: &std::path::Path,
     ) -> Result<Option<LiveRecording>> {
         if *mode == RecordMode::None {
             return Ok(None);
         }
-        let enclave = security.enclave_for(
-            crate::security::permissions::RECORDER_ENCLAVE,
-            &crate::security::Role::Recorder,
-            "",
-            &crate::security::permissions::Robots::All,
-        )?;
-        let ctx = crate::net::secure_context(reach, enclave.as_ref())?;
+        let ctx = graph.recorder_participant()?;
         let robots = cfg.sim.robots.count;
-        let mut rec = DdsRecorder::new(&ctx, &live_topics(robots), bag_dir, &cfg.to_yaml(), cfg.sim.tick_s, robots)?;
+        let mut rec = Recorder::new(&ctx, &live_topics(robots), bag_dir, &cfg.to_yaml(), cfg.sim.tick_s, robots)?;
         let traffic = Arc::new(AtomicBool::new(false));
         rec.traffic = Some(traffic.clone());
         let recorder = Arc::new(Mutex::new(rec));

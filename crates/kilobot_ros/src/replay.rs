@@ -1,11 +1,12 @@
-//! `kilobots replay BAG --publish`: a bag played back on ROS 2, each
-//! message on its topic with the QoS the graph uses, paced by its log time.
+//! `kilobots replay BAG --publish`: a bag played back on ROS 2 (DDS or
+//! Zenoh), each message on its topic with the QoS the graph uses, paced by
+//! its log time.
 
-use crate::endpoint::{self, named_topic};
-use crate::net::{Reach, secure_context};
+use crate::args::ReachArgs;
 use crate::qos;
+use crate::rmw::{Node, Publisher};
+use crate::security::Role;
 use crate::security::permissions::{Access, REPLAY_ENCLAVE, Robots};
-use crate::security::{Role, Security};
 use crate::wire_types::with_wire_type;
 use crate::{Result, RosError, ctx};
 use kilobot_bag::{BagError, BagReader};
@@ -19,7 +20,7 @@ trait CdrPublisher {
     fn publish_cdr(&self, data: &[u8]) -> Result<()>;
 }
 
-struct Typed<T: serde::Serialize>(ros2_client::dds::Publisher<T>);
+struct Typed<T: ros2_client::Message>(Publisher<T>);
 
 impl<T: WireType + ros2_client::Message> CdrPublisher for Typed<T> {
     fn publish_cdr(&self, data: &[u8]) -> Result<()> {
@@ -29,11 +30,10 @@ impl<T: WireType + ros2_client::Message> CdrPublisher for Typed<T> {
 }
 
 /// A publisher of `ros_type` on `topic`, for every type a bag of ours holds.
-fn cdr_publisher(node: &mut ros2_client::dds::Node, topic: &str, ros_type: &str) -> Result<Box<dyn CdrPublisher>> {
+fn cdr_publisher(node: &mut Node, topic: &str, ros_type: &str) -> Result<Box<dyn CdrPublisher>> {
     let delivery = Topic::parse(topic).map_or(Delivery::Stream, Topic::delivery);
-    let t = named_topic(node, topic, ros_type, &qos::recording(delivery))?;
     with_wire_type!(ros_type, T => {
-        let p = node.create_publisher::<T>(&t, None).map_err(ctx(&format!("publishing on {topic}")))?;
+        let p = node.publisher::<T>(topic, &qos::recording(delivery))?;
         Ok(Box::new(Typed(p)) as Box<dyn CdrPublisher>)
     }, else Err(RosError::Protocol(format!("{topic}: cannot replay type {ros_type}"))))
 }
@@ -42,20 +42,16 @@ fn cdr_publisher(node: &mut ros2_client::dds::Node, topic: &str, ros_type: &str)
 /// `rate` (0: as fast as possible), with /clock published from the log time
 /// when the bag has no /clock of its own, as `ros2 bag play --clock` does.
 /// Publishers are created first and given `settle` to match, since DDS
-/// drops what is published before. Returns how many messages went out.
+/// and Zenoh drop what is published before. Returns how many messages went out.
 ///
-/// Secured (`security` on), it runs in the enclave /kilobots/replay (or
+/// On the middleware `reach` names (its router served too with
+/// `--zenoh-router`). Secured, it runs in the enclave /kilobots/replay (or
 /// the one named), after checking that its permissions let it publish
 /// every topic of the bag.
-pub fn publish_bag(
-    bag: &std::path::Path,
-    rate: f64,
-    settle: Duration,
-    reach: Reach,
-    security: &Security,
-) -> Result<u64> {
+pub fn publish_bag(bag: &std::path::Path, rate: f64, settle: Duration, reach: &ReachArgs) -> Result<u64> {
     let reader = BagReader::open(bag)?;
     let info = kilobot_bag::inspect(bag)?;
+    let security = reach.security()?;
     let enclave = security.enclave(REPLAY_ENCLAVE)?;
     if let Some(e) = &enclave {
         // What every node does, then the bag's own topics in place of the role's `rt/*`.
@@ -65,8 +61,8 @@ pub fn publish_bag(
         does.push(Access::Publish(format!("rt{}", Topic::Clock.name())));
         e.check_allows(&does)?;
     }
-    let ctx = secure_context(reach, enclave.as_ref())?;
-    let mut node = endpoint::node(&ctx, "/", "kilobots_replay")?;
+    let (ctx, _router) = reach.participant(enclave.as_ref())?;
+    let mut node = ctx.node("/", "kilobots_replay", false)?;
     let mut pubs = BTreeMap::new();
     for (topic, ty, _) in &info.topics {
         pubs.insert(topic.clone(), cdr_publisher(&mut node, topic, ty)?);
