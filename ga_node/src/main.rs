@@ -89,6 +89,7 @@ fn run(mut args: Args) -> Result<ExitCode, Failure> {
         min_workers: args.min_workers,
         rmw: args.graph.reach.rmw().map_err(Failure::usage)?,
         zenoh: args.graph.reach.zenoh(),
+        zenoh_session: Default::default(),
     };
     graph.check_security(&cfg, false, args.record != RecordMode::None).map_err(Failure::usage)?;
     let _router = kilobot_ros::graph::serve_zenoh_router(&graph).map_err(Failure::runtime)?;

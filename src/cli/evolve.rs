@@ -134,6 +134,7 @@ impl TransportArgs {
                     min_workers: 1,
                     rmw,
                     zenoh: self.graph.reach.zenoh(),
+                    zenoh_session: Default::default(),
                 };
                 graph.check_security(cfg, true, *record != RecordMode::None).map_err(Failure::usage)?;
                 Transport::Ros2(graph)

@@ -21,8 +21,8 @@ use kilobot_evolve::{
 use kilobot_ga::Genome;
 use kilobot_msgs::topics::{Namespace, Topic};
 use kilobot_sim::{EvaluationOutcome, EvaluationSeed};
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
 
 fn transport(e: RosError) -> EvolveError {
     match e {
@@ -143,6 +143,24 @@ pub struct GraphOptions {
     pub rmw: Rmw,
     /// With [`Rmw::Zenoh`]: the router the participants connect to.
     pub zenoh: ZenohOptions,
+    /// With [`Rmw::Zenoh`]: the one session the participants of this
+    /// process share, opened by the first.
+    pub zenoh_session: SharedZenohSession,
+}
+
+/// The Zenoh session every participant of one process's graph shares, as
+/// rmw_zenoh opens one session per context: the nodes in this process then
+/// reach each other inside it (no socket, no router between them) and
+/// everyone else through its router. Empty until the first participant;
+/// clones share it.
+#[derive(Clone, Default)]
+pub struct SharedZenohSession(Arc<Mutex<Option<rmw::Context>>>);
+
+impl std::fmt::Debug for SharedZenohSession {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let open = self.0.lock().map(|s| s.is_some()).unwrap_or(false);
+        f.debug_struct("SharedZenohSession").field("open", &open).finish()
+    }
 }
 
 impl GraphOptions {
@@ -215,7 +233,13 @@ fn zenoh_participant(graph: &GraphOptions) -> crate::Result<rmw::Context> {
             "--secure is DDS Security: a Zenoh graph (--rmw zenoh) cannot be secured with it".into(),
         ));
     }
-    Ok(crate::net::zenoh_context(&graph.zenoh)?.into())
+    let mut session = graph.zenoh_session.0.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(ctx) = session.as_ref() {
+        return Ok(ctx.clone());
+    }
+    let ctx: rmw::Context = crate::net::zenoh_context(&graph.zenoh)?.into();
+    *session = Some(ctx.clone());
+    Ok(ctx)
 }
 
 #[cfg(not(feature = "zenoh"))]

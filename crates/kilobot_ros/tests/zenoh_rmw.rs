@@ -1,14 +1,17 @@
 //! The Zenoh middleware under the graph's endpoints: two processes' worth
 //! of contexts meet through an in-process router on a loopback port, a
 //! sample published on one wakes a [`Waiter`] on the other and arrives
-//! intact, and a service request sent without waiting gets its answer.
+//! intact, and a service request sent without waiting gets its answer;
+//! the same holds for the nodes of one process's graph, which share one
+//! session.
 #![cfg(feature = "zenoh")]
 
 use kilobot_msgs as wire;
 use kilobot_msgs::topics::Delivery;
+use kilobot_ros::graph::GraphOptions;
 use kilobot_ros::net::{self, ZenohOptions};
 use kilobot_ros::qos;
-use kilobot_ros::rmw::{Context, Waiter};
+use kilobot_ros::rmw::{Context, Rmw, Waiter};
 use rustdds::mio1::Token;
 use std::time::{Duration, Instant};
 
@@ -39,6 +42,49 @@ fn zenoh_endpoints_meet_through_a_router_and_wake_their_waiter() {
     // Domain 117: no other test's keys.
     let a: Context = net::zenoh_context_on(&opts, 117).unwrap().into();
     let b: Context = net::zenoh_context_on(&opts, 117).unwrap().into();
+    assert_ne!(zid(&a), zid(&b), "two sessions");
+    a_sample_and_a_request_go_from_a_to_b(a, b);
+}
+
+/// The participants of one process's graph share one Zenoh session, as
+/// rmw_zenoh opens one per context: the second is the first's session, and
+/// nodes on it discover each other, take each other's samples and answer
+/// each other's requests inside it.
+#[test]
+fn the_participants_of_one_process_graph_share_one_zenoh_session() {
+    let endpoint = free_endpoint();
+    let _router = net::serve_zenoh_router(&ZenohOptions { connect: endpoint.clone(), serve_router: true }).unwrap();
+    let graph = GraphOptions {
+        external: vec![],
+        reach: net::Reach::Localhost,
+        security: Default::default(),
+        lockstep: Default::default(),
+        patience: Default::default(),
+        simulators: None,
+        quiet: true,
+        min_workers: 1,
+        rmw: Rmw::Zenoh,
+        zenoh: ZenohOptions { connect: endpoint, serve_router: false },
+        zenoh_session: Default::default(),
+    };
+    let a = graph.recorder_participant().unwrap();
+    let b = graph.clone().recorder_participant().unwrap();
+    assert_eq!(zid(&a), zid(&b), "one session");
+    a_sample_and_a_request_go_from_a_to_b(a, b);
+}
+
+/// The Zenoh session id of a Zenoh context.
+fn zid(ctx: &Context) -> String {
+    match ctx {
+        Context::Zenoh(c) => c.session().zid().to_string(),
+        Context::Dds(_) => panic!("not a Zenoh context"),
+    }
+}
+
+/// A node on `a` publishes a light reading that wakes a waiter on a
+/// subscription of a node on `b`, and its client's request to `b`'s server
+/// is answered.
+fn a_sample_and_a_request_go_from_a_to_b(a: Context, b: Context) {
     let lock = qos::of(Delivery::Lockstep);
 
     let mut sender = a.node("/kilobot_0", "controller", false).unwrap();
