@@ -233,12 +233,12 @@ fn zenoh_participant(graph: &GraphOptions) -> crate::Result<rmw::Context> {
             "--secure is DDS Security: a Zenoh graph (--rmw zenoh) cannot be secured with it".into(),
         ));
     }
-    let mut session = graph.zenoh_session.0.lock().unwrap_or_else(|e| e.into_inner());
-    if let Some(ctx) = session.as_ref() {
+    let mut shared = graph.zenoh_session.0.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(ctx) = shared.as_ref() {
         return Ok(ctx.clone());
     }
     let ctx: rmw::Context = crate::net::zenoh_context(&graph.zenoh)?.into();
-    *session = Some(ctx.clone());
+    *shared = Some(ctx.clone());
     Ok(ctx)
 }
 

@@ -2,8 +2,7 @@
 //! of contexts meet through an in-process router on a loopback port, a
 //! sample published on one wakes a [`Waiter`] on the other and arrives
 //! intact, and a service request sent without waiting gets its answer;
-//! the same holds for the nodes of one process's graph, which share one
-//! session.
+//! the same holds for the nodes of one process's graph, which share one Zenoh session.
 #![cfg(feature = "zenoh")]
 
 use kilobot_msgs as wire;
@@ -42,7 +41,7 @@ fn zenoh_endpoints_meet_through_a_router_and_wake_their_waiter() {
     // Domain 117: no other test's keys.
     let a: Context = net::zenoh_context_on(&opts, 117).unwrap().into();
     let b: Context = net::zenoh_context_on(&opts, 117).unwrap().into();
-    assert_ne!(zid(&a), zid(&b), "two sessions");
+    assert_ne!(zid(&a), zid(&b), "two Zenoh sessions");
     a_sample_and_a_request_go_from_a_to_b(a, b);
 }
 
@@ -69,7 +68,7 @@ fn the_participants_of_one_process_graph_share_one_zenoh_session() {
     };
     let a = graph.recorder_participant().unwrap();
     let b = graph.clone().recorder_participant().unwrap();
-    assert_eq!(zid(&a), zid(&b), "one session");
+    assert_eq!(zid(&a), zid(&b), "one Zenoh session");
     a_sample_and_a_request_go_from_a_to_b(a, b);
 }
 
