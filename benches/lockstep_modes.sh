@@ -3,7 +3,10 @@
 # --transport ros2`) in each of MODES, in a network namespace holding only
 # lo: plain (DDS), secure (--secure KEYSTORE, SROS2's governance: discovery
 # and data encrypted, every message signed) or zenoh (--rmw zenoh, the
-# router served by the run itself). Marginal: 2 generations of T1 and of T2
+# router served by the run itself); or of a graph of separate processes
+# (kilobot_sim_node, kilobot_controller_node and ga_node, the time ga_node
+# takes): plain-apart (DDS) or zenoh-apart (the simulator serving the
+# router). Marginal: 2 generations of T1 and of T2
 # ticks, 2 (T2 - T1) / (t2 - t1) over the medians of the runs, so that
 # start-up (and the secure handshakes) cancel. Prints one line per run and
 # the medians.
@@ -17,15 +20,26 @@ shift || true
 modes=("$@")
 [ ${#modes[@]} -gt 0 ] || modes=(plain secure)
 for m in "${modes[@]}"; do
-  case $m in plain | secure | zenoh) ;; *) echo "lockstep_modes.sh: '$m' is not one of plain, secure, zenoh" >&2; exit 2 ;; esac
+  case $m in plain | secure | zenoh | plain-apart | zenoh-apart) ;;
+    *) echo "lockstep_modes.sh: '$m' is not one of plain, secure, zenoh, plain-apart, zenoh-apart" >&2; exit 2 ;;
+  esac
 done
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 "$k" security create-keystore "$work/ks" >/dev/null
 "$k" security create-enclave "$work/ks" /kilobots/sim /kilobots/controllers /kilobots/ga /kilobots/recorder >/dev/null
 
+# seconds of ga_node's run against a simulator and a controller process: LOCKSTEP ROBOTS TICKS MODE
+apart() {
+  local bin=$root/target/release z="" router=""
+  [ "$4" = zenoh-apart ] && z="--rmw zenoh --zenoh-connect tcp/127.0.0.1:7447" && router=--zenoh-router
+  local run="--setting N --ticks $3"
+  unshare -n sh -c "ip link set lo up;     $bin/kilobot_sim_node exp1a $run --robots $2 $z $router 2>/dev/null & sim=\$!; sleep 1;     $bin/kilobot_controller_node exp1a --setting N --robot-count $2 --lockstep $1 $z 2>/dev/null & ctl=\$!; sleep 1;     s=\$(date +%s.%N);     $bin/ga_node exp1a $run --robots $2 --trials 1 --generations 2 --record none -q --force --out $work/out $z >/dev/null 2>$work/err       || { cat $work/err >&2; kill \$sim \$ctl; exit 1; };     e=\$(date +%s.%N); kill \$sim \$ctl; wait; echo \"\$e - \$s\" | bc"
+}
+
 # seconds of one run: LOCKSTEP ROBOTS TICKS MODE
 one() {
+  case $4 in *-apart) apart "$@"; return ;; esac
   local sec=()
   [ "$4" = secure ] && sec=(--secure "$work/ks")
   [ "$4" = zenoh ] && sec=(--rmw zenoh --zenoh-router)

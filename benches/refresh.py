@@ -192,7 +192,7 @@ def backends(a):
     )
 
 
-MEDIANS = re.compile(r"^(\S+) (\d+) robots,? (?:new: |(\w+): )?medians T(\d+) [\d.]+ s, T(\d+) [\d.]+ s: (\d+) lockstep ticks/s(?:, (\d+) datagrams a tick)?")
+MEDIANS = re.compile(r"^(\S+) (\d+) robots,? (?:new: |([\w-]+): )?medians T(\d+) [\d.]+ s, T(\d+) [\d.]+ s: (\d+) lockstep ticks/s(?:, (\d+) datagrams a tick)?")
 
 
 def lockstep(a):
@@ -207,9 +207,9 @@ def lockstep(a):
     return f"`benches/lockstep.sh {a.bin} {a.bin} {a.runs}`", table(["path, robots (T1/T2)", "lockstep ticks/s", "datagrams a tick"], body)
 
 
-def against_plain(a, mode, label):
-    """benches/lockstep_modes.sh, plain against `mode`: a table of both and their ratio."""
-    out = sh(["bash", "benches/lockstep_modes.sh", str(a.runs), "plain", mode])
+def against_plain(a, mode, label, base="plain"):
+    """benches/lockstep_modes.sh, `base` (plain DDS) against `mode`: a table of both and their ratio."""
+    out = sh(["bash", "benches/lockstep_modes.sh", str(a.runs), base, mode])
     rates = {}
     for line in out.splitlines():
         m = MEDIANS.match(line)
@@ -218,11 +218,11 @@ def against_plain(a, mode, label):
     keys = sorted({k for k, _ in rates}, key=lambda k: (k[0] != "swarm", int(k[1])))
     body = []
     for k in keys:
-        plain, other = rates.get((k, "plain")), rates.get((k, mode))
+        plain, other = rates.get((k, base)), rates.get((k, mode))
         ratio = f"{other / plain:.2f}" if plain and other else "-"
         body.append((f"{k[0]}, {k[1]} ({k[2]}/{k[3]})", plain or "failed", other or "failed", ratio))
     header = ["path, robots (T1/T2)", "plain, lockstep ticks/s", label, f"{label} / plain"]
-    return f"`benches/lockstep_modes.sh {a.runs} plain {mode}`", table(header, body)
+    return f"`benches/lockstep_modes.sh {a.runs} {base} {mode}`", table(header, body)
 
 
 def secure(a):
@@ -231,6 +231,10 @@ def secure(a):
 
 def zenoh(a):
     return against_plain(a, "zenoh", "Zenoh")
+
+
+def zenoh_apart(a):
+    return against_plain(a, "zenoh-apart", "Zenoh", base="plain-apart")
 
 
 def workers(a, work):
@@ -355,6 +359,7 @@ MEASURES = {
     "lockstep": (lockstep, False),
     "secure": (secure, False),
     "zenoh": (zenoh, False),
+    "zenoh-apart": (zenoh_apart, False),
     "workers": (workers, True),
     "solver": (solver, True),
     "checkpoints": (checkpoints, True),
