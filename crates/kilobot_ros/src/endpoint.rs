@@ -33,17 +33,6 @@ pub fn topic_in(node: &mut Node, ns: &Namespace, topic: Topic, qos: &QosProfile)
     named_topic(node, &topic.name_in(ns), topic.ros_type(), qos)
 }
 
-/// The DDS topic names (`rt/...`, `rq/...Request`) that some reader in the
-/// graph reads, as discovery knows them now.
-pub fn read_topics(context: &ros2_client::dds::Context) -> std::collections::HashSet<String> {
-    context
-        .domain_participant()
-        .discovered_readers()
-        .into_iter()
-        .map(|r| r.subscription_topic_data.topic_name)
-        .collect()
-}
-
 /// The namespace of a node in worker namespace `ns` whose own namespace is `inner` (e.g. `/kilobot_3`).
 pub fn node_namespace(ns: &Namespace, inner: &str) -> String {
     let full = ns.resolve(if inner == "/" { "" } else { inner });
@@ -51,7 +40,7 @@ pub fn node_namespace(ns: &Namespace, inner: &str) -> String {
 }
 
 /// The DDS topic named `full` of ROS type `ros_type` with `qos`.
-pub fn named_topic(node: &mut Node, full: &str, ros_type: &str, qos: &QosProfile) -> Result<rustdds::Topic> {
+fn named_topic(node: &mut Node, full: &str, ros_type: &str, qos: &QosProfile) -> Result<rustdds::Topic> {
     node.create_topic(&ros_name(full)?, message_type_name(ros_type)?, qos)
         .map_err(ctx(&format!("creating topic {full}")))
 }
